@@ -1,0 +1,1 @@
+"""Component and event declarations: data only, no behaviour."""

@@ -1,0 +1,36 @@
+"""The one place that shows what runs in a tick, and in which order.
+
+    input    outside input (sensor frames, keys) from the input queue into components
+    sensor   user joints into the runtime's frame
+    hit      online hit-section detection on the user's stream
+    plan     the ball holder's kick and the pass plan
+    motion   clip time, transitions, inertialization
+    ball     ball flight and contacts
+    rules    touches, points, spawning and expiry
+    extract  poses into render buffers
+A sync point (commands applied) follows every phase.
+"""
+
+from engine import InputQueue, Schedule
+from systems.apply_impulses import apply_impulses
+from systems.demo_gravity import demo_gravity
+from systems.demo_lifecycle import demo_lifecycle
+from systems.integrate import integrate
+
+PHASES = ("input", "sensor", "hit", "plan", "motion", "ball", "rules", "extract")
+
+INPUT_CHANNELS = {
+    "impulse": ("<f8", (3,)),  # a kick to every demo mover: dvx, dvy, dvz in m/s
+}
+
+
+def demo_schedule() -> Schedule:
+    """The Foundation's demo world, until the players exist."""
+    return (Schedule(PHASES)
+            .add("input", apply_impulses)
+            .add("motion", demo_gravity, integrate)
+            .add("rules", demo_lifecycle))
+
+
+def input_queue() -> InputQueue:
+    return InputQueue(INPUT_CHANNELS)

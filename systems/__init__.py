@@ -1,0 +1,1 @@
+"""Systems: one per module; each declares the components and events it touches."""
