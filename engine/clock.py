@@ -27,11 +27,10 @@ class FixedStepClock:
             self.dropped_ns += frame_ns - self.max_frame_ns
             frame_ns = self.max_frame_ns
         self.accumulated_ns += frame_ns
-        steps = self.accumulated_ns // self.step_ns
-        if steps > self.max_steps:
-            self.dropped_ns += (steps - self.max_steps) * self.step_ns
-            steps = self.max_steps
-        self.accumulated_ns -= steps * self.step_ns
+        due = self.accumulated_ns // self.step_ns
+        self.accumulated_ns -= due * self.step_ns
+        steps = min(due, self.max_steps)
+        self.dropped_ns += (due - steps) * self.step_ns
         return int(steps)
 
     @property

@@ -32,7 +32,7 @@ class CommandBuffer:
 
     def spawn_batch(self, n: int, components: dict[type, dict[str, np.ndarray]]) -> np.ndarray:
         """Reserve n ids; each component's field arrays have n rows (or broadcast)."""
-        ids = np.array([self._world.entities.allocate() for _ in range(n)], np.int64)
+        ids = self._world.entities.allocate_many(n)
         self._ops.append((_SPAWN, ids, components))
         return ids
 

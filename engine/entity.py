@@ -70,6 +70,22 @@ class EntityAllocator:
         self.alive[index] = True
         return int(make_id(index, self.generations[index]))
 
+    def allocate_many(self, n: int) -> np.ndarray:
+        """n ids at once: free slots first (oldest first), then fresh ones."""
+        reused = min(n, self._free_count)
+        ring = self._free.shape[0]
+        slots = np.empty(n, np.int64)
+        slots[:reused] = self._free[(self._free_head + np.arange(reused)) % ring]
+        self._free_head = (self._free_head + reused) % ring
+        self._free_count -= reused
+        fresh = n - reused
+        while self.slots_used + fresh > self.generations.shape[0]:
+            self._grow()
+        slots[reused:] = np.arange(self.slots_used, self.slots_used + fresh)
+        self.slots_used += fresh
+        self.alive[slots] = True
+        return (self.generations[slots] << 32) | slots
+
     def release(self, entity: int) -> None:
         index = self.index_of(entity)
         self.alive[index] = False
@@ -97,11 +113,8 @@ class EntityAllocator:
         n = self.generations.shape[0]
         self.generations = np.concatenate([self.generations, np.zeros(n, np.int64)])
         self.alive = np.concatenate([self.alive, np.zeros(n, np.bool_)])
-        # Unroll the ring so the free list stays in order in the larger buffer.
-        order = (self._free_head + np.arange(self._free_count)) % n
-        free = np.zeros(2 * n, np.int64)
-        free[: self._free_count] = self._free[order]
-        self._free, self._free_head = free, 0
+        # Slots are only added when the free ring is empty, so it needs no unrolling.
+        self._free, self._free_head = np.zeros(2 * n, np.int64), 0
 
     # -- state for hashing and snapshots -------------------------------------------
     def state_arrays(self) -> dict[str, np.ndarray]:

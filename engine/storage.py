@@ -54,6 +54,23 @@ class ComponentStore:
             self._assign(row, values)
         return row
 
+    def insert_many(self, entities: np.ndarray, slots: np.ndarray) -> np.ndarray:
+        """Add zeroed rows for entities that do not have the component yet; returns their rows."""
+        self._ensure_slot(int(slots.max()) if slots.shape[0] else 0)
+        if np.any(self.row_of[slots] >= 0):
+            raise SchemaError(f"insert_many: some entities already have {self.component.__name__}")
+        n = entities.shape[0]
+        while self.count + n > self.capacity:
+            self._grow_rows()
+        rows = np.arange(self.count, self.count + n, dtype=np.int32)
+        self.entities[rows] = entities
+        self.row_of[slots] = rows
+        for col in self.columns.values():
+            col[rows] = 0
+        self.count += n
+        self.version += 1
+        return rows
+
     def remove(self, slot: int) -> bool:
         """Drop the component of the entity in `slot`; the last row fills the hole."""
         row = self.row(slot)

@@ -25,14 +25,20 @@ SNAPSHOT_FORMAT = "footvolley-engine-snapshot/1"
 
 
 class Query:
-    """Entities having all of some components: their ids and, per component, their rows."""
+    """Entities having all of some components: their ids and, per component, their rows.
 
-    __slots__ = ("entities", "rows", "versions")
+    `aligned` is True when every component's rows are 0..n-1, i.e. the i-th match is
+    row i of every store; a kernel may then index columns directly and skip the gather.
+    """
+
+    __slots__ = ("entities", "rows", "versions", "aligned")
 
     def __init__(self, entities: np.ndarray, rows: dict[type, np.ndarray], versions: tuple):
         self.entities = entities
         self.rows = rows
         self.versions = versions
+        identity = np.arange(entities.shape[0], dtype=np.int32)
+        self.aligned = all(np.array_equal(r, identity) for r in rows.values())
 
     def __len__(self) -> int:
         return self.entities.shape[0]
@@ -84,7 +90,7 @@ class World:
         return entity
 
     def spawn_batch(self, n: int, components: dict[type, dict[str, np.ndarray]]) -> np.ndarray:
-        ids = np.array([self.entities.allocate() for _ in range(n)], np.int64)
+        ids = self.entities.allocate_many(n)
         self._spawn_rows(ids, components)
         return ids
 
@@ -92,9 +98,7 @@ class World:
         slots = ids & 0xFFFFFFFF
         for component, values in components.items():
             store = self.store(component)
-            for e, s in zip(ids.tolist(), slots.tolist()):
-                store.insert(e, s)
-            rows = store.row_of[slots]
+            rows = store.insert_many(ids, slots)
             for name, value in values.items():
                 store.column(name)  # raises SchemaError naming the field if it is not declared
                 store.columns[name][rows] = value

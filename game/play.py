@@ -35,9 +35,14 @@ def _open_window(headless: bool):
     return pyglet, pyglet.window.Window(WIDTH, HEIGHT, caption="footvolley", config=config, vsync=False)
 
 
-def _mover_points(session: Session) -> np.ndarray:
+def mover_points(session: Session) -> tuple[np.ndarray, np.ndarray]:
+    """(entity ids, positions) of the demo movers."""
     q = session.world.query(Mover, Position)
-    return session.world.column(Position, "value")[q.rows[Position]].copy()
+    return q.entities, session.world.column(Position, "value")[q.rows[Position]].copy()
+
+
+def to_screen(points: np.ndarray) -> np.ndarray:
+    return np.column_stack([WIDTH / 2 + points[:, 0] * PIXELS_PER_METRE, 80 + points[:, 1] * PIXELS_PER_METRE])
 
 
 def play(args) -> int:
@@ -47,21 +52,24 @@ def play(args) -> int:
     pyglet, window = _open_window(args.headless)
     clock = FixedStepClock(session.config.clock.tick_hz, session.config.clock.max_frame_seconds,
                            session.config.clock.max_steps_per_frame)
+    pyglet.gl.glClearColor(0.06, 0.08, 0.12, 1.0)  # opaque, so screenshots are not transparent
     batch = pyglet.graphics.Batch()
     floor = pyglet.shapes.Line(0, 80, WIDTH, 80, thickness=2, color=(200, 190, 150), batch=batch)
     label = pyglet.text.Label("", x=10, y=HEIGHT - 24, color=(255, 255, 255, 255), batch=batch)
     dots: list = []
-    state = {"before": _mover_points(session), "after": _mover_points(session)}
+    state = {"before": mover_points(session), "after": mover_points(session)}
 
-    def draw():
+    def draw(fraction: float):
         window.clear()
-        before, after = state["before"], state["after"]
-        points = after if before.shape != after.shape else before + (after - before) * clock.fraction
+        (ids0, p0), (ids1, p1) = state["before"], state["after"]
+        # Interpolate only when both states hold the same entities in the same rows.
+        same = ids0.shape == ids1.shape and np.array_equal(ids0, ids1)
+        points = to_screen(p0 + (p1 - p0) * fraction if same else p1)
         while len(dots) < len(points):
             dots.append(pyglet.shapes.Circle(0, 0, 8, color=(240, 200, 60), batch=batch))
-        for dot, p in zip(dots, points):
+        for dot, (x, y) in zip(dots, points):
             dot.visible = True
-            dot.x, dot.y = WIDTH / 2 + p[0] * PIXELS_PER_METRE, 80 + p[1] * PIXELS_PER_METRE
+            dot.x, dot.y = x, y
         for dot in dots[len(points):]:
             dot.visible = False
         label.text = f"tick {session.world.tick}   movers {len(points)}   space: kick   esc: quit"
@@ -71,12 +79,12 @@ def play(args) -> int:
         for _ in range(steps):
             state["before"] = state["after"]
             session.step()
-            state["after"] = _mover_points(session)
+            state["after"] = mover_points(session)
 
     if args.headless:
         for _ in range(args.ticks or 1):
             advance(1)
-        draw()
+        draw(1.0)  # the state after the last tick
         if args.screenshot:
             pyglet.image.get_buffer_manager().get_color_buffer().save(args.screenshot)
         window.close()
@@ -89,7 +97,7 @@ def play(args) -> int:
         elif symbol == pyglet.window.key.ESCAPE:
             window.close()
 
-    window.on_draw = draw
+    window.on_draw = lambda: draw(clock.fraction)
     pyglet.clock.schedule(lambda dt: advance(clock.advance(dt)))
     pyglet.app.run(1 / 60)
     return 0

@@ -7,9 +7,9 @@ from engine import system
 
 
 @numba.njit(cache=True)
-def integrate_kernel(pos_rows, vel_rows, pos, vel, dt):
+def integrate_kernel(pos_rows, vel_rows, pos, vel, dt, aligned):
     for i in range(pos_rows.shape[0]):
-        p, v = pos_rows[i], vel_rows[i]
+        p, v = (i, i) if aligned else (pos_rows[i], vel_rows[i])
         pos[p, 0] += vel[v, 0] * dt
         pos[p, 1] += vel[v, 1] * dt
         pos[p, 2] += vel[v, 2] * dt
@@ -19,4 +19,4 @@ def integrate_kernel(pos_rows, vel_rows, pos, vel, dt):
 def integrate(ctx):
     q = ctx.query(Position, Velocity)
     integrate_kernel(q.rows[Position], q.rows[Velocity],
-                     ctx.column(Position, "value"), ctx.column(Velocity, "value"), ctx.dt)
+                     ctx.column(Position, "value"), ctx.column(Velocity, "value"), ctx.dt, q.aligned)

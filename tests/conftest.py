@@ -1,0 +1,58 @@
+"""Test set-up: headless GL before any pyglet import, and the REQUIRE_GL guard.
+
+Rendering tests carry the `gl` marker. Where GL cannot start they are skipped, except
+when REQUIRE_GL is set (./run test and CI set it): then the failure is an error.
+"""
+
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+os.environ.setdefault("PYGLET_HEADLESS", "1")
+os.environ.setdefault("PYGLET_DEBUG_GL", "0")
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+
+def _probe_gl():
+    try:
+        import pyglet
+
+        pyglet.options["headless"] = True
+        import pyglet.window
+
+        pyglet.window.Window(16, 16, visible=False).close()
+        return None
+    except Exception as exc:  # any failure means: no usable GL here
+        return f"{type(exc).__module__}.{type(exc).__name__}: {exc}"
+
+
+_GL_ERROR = _probe_gl()
+if _GL_ERROR and os.environ.get("REQUIRE_GL"):
+    raise RuntimeError(f"REQUIRE_GL is set but OpenGL does not start: {_GL_ERROR}")
+
+
+def pytest_addoption(parser):
+    parser.addoption("--hardware", action="store_true", help="run tests that need a real device")
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if "gl" in item.keywords and _GL_ERROR:
+            item.add_marker(pytest.mark.skip(reason=f"no OpenGL: {_GL_ERROR}"))
+        if "hardware" in item.keywords and not config.getoption("--hardware"):
+            item.add_marker(pytest.mark.skip(reason="needs a real device (--hardware)"))
+
+
+def run_cli(*args, cwd=None, timeout=300):
+    """Run `python -m game ...` in a fresh process; returns the CompletedProcess."""
+    import subprocess
+
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    return subprocess.run([sys.executable, "-m", "game", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd or ROOT, env=env, timeout=timeout)

@@ -1,0 +1,37 @@
+import json
+
+from conftest import ROOT, run_cli
+
+
+def test_help_lists_the_subcommands():
+    r = run_cli("--help")
+    assert r.returncode == 0
+    for name in ("simulate", "play", "schedule"):
+        assert name in r.stdout
+
+
+def test_simulate_json_is_deterministic_across_processes():
+    a = run_cli("simulate", "--ticks", 240, "--seed", 8, "--json")
+    b = run_cli("simulate", "--ticks", 240, "--seed", 8, "--json")
+    assert a.returncode == b.returncode == 0
+    ja, jb = json.loads(a.stdout), json.loads(b.stdout)
+    assert ja == jb
+    assert ja["ticks"] == 240 and ja["seed"] == 8 and len(ja["state_hash"]) == 32
+
+
+def test_bad_flags_exit_with_status_2_and_one_message():
+    for args in (["simulate", "--ticks", "-3"], ["simulate", "--ticks", "5", "--impulse", "x:1"],
+                 ["simulate"], ["frobnicate"]):
+        r = run_cli(*args)
+        assert r.returncode == 2, args
+        assert "error" in r.stderr
+    r = run_cli("simulate", "--ticks", 10, "--snapshot", "x.snap", "--snapshot-at", 50)
+    assert r.returncode == 2 and "--snapshot-at 50" in r.stderr
+    assert not (ROOT / "x.snap").exists()
+
+
+def test_schedule_prints_phases_in_order():
+    r = run_cli("schedule")
+    assert r.returncode == 0
+    phases = [line for line in r.stdout.splitlines() if line.startswith("[")]
+    assert phases == ["[input]", "[sensor]", "[hit]", "[plan]", "[motion]", "[ball]", "[rules]", "[extract]"]
