@@ -7,6 +7,7 @@ import json
 import sys
 
 from engine import EngineError
+from engine.bvh import BvhError
 from game.errors import DataError, UsageError
 
 
@@ -30,6 +31,14 @@ def _nonnegative(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"expected a number >= 0, got {value}")
     return value
+
+
+def _frame_range(text: str) -> tuple[int, int]:
+    try:
+        first, last = (int(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected FIRST,LAST, got {text!r}") from None
+    return first, last
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -60,6 +69,22 @@ def build_parser() -> argparse.ArgumentParser:
     play.add_argument("--screenshot", metavar="OUT.png", help="with --headless: save the last frame")
 
     sub.add_parser("schedule", help="print the phases and systems of a tick with the data they touch")
+
+    an = sub.add_parser("analyze", help="hit-bone analysis of one BVH clip: F_H, F_S, S_B, S_H, S_L, kicks")
+    an.add_argument("clip", metavar="CLIP.bvh")
+    an.add_argument("--bone", help="hit bone (default: the clip's from the motion data file)")
+    an.add_argument("--frames", type=_frame_range, metavar="FIRST,LAST", help="frame range to analyse")
+    an.add_argument("--motions", metavar="FILE", help="motion data file (default data/motions/footvolley.toml)")
+    an.add_argument("--json", action="store_true", help="print one JSON object")
+    an.add_argument("--plot", metavar="OUT.png", help="draw the height and speed graphs with the sections")
+
+    db = sub.add_parser("db", help="the motion database: build it, or print what it holds")
+    db_sub = db.add_subparsers(dest="db_command", required=True, metavar="ACTION")
+    for name, text in (("build", "build the database (always) and cache it"),
+                       ("info", "print the database's counts, size and build time (building it if needed)")):
+        p = db_sub.add_parser(name, help=text)
+        p.add_argument("--motions", metavar="FILE", help="motion data file (default data/motions/footvolley.toml)")
+        p.add_argument("--json", action="store_true", help="print one JSON object")
     return parser
 
 
@@ -122,7 +147,39 @@ def cmd_schedule(args) -> int:
     return 0
 
 
-COMMANDS = {"simulate": cmd_simulate, "play": cmd_play, "schedule": cmd_schedule}
+def cmd_analyze(args) -> int:
+    from game.motions import analyze_file, plot_analysis
+
+    report = analyze_file(args.clip, args.bone, args.frames, args.motions)
+    if args.plot:
+        plot_analysis(report, args.plot)
+    report.pop("_curves")
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(f"{report['file']}: {report['frames']} frames at {report['fps']:g} fps, bone {report['bone']}, "
+              f"frames {report['range'][0]}..{report['range'][1]}")
+        for key in ("F_H", "F_S", "S_B", "S_H", "S_L"):
+            print(f"  {key}: {report[key]}")
+        for k in report["kicks"]:
+            print(f"  kick S_H {k['S_H']}: {k['class']}, {k['foot']} foot, v_max {k['v_max']:.2f} m/s")
+    return 0
+
+
+def cmd_db(args) -> int:
+    from game.motions import db_report
+
+    report = db_report(args.motions, force=args.db_command == "build")
+    if args.json:
+        print(json.dumps(report))
+    else:
+        for key, value in report.items():
+            print(f"{key}: {value}")
+    return 0
+
+
+COMMANDS = {"simulate": cmd_simulate, "play": cmd_play, "schedule": cmd_schedule, "analyze": cmd_analyze,
+            "db": cmd_db}
 
 
 def main(argv: list[str] | None = None) -> int:

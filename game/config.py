@@ -12,6 +12,8 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from engine.hit_analysis import HitParams
+from engine.motion_db import ClipSpec, MotionSpec, TransitionParams
 from game.errors import DataError
 
 DATA_DIR = Path(__file__).resolve().parent.parent / "data"
@@ -51,6 +53,48 @@ class Table:
         if not isinstance(value, dict):
             raise DataError(f"{self._where(key)}: expected a table, got {value!r}")
         return Table(value, self.path, f"{self.prefix}{key}.")
+
+    def tables(self, key: str, required: bool = True) -> list["Table"]:
+        """An array of tables ([[key]]); absent means empty unless required."""
+        self._seen.add(key)
+        value = self.values.get(key, None)
+        if value is None and not required:
+            return []
+        if not isinstance(value, list) or not value or not all(isinstance(v, dict) for v in value):
+            raise DataError(f"{self._where(key)}: expected one or more [[{key}]] tables")
+        return [Table(v, self.path, f"{self.prefix}{key}[{i}].") for i, v in enumerate(value)]
+
+    def string(self, key: str, allow_empty: bool = False) -> str:
+        value = self._get(key)
+        if not isinstance(value, str) or (not value and not allow_empty):
+            raise DataError(f"{self._where(key)}: expected a{'' if allow_empty else ' non-empty'} string, got {value!r}")
+        return value
+
+    def strings(self, key: str) -> list[str]:
+        value = self._get(key)
+        if not isinstance(value, list) or not value or not all(isinstance(v, str) and v for v in value):
+            raise DataError(f"{self._where(key)}: expected a list of names, got {value!r}")
+        return value
+
+    def numbers(self, key: str, length: int | None = None, *, integer=False) -> list:
+        value = self._get(key)
+        ok = isinstance(value, list) and value and all(
+            isinstance(v, int if integer else (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            for v in value)
+        if not ok or (length is not None and len(value) != length):
+            size = f"{length} " if length else ""
+            raise DataError(f"{self._where(key)}: expected a list of {size}{'integers' if integer else 'numbers'}, got {value!r}")
+        return value
+
+    def file(self, key: str) -> Path:
+        """A path relative to this data file, which must exist."""
+        path = (self.path.parent / self.string(key)).resolve()
+        if not path.is_file():
+            raise DataError(f"{self._where(key)}: no such file {path}")
+        return path
+
+    def error(self, key: str, message: str) -> DataError:
+        return DataError(f"{self._where(key)}: {message}")
 
     def done(self) -> None:
         unknown = sorted(set(self.values) - self._seen)
@@ -113,3 +157,89 @@ def load_engine(path: str | Path = DATA_DIR / "engine.toml") -> EngineConfig:
     t.done()
     root.done()
     return EngineConfig(clock, demo)
+
+
+MOTIONS_FILE = DATA_DIR / "motions" / "footvolley.toml"
+
+
+def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
+    """The motion database spec of a sport: clips, skeleton names, analysis parameters."""
+    root = read_toml(path)
+    units = root.table("units")
+    metres = units.number("metres_per_unit", 0, 100, low_open=True)
+    units.done()
+    sk = root.table("skeleton")
+    skeleton = {k: sk.string(k) for k in ("root", "left_hip", "right_hip")}
+    pairs = sk._get("mirror_prefixes")
+    if not (isinstance(pairs, list) and all(isinstance(p, list) and len(p) == 2 and all(isinstance(x, str) and x for x in p)
+                                            for p in pairs)):
+        raise sk.error("mirror_prefixes", f"expected a list of [left, right] name prefixes, got {pairs!r}")
+    bones = tuple(sk.strings("feature_bones"))
+    default_bone = sk.string("default_hit_bone")
+    sk.done()
+
+    clips = []
+    for t in root.tables("clips"):
+        first, last = t.numbers("frames", 2, integer=True)
+        if not 0 <= first <= last:
+            raise t.error("frames", f"expected [first, last] with 0 <= first <= last, got {[first, last]}")
+        clips.append(ClipSpec(t.string("name"), str(t.file("file")), first, last, t.string("hit_bone", True) or None))
+        t.done()
+    by_name = {c.name: c for c in clips}
+    for t in root.tables("derived", required=False):
+        source = t.string("from")
+        if source not in by_name:
+            raise t.error("from", f"no clip named {source!r}; clips are {', '.join(by_name)}")
+        base = by_name[source]
+        first, last = t.numbers("frames", 2, integer=True)
+        if not base.first <= first <= last <= base.last:
+            raise t.error("frames", f"expected a range inside {source}'s [{base.first}, {base.last}], got {[first, last]}")
+        clips.append(ClipSpec(t.string("name"), base.path, first, last, base.hit_bone,
+                              t.number("speed", 0.05, 1.0, low_open=True), source))
+        t.done()
+    names = [c.name for c in clips]
+    if len(set(names)) != len(names):
+        raise DataError(f"{root.path}: clip name {next(n for n in names if names.count(n) > 1)!r} is used twice")
+
+    a = root.table("analysis")
+    hit = HitParams(
+        height_smoothing_frames=_odd(a, "height_smoothing_frames"),
+        speed_smoothing_frames=_odd(a, "speed_smoothing_frames"),
+        height_threshold=a.number("height_threshold", -10, 10),
+        min_peak_speed=a.number("min_peak_speed", 0, 100),
+        merge_peaks_frames=a.number("merge_peaks_frames", 0, 10_000, integer=True),
+        max_hit_gap_frames=a.number("max_hit_gap_frames", 1, 10_000, integer=True),
+    )
+    samples = a.number("motion_samples", 2, 1000, integer=True)
+    min_link = a.number("min_link_frames", 1, 100_000, integer=True)
+    a.done()
+
+    classes = []
+    for t in root.tables("classes"):
+        classes.append((t.string("name"), t.number("max_speed", 0, 1e6, low_open=True)))
+        t.done()
+    if [c[1] for c in classes] != sorted(c[1] for c in classes):
+        raise DataError(f"{root.path}: classes: max_speed must rise from one class to the next")
+
+    d = root.table("directions")
+    directions = tuple(float(x) for x in d.numbers("degrees"))
+    d.done()
+    tr = root.table("transitions")
+    window = tr.number("window_frames", 1, 10_000, integer=True)
+    transition = TransitionParams(window, tr.number("stride_frames", 1, 10_000, integer=True),
+                                  tr.number("position_weight", 0, 1e6), tr.number("velocity_weight", 0, 1e6))
+    tr.done()
+    if min_link < window:
+        raise DataError(f"{root.path}: analysis.min_link_frames ({min_link}) must be at least "
+                        f"transitions.window_frames ({window})")
+    root.done()
+    return MotionSpec(str(Path(path)), metres, skeleton["root"], skeleton["left_hip"], skeleton["right_hip"],
+                      tuple(tuple(p) for p in pairs), bones, default_bone, tuple(clips), hit, samples, min_link,
+                      tuple(classes), directions, transition)
+
+
+def _odd(t: Table, key: str) -> int:
+    value = t.number(key, 1, 999, integer=True)
+    if value % 2 == 0:
+        raise t.error(key, f"expected an odd number of frames, got {value}")
+    return value

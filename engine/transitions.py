@@ -1,0 +1,63 @@
+"""Best link transitions S_T between every pair of link sections (Choi et al. 2019, Eq. 1).
+
+The pose distance of two frames is
+    D_p = sum_i w_p |p_i - p'_i| + sum_i w_v |v_i - v'_i|
+over the feature bones' root-aligned positions p and velocities v. A transition of W
+frames from section A to section B is a pair of start frames (a, b) whose windows
+a..a+W-1 and b..b+W-1 lie inside their sections; its cost is the sum of D_p over the
+window. For every ordered pair of different sections the cheapest (a, b) is kept.
+Candidates are taken every `stride` frames; a partial window sum that already exceeds
+the best so far stops early (Holden's early exit), which changes no answer.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def pose_distance(pos, vel, a, b, w_p, w_v):
+    """D_p between frames a and b."""
+    d = 0.0
+    for i in range(pos.shape[1]):
+        dp = 0.0
+        dv = 0.0
+        for k in range(3):
+            dp += (pos[a, i, k] - pos[b, i, k]) ** 2
+            dv += (vel[a, i, k] - vel[b, i, k]) ** 2
+        d += w_p * np.sqrt(dp) + w_v * np.sqrt(dv)
+    return d
+
+
+@numba.njit(cache=True)
+def _best_for_pair(pos, vel, a0, a1, b0, b1, window, stride, w_p, w_v):
+    best, best_a, best_b = np.inf, -1, -1
+    for a in range(a0, a1 - window + 2, stride):
+        for b in range(b0, b1 - window + 2, stride):
+            cost = 0.0
+            for k in range(window):
+                cost += pose_distance(pos, vel, a + k, b + k, w_p, w_v)
+                if cost >= best:
+                    break
+            if cost < best:
+                best, best_a, best_b = cost, a, b
+    return best, best_a, best_b
+
+
+@numba.njit(cache=True, parallel=True)
+def best_transitions(pos, vel, sections, window, stride, w_p, w_v):
+    """sections: (S, 2) first/last frames. Returns from_frame, to_frame (S, S) int64, cost (S, S);
+    -1 and inf on the diagonal and where a section is shorter than the window."""
+    s = sections.shape[0]
+    frm = np.full((s, s), -1, np.int64)
+    to = np.full((s, s), -1, np.int64)
+    cost = np.full((s, s), np.inf)
+    for i in numba.prange(s):
+        for j in range(s):
+            if i == j:
+                continue
+            c, a, b = _best_for_pair(pos, vel, sections[i, 0], sections[i, 1], sections[j, 0], sections[j, 1],
+                                     window, stride, w_p, w_v)
+            frm[i, j], to[i, j], cost[i, j] = a, b, c
+    return frm, to, cost

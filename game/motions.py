@@ -1,0 +1,113 @@
+"""`footvolley analyze` and `footvolley db`: the motion database from the command line."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from engine import motion_db
+from engine.bvh import read_bvh
+from engine.motion_db import analyze_motion, side_of
+from engine.motion_edit import crop
+from game.config import load_motions
+from game.errors import UsageError
+
+
+def _listed_clip(spec, path: Path):
+    resolved = path.resolve()
+    return next((c for c in spec.clips if c.derived_from is None and Path(c.path) == resolved), None)
+
+
+def analyze_file(path: str, bone: str | None, frames: tuple[int, int] | None, motions: str | None) -> dict:
+    """The analysis report of one BVH file. Frame numbers are the file's (0 = first motion line).
+
+    Without --frames a clip listed in the motion data file uses its listed range (CMU's
+    frame 0 is a reference pose, not motion); any other file uses all of its frames.
+    """
+    spec = load_motions(motions) if motions else load_motions()
+    motion = read_bvh(path)
+    listed = _listed_clip(spec, Path(path))
+    first, last = frames or ((listed.first, listed.last) if listed else (0, motion.frames - 1))
+    if not 0 <= first <= last < motion.frames:
+        raise UsageError(f"--frames {first},{last}: {path} has frames 0..{motion.frames - 1}")
+    bone = bone or (listed.hit_bone if listed and listed.hit_bone else spec.default_hit_bone)
+    if bone not in motion.skeleton.names:
+        raise UsageError(f"--bone {bone}: {path} has no such joint; it has {', '.join(motion.skeleton.names)}")
+    a = analyze_motion(crop(motion, first, last), motion.skeleton.index(bone), spec)
+
+    def f(x):
+        return int(x) + first
+
+    foot = side_of(bone, spec.mirror_prefixes)
+    kicks = []
+    for h in a.hits:
+        v_max = float(a.speed[h.S_H[0]:h.S_H[1] + 1].max())
+        kicks.append({"S_H": [f(h.S_H[0]), f(h.S_H[1])], "S_B": [f(h.S_B[0]), f(h.S_B[1])], "F_S": f(h.F_S),
+                      "v_max": round(v_max, 4), "foot": foot, "class": spec.classes[spec.classify(v_max)][0]})
+    return {
+        "file": str(path), "bone": bone, "frames": motion.frames, "fps": motion.fps, "range": [first, last],
+        "height_threshold": spec.hit.height_threshold,
+        "F_H": [f(x) for x in a.F_H], "F_S": [f(x) for x in a.F_S],
+        "S_B": [k["S_B"] for k in kicks], "S_H": [k["S_H"] for k in kicks],
+        "S_L": [[f(x), f(y)] for x, y in a.links],
+        "kicks": kicks,
+        "_curves": (np.arange(first, last + 1), a.height, a.speed),
+    }
+
+
+def plot_analysis(report: dict, out: str) -> None:
+    """The paper's Fig. 2: height with threshold and F_H, speed with F_S, S_B and S_H bars."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    frames, height, speed = report["_curves"]
+    fig, (ax_h, ax_s, ax_bar) = plt.subplots(3, 1, sharex=True, figsize=(10, 6.5),
+                                             gridspec_kw={"height_ratios": [3, 3, 1]})
+    ax_h.plot(frames, height, color="tab:blue", lw=1.2, label=f"{report['bone']} height")
+    ax_h.axhline(report["height_threshold"], color="grey", ls="--", lw=1, label="threshold")
+    fh = np.array(report["F_H"], np.int64)
+    ax_h.plot(fh, height[fh - frames[0]], "v", color="tab:red", label="F_H")
+    ax_h.set_ylabel("height (m)")
+    ax_h.legend(loc="upper left", fontsize=8)
+    ax_s.plot(frames, speed, color="tab:green", lw=1.2, label="speed")
+    fs = np.array(report["F_S"], np.int64)
+    ax_s.plot(fs, speed[fs - frames[0]], "^", color="tab:purple", label="F_S")
+    ax_s.set_ylabel("speed (m/s)")
+    ax_s.legend(loc="upper left", fontsize=8)
+    for lo, hi in report["S_H"]:
+        ax_bar.barh(1, hi - lo + 1, left=lo, color="tab:orange", height=0.6)
+    for lo, hi in report["S_B"]:
+        ax_bar.barh(0, hi - lo + 1, left=lo, color="tab:red", height=0.6)
+    ax_bar.set_yticks([0, 1], ["S_B", "S_H"])
+    ax_bar.set_xlabel("frame")
+    fig.suptitle(f"{Path(report['file']).name}: hit-bone analysis")
+    fig.tight_layout()
+    tmp = f"{out}.tmp-{os.getpid()}.png"
+    try:
+        fig.savefig(tmp, dpi=100)
+        os.replace(tmp, out)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def _progress(stage: str, fraction: float) -> None:
+    print(f"\r[db] {stage}: {fraction:4.0%}   ", end="" if fraction < 1 else "\n", file=sys.stderr, flush=True)
+
+
+def db_report(motions: str | None, force: bool) -> dict:
+    spec = load_motions(motions) if motions else load_motions()
+    t0 = time.perf_counter()
+    db, path, built = motion_db.cached(spec, progress=_progress if sys.stderr.isatty() else None, rebuild=force)
+    seconds = time.perf_counter() - t0
+    return {"cache": str(path), "built_now": built, "seconds": round(seconds, 3),
+            "build_seconds": round(db.build_seconds, 3), "bytes_in_memory": db.nbytes(),
+            "bytes_on_disk": path.stat().st_size, **db.counts(),
+            "classes": {name: int(np.sum(db.hit_class == i)) for i, name in enumerate(db.class_names)}}
