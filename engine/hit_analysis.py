@@ -90,9 +90,10 @@ def merge_close_peaks(peaks, values, distance):
 
 @numba.njit(cache=True)
 def descend(height, start, step, stop):
-    """Walk from `start` in direction `step` while the curve keeps falling; the lowest frame."""
+    """Walk from `start` in direction `step` while the curve strictly falls: the frame where
+    it stops falling (on a flat floor, the first floor frame)."""
     f = start
-    while f + step != stop and height[f + step] <= height[f]:
+    while f + step != stop and height[f + step] < height[f]:
         f += step
     return f
 

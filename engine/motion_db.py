@@ -80,14 +80,15 @@ class MotionSpec:
 
     def fingerprint(self) -> str:
         """Hash of every parameter and the bytes of every clip file: the cache key."""
-        h = hashlib.sha256(FORMAT.encode())
+        digests = {}
+        for path in {c.path for c in self.clips}:
+            with open(path, "rb") as f:
+                digests[path] = hashlib.sha256(f.read()).hexdigest()
         spec = asdict(self)
         spec.pop("source")
-        h.update(json.dumps(spec, sort_keys=True).encode())
-        for path in sorted({c.path for c in self.clips}):
-            with open(path, "rb") as f:
-                h.update(hashlib.sha256(f.read()).digest())
-        return h.hexdigest()
+        for clip in spec["clips"]:  # by content, not location: a moved checkout keeps its cache
+            clip["path"] = digests[clip["path"]]
+        return hashlib.sha256((FORMAT + json.dumps(spec, sort_keys=True)).encode()).hexdigest()
 
     def classify(self, v_max: float) -> int:
         for i, (_, top) in enumerate(self.classes):

@@ -69,6 +69,7 @@ def build_parser() -> argparse.ArgumentParser:
     play.add_argument("--screenshot", metavar="OUT.png", help="with --headless: save the last frame")
 
     sub.add_parser("schedule", help="print the phases and systems of a tick with the data they touch")
+    sub.add_parser("credits", help="who made the data and the method this game stands on")
 
     an = sub.add_parser("analyze", help="hit-bone analysis of one BVH clip: F_H, F_S, S_B, S_H, S_L, kicks")
     an.add_argument("clip", metavar="CLIP.bvh")
@@ -178,7 +179,14 @@ def cmd_db(args) -> int:
     return 0
 
 
-COMMANDS = {"simulate": cmd_simulate, "play": cmd_play, "schedule": cmd_schedule, "analyze": cmd_analyze,
+def cmd_credits(args) -> int:
+    from game.credits import CREDITS
+
+    print(CREDITS)
+    return 0
+
+
+COMMANDS = {"credits": cmd_credits, "simulate": cmd_simulate, "play": cmd_play, "schedule": cmd_schedule, "analyze": cmd_analyze,
             "db": cmd_db}
 
 

@@ -6,7 +6,7 @@ from conftest import ROOT, run_cli
 def test_help_lists_the_subcommands():
     r = run_cli("--help")
     assert r.returncode == 0
-    for name in ("simulate", "play", "schedule"):
+    for name in ("simulate", "play", "schedule", "analyze", "db", "credits"):
         assert name in r.stdout
 
 
@@ -35,3 +35,10 @@ def test_schedule_prints_phases_in_order():
     assert r.returncode == 0
     phases = [line for line in r.stdout.splitlines() if line.startswith("[")]
     assert phases == ["[input]", "[sensor]", "[hit]", "[plan]", "[motion]", "[ball]", "[rules]", "[extract]"]
+
+
+def test_credits_carry_the_cmu_acknowledgement():
+    r = run_cli("credits")
+    assert r.returncode == 0
+    assert "The data used in this project was obtained from mocap.cs.cmu.edu." in r.stdout
+    assert "The database was created with funding from NSF EIA-0196217." in r.stdout

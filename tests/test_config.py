@@ -1,6 +1,6 @@
 import pytest
 
-from game.config import DataError, load_engine
+from game.config import DATA_DIR, DataError, load_engine
 
 GOOD = """
 [clock]
@@ -42,3 +42,43 @@ def test_bad_values_name_file_and_key(tmp_path, change, message):
         load_engine(path)
     assert str(path) in str(info.value)
     assert message in str(info.value)
+
+
+MOTIONS = DATA_DIR / "motions" / "footvolley.toml"
+
+
+def motions_variant(tmp_path, old, new):
+    text = MOTIONS.read_text()
+    assert old in text, old
+    path = tmp_path / "motions" / "m.toml"
+    path.parent.mkdir(exist_ok=True)
+    path.write_text(text.replace(old, new, 1).replace("../mocap/", str(MOTIONS.parent.parent / "mocap") + "/"))
+    return path
+
+
+@pytest.mark.parametrize("old, new, message", [
+    ("height_smoothing_frames = 3", "height_smoothing_frames = 4", "analysis.height_smoothing_frames: expected an odd"),
+    ('file = "../mocap/10_01.bvh"', 'file = "../mocap/10_99.bvh"', "clips[0].file: no such file"),
+    ("frames = [1, 801]", "frames = [801, 1]", "clips[0].frames: expected [first, last]"),
+    ('from = "10_02"', 'from = "10_77"', "derived[0].from: no clip named '10_77'"),
+    ("frames = [290, 420]", "frames = [290, 9000]", "derived[0].frames: expected a range inside 10_02's"),
+    ("max_speed = 8.0", "max_speed = 80.0", "classes: max_speed must rise"),
+    ("window_frames = 12", "window_frames = 48", "min_link_frames (24) must be at least transitions.window_frames (48)"),
+    ("velocity_weight = 0.1", "velocity_weight = -1", "transitions.velocity_weight: expected a number in [0"),
+    ('feature_bones = ["Hips"', 'feature_bones = [3, "Hips"', "skeleton.feature_bones: expected a list of names"),
+    ("speed = 0.5", "speed = 1.5", "derived[0].speed: expected a number in (0.05, 1.0]"),
+])
+def test_bad_motion_files_name_file_and_key(tmp_path, old, new, message):
+    from game.config import load_motions
+
+    path = motions_variant(tmp_path, old, new)
+    with pytest.raises(DataError) as info:
+        load_motions(path)
+    assert str(path) in str(info.value) and message in str(info.value)
+
+
+def test_shipped_motion_file_loads():
+    from game.config import load_motions
+
+    spec = load_motions()
+    assert [c for c in spec.classes][0][0] == "toss" and len(spec.directions) == 8
