@@ -31,14 +31,14 @@ from typing import Callable
 
 import numpy as np
 
-from .bvh import Motion, read_bvh
+from .bvh import Motion, Skeleton, read_bvh
 from .hit_analysis import HitParams, arc_timing, find_hits, link_sections, motion_vector
 from .kinematics import central_velocity, motion_positions
-from .motion_edit import crop, mirror, time_scale
+from .motion_edit import crop, mirror, time_scale, turn
 from .pose_features import pose_features, yaw_degrees
 from .transitions import best_transitions
 
-FORMAT = "footvolley-motiondb/1"
+FORMAT = "footvolley-motiondb/2"
 
 
 @dataclass(frozen=True)
@@ -101,6 +101,7 @@ class MotionSpec:
 class MotionDatabase:
     spec_key: str
     joint_names: list[str]
+    channel_names: list[list[str]]
     class_names: list[str]
     arrays: dict[str, np.ndarray] = field(default_factory=dict)
     clip_names: list[str] = field(default_factory=list)
@@ -129,6 +130,52 @@ class MotionDatabase:
 
     def clip_frames(self, clip: int) -> slice:
         return slice(int(self.clip_start[clip]), int(self.clip_start[clip + 1]))
+
+    def skeleton(self) -> Skeleton:
+        return Skeleton(list(self.joint_names), self.skeleton_parents.astype(np.int32), self.skeleton_offsets,
+                        [tuple(c) for c in self.channel_names], self.skeleton_is_end)
+
+    def motion(self, clip: int) -> Motion:
+        """A base clip as a Motion (its channels as stored)."""
+        return Motion(self.skeleton(), 1.0 / float(self.clip_fps[clip]), self.values[self.clip_frames(clip)].copy(),
+                      f"motiondb:{self.clip_names[clip]}")
+
+    def placed(self, clip: int, frames: slice, joint: int, facing_yaw: float, stand_xz) -> tuple[np.ndarray, np.ndarray]:
+        """World positions and velocities of one joint over some frames of a clip, with the
+        clip turned so its forward direction is `facing_yaw` (degrees from +Z towards +X)
+        and moved so the root's ground point at the first frame is at `stand_xz`."""
+        base = self.clip_frames(clip)
+        lo, hi = base.start + frames.start, base.start + frames.stop
+        pad_lo, pad_hi = max(lo - 1, base.start), min(hi + 1, base.stop)
+        pos = self.positions[pad_lo:pad_hi, joint]
+        vel = central_velocity(np.ascontiguousarray(pos), float(self.clip_fps[clip]))[lo - pad_lo:hi - pad_lo]
+        pos = pos[lo - pad_lo:hi - pad_lo]
+        root = self.positions[lo, int(np.flatnonzero(self.skeleton_parents < 0)[0])]
+        yaw = np.deg2rad(facing_yaw - float(self.clip_forward_yaw[clip]))
+        c, s = np.cos(yaw), np.sin(yaw)
+        turn_y = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+        rel = pos - np.array([root[0], 0.0, root[2]])
+        placed = rel @ turn_y.T + np.array([stand_xz[0], 0.0, stand_xz[1]])
+        return placed, vel @ turn_y.T
+
+    def hit_window(self, hit: int, facing_yaw: float, stand_xz):
+        """The hit bone over a hit's S_B, placed in the world (see `placed`)."""
+        from .pass_planning import HitWindow
+
+        clip = int(self.hit_clip[hit])
+        start = int(self.clip_start[clip])
+        frames = slice(int(self.hit_S_B_first[hit]) - start, int(self.hit_S_B_last[hit]) - start + 1)
+        pos, vel = self.placed(clip, frames, int(self.hit_bone[hit]), facing_yaw, stand_xz)
+        return HitWindow(pos, vel)
+
+    def variant_motion(self, variant: int) -> Motion:
+        """A directional variant materialised: its clip turned by the variant's yaw about the
+        clip's first root position."""
+        clip = int(self.variant_clip[variant])
+        m = self.motion(clip)
+        sk = m.skeleton
+        px, pz = (sk.channel_slices()[0].start + sk.channels[0].index(a) for a in ("Xposition", "Zposition"))
+        return turn(m, float(self.variant_yaw[variant]), (float(m.values[0, px]), float(m.values[0, pz])))
 
 
 # -- building -----------------------------------------------------------------------
@@ -253,8 +300,11 @@ def build(spec: MotionSpec, progress: Callable[[str, float], None] | None = None
     arrays.update(_columns(variants, ("variant_clip", "variant_direction", "variant_yaw"),
                            (np.int64, np.float64, np.float64)))
     say("done", 1.0)
-    db = MotionDatabase(spec.fingerprint(), list(sk.names), [n for n, _ in spec.classes], arrays,
-                        [c[0] for c in clips])
+    arrays["skeleton_parents"] = sk.parents.astype(np.int64)
+    arrays["skeleton_offsets"] = sk.offsets
+    arrays["skeleton_is_end"] = sk.is_end
+    db = MotionDatabase(spec.fingerprint(), list(sk.names), [list(c) for c in sk.channels],
+                        [n for n, _ in spec.classes], arrays, [c[0] for c in clips])
     db.build_seconds = time.perf_counter() - t0
     return db
 
@@ -307,7 +357,7 @@ def cache_dir() -> Path:
 
 
 def save(db: MotionDatabase, path: Path) -> None:
-    meta = {"format": FORMAT, "spec_key": db.spec_key, "joint_names": db.joint_names,
+    meta = {"format": FORMAT, "spec_key": db.spec_key, "joint_names": db.joint_names, "channel_names": db.channel_names,
             "class_names": db.class_names, "clip_names": db.clip_names, "build_seconds": db.build_seconds}
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
@@ -326,7 +376,8 @@ def load(path: Path) -> MotionDatabase:
     meta = json.loads(bytes(arrays.pop("__meta__")).decode())
     if meta.get("format") != FORMAT:
         raise ValueError(f"format {meta.get('format')!r}")
-    db = MotionDatabase(meta["spec_key"], meta["joint_names"], meta["class_names"], arrays, meta["clip_names"])
+    db = MotionDatabase(meta["spec_key"], meta["joint_names"], meta["channel_names"], meta["class_names"], arrays,
+                        meta["clip_names"])
     db.build_seconds = meta["build_seconds"]
     return db
 

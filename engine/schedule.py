@@ -21,7 +21,8 @@ from typing import Callable
 
 import numpy as np
 
-from .errors import SchemaError
+from .entity import describe, ids_alive
+from .errors import SchemaError, StaleEntityError
 
 
 @dataclass(frozen=True)
@@ -107,6 +108,27 @@ class SystemContext:
             col = col.view()
             col.flags.writeable = False
         return col
+
+    def rows_of(self, component, ids: np.ndarray) -> np.ndarray:
+        """Rows of `component` for entity ids held in some field (a pass's ball, say).
+
+        A stale id, or an entity without the component, raises StaleEntityError naming it.
+        """
+        self._check(component)
+        world = self.world
+        ids = np.asarray(ids, np.int64)
+        alive = ids_alive(ids, world.entities.generations, world.entities.alive)
+        store = world.store(component)
+        slots = ids & 0xFFFFFFFF
+        rows = np.full(ids.shape[0], -1, np.int32)
+        inside = alive & (slots < store.row_of.shape[0])
+        rows[inside] = store.row_of[slots[inside]]
+        bad = np.flatnonzero(rows < 0)
+        if bad.shape[0]:
+            e = int(ids[bad[0]])
+            what = describe(e, world.entities) if not alive[bad[0]] else f"entity {e & 0xFFFFFFFF} has no {component.__name__}"
+            raise StaleEntityError(f"system {self.system.name}: {what}")
+        return rows
 
     def store(self, component):
         """The whole store, for systems that write entity ids or rows (writes only)."""

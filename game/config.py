@@ -12,6 +12,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from engine.ballistics import BallPhysics
 from engine.hit_analysis import HitParams
 from engine.motion_db import ClipSpec, MotionSpec, TransitionParams
 from game.errors import DataError
@@ -243,3 +244,81 @@ def _odd(t: Table, key: str) -> int:
     if value % 2 == 0:
         raise t.error(key, f"expected an odd number of frames, got {value}")
     return value
+
+
+SPORT_FILE = DATA_DIR / "sports" / "footvolley.toml"
+TRAJECTORY_RULES = ("bounce_fraction", "least_speed", "hit_direction")
+
+
+@dataclass(frozen=True)
+class ContactModel:
+    restitution: float
+    foot_mass: float
+    ball_mass: float
+
+    @property
+    def gain(self) -> float:
+        """Ball speed per unit of foot speed: (1 + e) M / (M + m)."""
+        return (1 + self.restitution) * self.foot_mass / (self.foot_mass + self.ball_mass)
+
+
+@dataclass(frozen=True)
+class TrajectoryConfig:
+    bounces: int
+    rule: str
+    bounce_fraction: float
+    min_flight_seconds: float
+    max_flight_seconds: float
+
+
+@dataclass(frozen=True)
+class SportConfig:
+    path: Path
+    name: str
+    motions: Path
+    physics: BallPhysics
+    ball_mass: float
+    contact: ContactModel
+    kick_limits: dict[str, float]   # class name -> fastest launch, m/s
+    trajectory: TrajectoryConfig
+
+
+def load_sport(path: str | Path = SPORT_FILE) -> SportConfig:
+    root = read_toml(path)
+    name = root.string("name")
+    motions = root.file("motions")
+    b = root.table("ball")
+    radius = b.number("radius", 0, 10, low_open=True)
+    mass = b.number("mass", 0, 1000, low_open=True)
+    gravity = b.number("gravity", 0, 1000, low_open=True)
+    drag = b.number("drag", 0, 100)
+    restitution = b.number("restitution", 0, 1)
+    friction = b.number("friction", 0, 1)
+    b.done()
+    c = root.table("court")
+    net_x = c.number("net_x", -1000, 1000)
+    net_height = c.number("net_height", 0, 100)
+    net_restitution = c.number("net_restitution", 0, 1)
+    c.done()
+    physics = BallPhysics(gravity, drag, restitution, 1.0 - friction, radius, net_x, net_height, net_restitution)
+    t = root.table("contact")
+    contact = ContactModel(t.number("restitution", 0, 1), t.number("foot_mass", 0, 1000, low_open=True), mass)
+    t.done()
+    kicks = root.table("kicks")
+    limits = {key: kicks.number(key, 0, 1000, low_open=True) for key in sorted(kicks.values)}
+    kicks.done()
+    if not limits:
+        raise DataError(f"{root.path}: kicks: expected at least one kick class")
+    t = root.table("trajectory")
+    rule = t.string("rule")
+    if rule not in TRAJECTORY_RULES:
+        raise t.error("rule", f"expected one of {', '.join(TRAJECTORY_RULES)}, got {rule!r}")
+    trajectory = TrajectoryConfig(t.number("bounces", 0, 8, integer=True), rule,
+                                  t.number("bounce_fraction", 0, 1),
+                                  t.number("min_flight_seconds", 0, 60, low_open=True),
+                                  t.number("max_flight_seconds", 0, 60, low_open=True))
+    t.done()
+    if trajectory.min_flight_seconds >= trajectory.max_flight_seconds:
+        raise DataError(f"{root.path}: trajectory.min_flight_seconds must be less than max_flight_seconds")
+    root.done()
+    return SportConfig(Path(path), name, motions, physics, mass, contact, limits, trajectory)

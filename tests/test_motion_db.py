@@ -144,3 +144,18 @@ def test_analyze_bad_input_exits_2(tmp_path):
     assert r.returncode == 2 and "--bone Tail" in r.stderr
     r = run_cli("analyze", ROOT / "data" / "mocap" / "10_05.bvh", "--frames", "400,900")
     assert r.returncode == 2 and "--frames 400,900" in r.stderr
+
+
+def test_a_variant_kicks_towards_its_direction(db, spec):
+    from engine.pose_features import yaw_degrees
+
+    hit = int(np.flatnonzero(np.array(db.clip_names)[db.hit_clip] == "10_03")[0])
+    clip = int(db.hit_clip[hit])
+    peak = int(db.hit_peak_frame[hit] - db.clip_start[clip])
+    for v in np.flatnonzero(db.variant_clip == clip):
+        m = db.variant_motion(int(v))
+        pos, _ = motion_positions(m, spec.metres_per_unit)
+        vel = central_velocity(pos, m.fps)
+        kick = float(yaw_degrees(vel[peak, db.hit_bone[hit], [0, 2]]))
+        expected = db.variant_direction[v] + db.hit_kick_yaw[hit]
+        assert abs((kick - expected + 180) % 360 - 180) < 1e-6
