@@ -21,6 +21,12 @@ import numba
 import numpy as np
 
 
+NO_LOG = np.zeros((0, 4))  # the default `log` of fly: record nothing
+# A bounce leaving the ground slower than this ends the bouncing: the ball rolls. It is a
+# numerical floor (a 1 cm/s hop rises 5 micrometres), not a property of a ball.
+REST_SPEED = 0.01
+
+
 class BallPhysics(NamedTuple):
     gravity: float          # m/s^2
     drag: float             # k, 1/s
@@ -106,9 +112,10 @@ def time_to_height(y0, vy0, phys, height, t_max):
 
 
 @numba.njit(cache=True)
-def fly(p, v, phys, t, max_events):
+def fly(p, v, phys, t, max_events, log=NO_LOG):
     """Advance one ball (p, v: length-3 arrays, updated in place) by t seconds exactly,
     resolving every ground bounce and net contact inside. Returns (bounces, net contacts).
+    `log`, if it has rows, receives (time, x, y, z) of each ground bounce in order.
 
     The per-tick stepper and the planner's checks both call this, so a planned flight
     and a stepped one are the same motion.
@@ -117,6 +124,9 @@ def fly(p, v, phys, t, max_events):
     bounces = 0
     net_hits = 0
     for _ in range(max_events):
+        if p[1] <= phys.radius and abs(v[1]) < REST_SPEED:
+            _roll(p, v, phys, left)
+            return bounces, net_hits
         t_ground = time_to_height(p[1], v[1], phys, phys.radius, left)
         t_net = net_time(p, v, phys, left)
         if t_ground < 0.0 and t_net < 0.0:
@@ -131,6 +141,9 @@ def fly(p, v, phys, t, max_events):
             continue
         _advance(p, v, phys, t_ground)
         p[1] = phys.radius
+        if bounces < log.shape[0]:
+            log[bounces, 0] = t - left + t_ground
+            log[bounces, 1:] = p
         v[1] = -phys.restitution * v[1]
         v[0] *= phys.tangential_keep
         v[2] *= phys.tangential_keep
@@ -138,26 +151,45 @@ def fly(p, v, phys, t, max_events):
         left -= t_ground
         if left <= 0.0:
             return bounces, net_hits
-    _advance(p, v, phys, left)  # more contacts than resolved: the ball lies on the ground
-    if p[1] < phys.radius:
-        p[1] = phys.radius
-        v[1] = 0.0
+    _roll(p, v, phys, left)  # more contacts than resolved in one call: it lies on the ground
     return bounces, net_hits
 
 
 @numba.njit(cache=True)
-def step_once(p, v, phys, dt, decay, ph):
-    """One fixed step of dt (decay = e^{-k dt}, ph = phi(k, dt) precomputed): closed form
-    when nothing is touched, event by event (fly) when a contact falls inside. Returns the
-    ground bounces in the step."""
+def _roll(p, v, phys, t):
+    """On the ground: no vertical motion, drag on the horizontal."""
+    p[1] = phys.radius
+    v[1] = 0.0
+    p[0], v[0] = fly_flat(p[0], v[0], phys.drag, t)
+    p[2], v[2] = fly_flat(p[2], v[2], phys.drag, t)
+
+
+@numba.njit(cache=True)
+def free_step(x0, y0, z0, vx0, vy0, vz0, phys, dt, decay, ph):
+    """One fixed step of dt in closed form (decay = e^{-k dt}, ph = phi(k, dt) precomputed):
+    (x, y, z, vx, vy, vz, clear). When `clear` is False a contact falls inside the step and
+    the caller must fly it event by event instead (fly).
+
+    Scalars in and out: a kernel over 1e5 balls that passed array rows to a helper would
+    spend most of its time counting references."""
     k, g = phys.drag, phys.gravity
-    x, vx = axis_step(p[0], v[0], 0.0, k, dt, decay, ph)
-    y, vy = axis_step(p[1], v[1], -g, k, dt, decay, ph)
-    crosses_net = phys.net_height > 0.0 and (x - phys.net_x) * (p[0] - phys.net_x) <= 0.0
-    if y > phys.radius and not crosses_net:
-        z, vz = axis_step(p[2], v[2], 0.0, k, dt, decay, ph)
-        p[0], p[1], p[2] = x, y, z
-        v[0], v[1], v[2] = vx, vy, vz
+    x, vx = axis_step(x0, vx0, 0.0, k, dt, decay, ph)
+    z, vz = axis_step(z0, vz0, 0.0, k, dt, decay, ph)
+    crosses_net = phys.net_height > 0.0 and (x - phys.net_x) * (x0 - phys.net_x) <= 0.0
+    if y0 <= phys.radius and abs(vy0) < REST_SPEED:  # rolling: the ground holds it up
+        return x, phys.radius, z, vx, 0.0, vz, not crosses_net
+    y, vy = axis_step(y0, vy0, -g, k, dt, decay, ph)
+    return x, y, z, vx, vy, vz, y > phys.radius and not crosses_net
+
+
+@numba.njit(cache=True)
+def advance(p, v, phys, dt, decay, ph):
+    """One fixed step of one ball (p, v updated in place): free_step, or fly when a contact
+    falls inside. Returns the ground bounces. (The ball system's kernel does the same
+    per row inline, for speed.)"""
+    x, y, z, vx, vy, vz, clear = free_step(p[0], p[1], p[2], v[0], v[1], v[2], phys, dt, decay, ph)
+    if clear:
+        p[0], p[1], p[2], v[0], v[1], v[2] = x, y, z, vx, vy, vz
         return 0
     bounces, _ = fly(p, v, phys, dt, 16)
     return bounces
@@ -190,9 +222,10 @@ def sample_path(p0, v0, phys, dt, steps):
     bounces = np.zeros(steps + 1, np.int64)
     p = p0.copy()
     v = v0.copy()
-    out[0] = p
     decay, ph = np.exp(-phys.drag * dt), phi(phys.drag, dt)
-    for i in range(steps):
-        bounces[i + 1] = step_once(p, v, phys, dt, decay, ph)
-        out[i + 1] = p
+    for i in range(steps + 1):
+        out[i, 0], out[i, 1], out[i, 2] = p[0], p[1], p[2]
+        if i == steps:
+            break
+        bounces[i + 1] = advance(p, v, phys, dt, decay, ph)
     return out, bounces

@@ -12,7 +12,8 @@
        (the caller does this with `receiver_frame` and `travel_ticks`).
 
 A hit window is the hit bone's world positions and velocities over an S_B, one row per
-frame (one frame per tick). Steps 3 and 2 run in that order, since step 2 needs P_H2.
+frame (one frame per tick). The ball's centre at a contact is `ball_centre` of the hit
+bone. Steps 3 and 2 run in that order, since step 2 needs P_H2.
 """
 
 from __future__ import annotations
@@ -22,30 +23,54 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from .ballistics import BallPhysics, phi, step_once
+from .ballistics import BallPhysics, fly, free_step, phi
 from .trajectory import Rule, SolveFailure, Status, Trajectory, solve
 
 
 @numba.njit(cache=True)
+def ball_centre(contact, foot_velocity, radius):
+    """Where the ball's centre is when the hit bone touches it: one radius ahead of the bone
+    along its motion, and never below one radius (a ground kick meets a ball lying on the
+    ground)."""
+    speed = np.sqrt(foot_velocity[0] ** 2 + foot_velocity[1] ** 2 + foot_velocity[2] ** 2)
+    out = contact.copy()
+    if speed > 0.0:
+        out += radius * foot_velocity / speed
+    out[1] = max(out[1], radius)
+    return out
+
+
+@numba.njit(cache=True)
 def closest_candidate(contacts, foot_velocities, gain, target, phys, dt, max_steps):
-    """(index, ticks to the closest approach, its distance) over every candidate launch."""
+    """(index, ticks to the closest approach, its distance) over every candidate launch.
+
+    A candidate stops early once it cannot come closer: its horizontal path is a straight
+    line (bounces and drag change the speed, not the direction), so once it moves away
+    from the target horizontally, and cannot reach the net that could turn it back, every
+    later point is farther than the horizontal distance now.
+    """
     decay, ph = np.exp(-phys.drag * dt), phi(phys.drag, dt)
     best_i, best_step, best_d = -1, -1, np.inf
-    p = np.empty(3)
     v = np.empty(3)
     for i in range(contacts.shape[0]):
+        p = ball_centre(contacts[i], foot_velocities[i], phys.radius)
         for a in range(3):
-            p[a] = contacts[i, a]
             v[a] = gain * foot_velocities[i, a]
-        reach = np.sqrt((target[0] - p[0]) ** 2 + (target[2] - p[2]) ** 2) + 1.0
-        x0, z0 = p[0], p[2]
         for s in range(1, max_steps + 1):
-            step_once(p, v, phys, dt, decay, ph)
-            d = np.sqrt((p[0] - target[0]) ** 2 + (p[1] - target[1]) ** 2 + (p[2] - target[2]) ** 2)
+            # advance(p, v, ...) written out: this loop is hot, and array arguments cost.
+            x, y, z, vx, vy, vz, clear = free_step(p[0], p[1], p[2], v[0], v[1], v[2], phys, dt, decay, ph)
+            if clear:
+                p[0], p[1], p[2], v[0], v[1], v[2] = x, y, z, vx, vy, vz
+            else:
+                fly(p, v, phys, dt, 16)
+            dx, dy, dz = target[0] - p[0], target[1] - p[1], target[2] - p[2]
+            d = np.sqrt(dx * dx + dy * dy + dz * dz)
             if d < best_d:
                 best_i, best_step, best_d = i, s, d
-            if (p[0] - x0) ** 2 + (p[2] - z0) ** 2 > reach * reach:
-                break  # past the target: it cannot come closer
+            away = v[0] * dx + v[2] * dz <= 0.0
+            net_ahead = phys.net_height > 0.0 and v[0] * (phys.net_x - p[0]) > 0.0
+            if away and not net_ahead and dx * dx + dz * dz >= best_d * best_d:
+                break
     return best_i, best_step, best_d
 
 
@@ -77,20 +102,28 @@ def plan_pass(passer: HitWindow, receiver: HitWindow, next_target, gain: float, 
               rule: Rule = Rule.BOUNCE_FRACTION, fraction: float = 0.5) -> PassPlan | SolveFailure:
     """Table 1 for one pass; a SolveFailure when no flight meets it within the limits."""
     f_h2, _, _ = choose(receiver, next_target, gain, phys, dt, max_ticks)          # step 3
-    p_h2 = receiver.positions[f_h2]
+    p_h2 = ball_centre(receiver.positions[f_h2], receiver.velocities[f_h2], phys.radius)
     f_h1, ticks, miss = choose(passer, p_h2, gain, phys, dt, max_ticks)            # steps 1-2
-    p_h1 = passer.positions[f_h1]
-    direction = passer.velocities[f_h1]
-    preferred = int(np.clip(ticks, min_ticks, max_ticks))
+    p_h1 = ball_centre(passer.positions[f_h1], passer.velocities[f_h1], phys.radius)
+    found = solve_nearest_time(p_h1, p_h2, ticks, min_ticks, max_ticks, dt, bounces, phys, max_speed, rule,
+                               fraction, passer.velocities[f_h1])                   # step 4
+    if isinstance(found, SolveFailure):
+        return found
+    return PassPlan(int(f_h1), int(f_h2), found[0], float(miss), found[1])
+
+
+def solve_nearest_time(p0, target, preferred: int, min_ticks: int, max_ticks: int, dt: float, bounces: int,
+                       phys: BallPhysics, max_speed: float, rule: Rule, fraction: float, direction):
+    """(ticks, Trajectory) for the flight time nearest `preferred` ticks that can be met,
+    searching outwards within [min_ticks, max_ticks]; else the first SolveFailure met."""
     failure = None
-    # Step 4 at the closest approach's time; if that cannot be met, the nearest time that can.
-    for offset in _outwards(preferred, min_ticks, max_ticks):
-        result = solve(p_h1, p_h2, offset * dt, bounces, phys, max_speed, rule, fraction, direction)
+    for ticks in _outwards(int(np.clip(preferred, min_ticks, max_ticks)), min_ticks, max_ticks):
+        result = solve(p0, target, ticks * dt, bounces, phys, max_speed, rule, fraction, direction)
         if isinstance(result, Trajectory):
-            return PassPlan(int(f_h1), int(f_h2), offset, float(miss), result)
+            return ticks, result
         failure = failure or result
         if result.status in (Status.BELOW_GROUND, Status.NOT_FINITE):
-            return result
+            return result  # no other time can help
     return failure or SolveFailure(Status.BAD_TIME)
 
 

@@ -49,7 +49,9 @@ class Rule(IntEnum):
 
 
 MAX_BOUNCES = 8
-SCAN_SAMPLES = 96
+SCAN_SAMPLES = 96     # first-bounce times scanned for roots, over the flight ...
+SPIKE_SAMPLES = 32    # ... plus these in its first SPIKE_SPAN, log-spaced
+SPIKE_SPAN = 0.05
 
 
 @numba.njit(cache=True)
@@ -133,47 +135,120 @@ def solve_fast(p0, target, T, n, phys, max_speed, rule, fraction, direction):
     if n == 0:
         v0, _ = _launch(p0, target, T, 0, 0.0, phys)
         return _finish(p0, v0, target, T, 0, phys, max_speed), v0, -1.0
+    roots = _first_bounce_roots(p0[1], target[1], T, n, phys)
     best_score, best_t1, best_v0 = np.inf, -1.0, np.zeros(3)
     seen_net = False
     seen_fast = False
-    lo_t, prev_r, prev_ok = 0.0, 0.0, False
-    for i in range(SCAN_SAMPLES + 1):
-        t = T * (i + 0.5) / (SCAN_SAMPLES + 1)
-        _, _, y_end, ok = _chain(p0[1], t, T, n, phys)
-        r = y_end - target[1]
-        if ok and prev_ok and (r == 0.0 or (r > 0.0) != (prev_r > 0.0)):
-            t1 = _refine(p0[1], target[1], lo_t, t, prev_r, T, n, phys)
-            cand, good = _launch(p0, target, T, n, t1, phys)
-            if good:
-                status = _finish(p0, cand, target, T, n, phys, max_speed)
-                seen_net |= status == 4
-                seen_fast |= status == 1
-                if status == 0:
-                    score = _score(cand, t1 / T, rule, fraction, direction)
-                    if score < best_score:
-                        best_score, best_t1, best_v0 = score, t1, cand
-        lo_t, prev_r, prev_ok = t, r, ok
+    for t1 in roots:
+        cand, good = _launch(p0, target, T, n, t1, phys)
+        if not good:
+            continue
+        status = _finish(p0, cand, target, T, n, phys, max_speed)  # flown exactly before it counts
+        seen_net |= status == 4
+        seen_fast |= status == 1
+        if status == 0:
+            score = _score(cand, t1 / T, rule, fraction, direction)
+            if score < best_score:
+                best_score, best_t1, best_v0 = score, t1, cand
     if best_t1 < 0.0:
         return (1 if seen_fast else (4 if seen_net else 2)), v0, -1.0
     return 0, best_v0, best_t1
 
 
 @numba.njit(cache=True)
+def _first_bounce_roots(y0, y_target, T, n, phys):
+    """Every first-bounce time in (0, T) at which the end height meets the target.
+
+    Sign changes between scanned samples are bisected. A root pair can hide between two
+    samples of one sign; wherever the samples show an extremum of the wrong sign, a
+    golden-section search finds the true extremum and, if it crosses zero, both roots.
+    """
+    m = SPIKE_SAMPLES + SCAN_SAMPLES + 1
+    ts = np.empty(m)
+    rs = np.empty(m)
+    for i in range(m):
+        ts[i] = _scan_time(i, T)
+        rs[i] = _residual(y0, y_target, ts[i], T, n, phys)
+    roots = []
+    for i in range(1, m):
+        if rs[i] == 0.0 or (rs[i] > 0.0) != (rs[i - 1] > 0.0):
+            roots.append(_refine(y0, y_target, ts[i - 1], ts[i], rs[i - 1], T, n, phys))
+        if i + 1 < m and (rs[i] > 0.0) == (rs[i - 1] > 0.0) == (rs[i + 1] > 0.0):
+            peak = rs[i] > rs[i - 1] and rs[i] > rs[i + 1]
+            dip = rs[i] < rs[i - 1] and rs[i] < rs[i + 1]
+            if (peak and rs[i] < 0.0) or (dip and rs[i] > 0.0):
+                t_x, r_x = _extremum(y0, y_target, ts[i - 1], ts[i + 1], T, n, phys, peak)
+                if (r_x > 0.0) != (rs[i] > 0.0):
+                    roots.append(_refine(y0, y_target, ts[i - 1], t_x, rs[i - 1], T, n, phys))
+                    roots.append(_refine(y0, y_target, t_x, ts[i + 1], r_x, T, n, phys))
+    return roots
+
+
+@numba.njit(cache=True)
+def _extremum(y0, y_target, a, b, T, n, phys, maximum):
+    """Golden-section search of the residual's maximum (or minimum) on [a, b]: (t, value)."""
+    sign = 1.0 if maximum else -1.0
+    g = 0.5 * (np.sqrt(5.0) - 1.0)
+    c, d = b - g * (b - a), a + g * (b - a)
+    fc = sign * _residual(y0, y_target, c, T, n, phys)
+    fd = sign * _residual(y0, y_target, d, T, n, phys)
+    for _ in range(80):
+        if fc > fd:
+            b, d, fd = d, c, fc
+            c = b - g * (b - a)
+            fc = sign * _residual(y0, y_target, c, T, n, phys)
+        else:
+            a, c, fc = c, d, fd
+            d = a + g * (b - a)
+            fd = sign * _residual(y0, y_target, d, T, n, phys)
+    t = c if fc > fd else d
+    return t, sign * max(fc, fd)
+
+
+@numba.njit(cache=True)
+def _scan_time(i, T):
+    """The i-th first-bounce time scanned: log-spaced over the first 5% of the flight (the
+    spikes, where the residual changes fastest), then cosine-spaced to the end (lobs)."""
+    if i < SPIKE_SAMPLES:
+        return T * SPIKE_SPAN * 10.0 ** (-5.0 * (1.0 - i / SPIKE_SAMPLES))
+    s = (i - SPIKE_SAMPLES + 0.5) / (SCAN_SAMPLES + 1)
+    return T * (SPIKE_SPAN + (1.0 - SPIKE_SPAN) * 0.5 * (1.0 - np.cos(np.pi * s)))
+
+
+@numba.njit(cache=True)
+def _residual(y0, y_target, t1, T, n, phys):
+    """End height minus target for a first bounce at t1. Where t1 gives no flight with n
+    bounces, the value is radius - y_target: the limit at the edge where the last arc
+    ends on the ground, which keeps roots next to that edge bracketed."""
+    _, _, y_end, ok = _chain(y0, t1, T, n, phys)
+    return y_end - y_target if ok else phys.radius - y_target
+
+
+@numba.njit(cache=True)
 def _refine(y0, y_target, a, b, r_a, T, n, phys):
-    """Bisection of the end-height residual between a and b (a sign change)."""
-    for _ in range(200):
-        m = 0.5 * (a + b)
-        _, _, y_end, ok = _chain(y0, m, T, n, phys)
-        r = y_end - y_target
-        if not ok:
-            a = m  # the invalid side is before the first downward arrival
-            continue
+    """The root of the residual in [a, b] (a sign change), by the Illinois variant of
+    regula falsi: bracketing like bisection, converging like the secant method."""
+    r_b = _residual(y0, y_target, b, T, n, phys)
+    side = 0
+    for _ in range(100):
+        m = (a * r_b - b * r_a) / (r_b - r_a) if r_b != r_a else 0.5 * (a + b)
+        if not a < m < b:
+            m = 0.5 * (a + b)
+        r = _residual(y0, y_target, m, T, n, phys)
+        if r == 0.0 or b - a < 1e-15 * T:
+            return m
         if (r > 0.0) == (r_a > 0.0):
             a, r_a = m, r
+            if side == -1:
+                r_b *= 0.5  # Illinois: halve the stale end so the next guess moves across
+            side = -1
         else:
-            b = m
-        if b - a < 1e-15 * T:
-            break
+            b, r_b = m, r
+            if side == 1:
+                r_a *= 0.5
+            side = 1
+        if abs(r) < 1e-13:
+            return m
     return 0.5 * (a + b)
 
 
@@ -289,7 +364,7 @@ def solve_reference(p0, target, T, n, phys, u_init, max_speed):
     if status != 0:
         return status, np.zeros(3)
     u = u_init.copy()
-    for _ in range(100):
+    for _ in range(40):
         p_end, jac, bounces = end_state_and_jacobian(p0, u, T, phys)
         r = p_end - target
         norm = np.sqrt(_dot(r, r))
@@ -298,7 +373,7 @@ def solve_reference(p0, target, T, n, phys, u_init, max_speed):
         # J du = -r, as the normal equations J^T J du = -J^T r (symmetric positive definite).
         du = conjugate_gradient(matmul3(jac.T, jac), -matvec3(jac.T, r), 12, 1e-14)
         step = 1.0
-        while step > 1e-6:
+        while step > 1e-4:
             trial = u + step * du
             p_t, _, b_t = end_state_and_jacobian(p0, trial, T, phys)
             rt = p_t - target
@@ -312,29 +387,41 @@ def solve_reference(p0, target, T, n, phys, u_init, max_speed):
 
 
 @numba.njit(cache=True)
-def solve_reference_continued(p0, target, T, n, phys, t1, max_speed):
-    """The reference from scratch: the exact drag-free flight whose first bounce is nearest
-    t1 (the branch), then Newton steps while the drag grows to its value, by adaptive
-    continuation (a stage that fails is retried with a quarter of the increment)."""
+def solve_reference_all(p0, target, T, n, phys, max_speed, rule, fraction, direction):
+    """The reference on its own: Newton + CG (solve_reference) from many starts, keeping every
+    flight that meets the request, then the rule's choice among them: (status, v0).
+
+    Starts: drag-free flights with their first bounce at each time the fast path scans, and
+    flights with each of a grid of vertical launch speeds (horizontal from the drag-free
+    closed form), so every branch has a start near it.
+    """
+    status = _check_request(p0, target, T, n, phys)
+    if status != 0:
+        return status, np.zeros(3)
     free = BallPhysics(phys.gravity, 0.0, phys.restitution, phys.tangential_keep, phys.radius,
                        phys.net_x, phys.net_height, phys.net_restitution)
-    fraction = t1 / T if t1 > 0.0 else 0.5
-    status, u, _ = solve_fast(p0, target, T, n, free, np.inf, 0, fraction, np.zeros(3))
-    if status != 0 or phys.drag == 0.0:
-        return (_finish(p0, u, target, T, n, phys, max_speed) if status == 0 else status), u
-    k, dk = 0.0, phys.drag / 4.0
-    while k < phys.drag:
-        k_try = min(phys.drag, k + dk)
-        stage = BallPhysics(phys.gravity, k_try, phys.restitution, phys.tangential_keep, phys.radius,
-                            phys.net_x, phys.net_height, phys.net_restitution)
-        status, u_try = solve_reference(p0, target, T, n, stage, u, np.inf)
-        if status == 0:
-            k, u, dk = k_try, u_try, dk * 2.0
+    best, best_u, last = np.inf, np.zeros(3), 2
+    timed = SPIKE_SAMPLES + SCAN_SAMPLES + 1
+    speeds = 32
+    for j in range(timed + speeds):
+        if j < timed:
+            u, ok = _launch(p0, target, T, n, _scan_time(j, T), free)
+            if not ok:
+                continue
         else:
-            dk *= 0.25
-            if dk < phys.drag * 1e-9:
-                return 7, u
-    return _finish(p0, u, target, T, n, phys, max_speed), u
+            u, _ = _launch(p0, target, T, 0, 0.0, free)
+            u[1] = -30.0 + 60.0 * (j - timed + 0.5) / speeds
+        status, sol = solve_reference(p0, target, T, n, phys, u, max_speed)
+        if status != 0:
+            last = status if last == 2 else last
+            continue
+        t1 = time_to_height(p0[1], sol[1], phys, phys.radius, T) if n else -1.0
+        score = _score(sol, t1 / T, rule, fraction, direction)
+        if score < best:
+            best, best_u = score, sol
+    if best == np.inf:
+        return last, best_u
+    return 0, best_u
 
 
 # -- the Python face ------------------------------------------------------------------

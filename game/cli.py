@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import re
 import sys
 
 from engine import EngineError
@@ -39,6 +41,26 @@ def _frame_range(text: str) -> tuple[int, int]:
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected FIRST,LAST, got {text!r}") from None
     return first, last
+
+
+def _point(text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"expected X,Y,Z in metres, got {text!r}")
+    return values
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -78,6 +100,18 @@ def build_parser() -> argparse.ArgumentParser:
     an.add_argument("--motions", metavar="FILE", help="motion data file (default data/motions/footvolley.toml)")
     an.add_argument("--json", action="store_true", help="print one JSON object")
     an.add_argument("--plot", metavar="OUT.png", help="draw the height and speed graphs with the sections")
+
+    ps = sub.add_parser("pass", help="solve one pass: launch velocity, travel time, bounces, path")
+    ps.add_argument("--from", dest="start", type=_point, required=True, metavar="X,Y,Z",
+                    help="launch point in metres, Y up (with --passer: where the passer's foot meets the ball)")
+    ps.add_argument("--to", dest="target", type=_point, required=True, metavar="X,Y,Z", help="target point")
+    ps.add_argument("--bounces", type=_nonnegative, help="ground bounces (default: the sport's)")
+    ps.add_argument("--time", type=_seconds, metavar="T", help="travel time (default: least launch speed)")
+    ps.add_argument("--kick", default="pass", help="kick class whose speed limit applies (default pass)")
+    ps.add_argument("--passer", metavar="CLIP", help="a hit clip of the motion database: plan from its S_B")
+    ps.add_argument("--sport", metavar="FILE", help="sport file (default data/sports/footvolley.toml)")
+    ps.add_argument("--json", action="store_true", help="print one JSON object")
+    ps.add_argument("--plot", metavar="OUT.png", help="draw the flight (with --passer: the paper's Fig. 6)")
 
     db = sub.add_parser("db", help="the motion database: build it, or print what it holds")
     db_sub = db.add_subparsers(dest="db_command", required=True, metavar="ACTION")
@@ -167,6 +201,36 @@ def cmd_analyze(args) -> int:
     return 0
 
 
+def cmd_pass(args) -> int:
+    import numpy as np
+
+    from game.passes import PassRequest, Unreachable, plan, plot_pass
+
+    request = PassRequest(np.array(args.start), np.array(args.target), args.bounces, args.time, args.kick, args.passer)
+    try:
+        report = plan(request, args.sport)
+    except Unreachable as exc:
+        print(f"footvolley: unreachable: {exc}", file=sys.stderr)
+        return 2
+    if args.plot:
+        plot_pass(report, args.plot)
+    report.pop("_candidates", None)
+    if args.json:
+        print(json.dumps(report))
+    else:
+        v = report["launch_velocity"]
+        print(f"launch velocity: ({v[0]:.4f}, {v[1]:.4f}, {v[2]:.4f}) m/s, {report['launch_speed']:.3f} m/s "
+              f"(limit {report['speed_limit']:g} for {report['kick']})")
+        print(f"travel time: {report['travel_time']:.4f} s ({report['travel_ticks']} ticks)")
+        for t, b in zip(report["bounce_times"], report["bounces"]):
+            print(f"bounce at {t:.4f} s: ({b[0]:.3f}, {b[1]:.3f}, {b[2]:.3f})")
+        if "passer" in report:
+            p = report["passer"]
+            print(f"passer {p['clip']}: launch frame {p['launch_frame']} of {p['candidates']} candidates, "
+                  f"closest {p['miss']:.3f} m from the target")
+    return 0
+
+
 def cmd_db(args) -> int:
     from game.motions import db_report
 
@@ -187,11 +251,28 @@ def cmd_credits(args) -> int:
 
 
 COMMANDS = {"credits": cmd_credits, "simulate": cmd_simulate, "play": cmd_play, "schedule": cmd_schedule, "analyze": cmd_analyze,
-            "db": cmd_db}
+            "db": cmd_db, "pass": cmd_pass}
+
+
+_POINT_OPTIONS = ("--from", "--to")
+_NEGATIVE_POINT = re.compile(r"^-[\d.]")
+
+
+def _glue_points(argv: list[str]) -> list[str]:
+    """`--from -4,1,0` as `--from=-4,1,0`: argparse would take -4,1,0 for an option."""
+    out, i = [], 0
+    while i < len(argv):
+        if argv[i] in _POINT_OPTIONS and i + 1 < len(argv) and _NEGATIVE_POINT.match(argv[i + 1]):
+            out.append(f"{argv[i]}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    args = build_parser().parse_args(_glue_points(sys.argv[1:] if argv is None else list(argv)))
     try:
         return COMMANDS[args.command](args)
     except (DataError, EngineError, UsageError) as exc:

@@ -1,8 +1,8 @@
 """Ball phase: every ball in flight moves one tick along its exact drag-and-bounce flight.
 
-The step is closed form (engine.ballistics.step_once, the same step the planner
-integrates with); a tick with a contact inside is flown event by event, so bounces land
-exactly where and when the planner computed them.
+The step is closed form (engine.ballistics.free_step, the step sample_path and so the
+planner integrate with); a tick with a contact inside is flown event by event, so bounces
+land exactly where and when the planner computed them.
 """
 
 import numba
@@ -11,30 +11,44 @@ import numpy as np
 from components.ball import Ball, BallBounced
 from components.body import Position, Velocity
 from engine import system
-from engine.ballistics import phi, step_once
+from engine.ballistics import fly, free_step, phi
 
 
 @numba.njit(cache=True)
-def ball_flight_kernel(ball_rows, pos_rows, vel_rows, in_flight, pos, vel, phys, dt, bounced):
-    """Advance the in-flight balls; bounced[i] = ground bounces of match i in this tick."""
+def ball_flight_kernel(ball_rows, pos_rows, vel_rows, in_flight, pos, vel, phys, dt, aligned, hit_match, hit_count):
+    """Advance the in-flight balls. Returns m: matches hit_match[:m] bounced hit_count[:m] times."""
     decay, ph = np.exp(-phys.drag * dt), phi(phys.drag, dt)
+    m = 0
     for i in range(ball_rows.shape[0]):
-        bounced[i] = step_once(pos[pos_rows[i]], vel[vel_rows[i]], phys, dt, decay, ph) if in_flight[ball_rows[i]] else 0
+        b, p, v = (i, i, i) if aligned else (ball_rows[i], pos_rows[i], vel_rows[i])
+        if not in_flight[b]:
+            continue
+        x, y, z, vx, vy, vz, clear = free_step(pos[p, 0], pos[p, 1], pos[p, 2], vel[v, 0], vel[v, 1], vel[v, 2],
+                                               phys, dt, decay, ph)
+        if clear:
+            pos[p, 0], pos[p, 1], pos[p, 2], vel[v, 0], vel[v, 1], vel[v, 2] = x, y, z, vx, vy, vz
+            continue
+        bounces, _ = fly(pos[p], vel[v], phys, dt, 16)  # a contact inside this tick
+        if bounces:
+            hit_match[m], hit_count[m] = i, bounces
+            m += 1
+    return m
 
 
 @system(reads=(Ball,), writes=(Position, Velocity), emits=(BallBounced,))
 def ball_flight(ctx):
     phys = ctx.resource("ball_physics")
     q = ctx.query(Ball, Position, Velocity)
-    bounced = np.zeros(len(q), np.int64)
+    hit_match = np.empty(len(q), np.int64)
+    hit_count = np.empty(len(q), np.int64)
     pos = ctx.column(Position, "value")
-    ball_flight_kernel(q.rows[Ball], q.rows[Position], q.rows[Velocity], ctx.column(Ball, "in_flight"),
-                       pos, ctx.column(Velocity, "value"), phys, ctx.dt, bounced)
-    which = np.repeat(np.arange(len(q)), bounced)  # one event per bounce
-    if which.shape[0]:
+    m = ball_flight_kernel(q.rows[Ball], q.rows[Position], q.rows[Velocity], ctx.column(Ball, "in_flight"),
+                           pos, ctx.column(Velocity, "value"), phys, ctx.dt, q.aligned, hit_match, hit_count)
+    if m:
+        which = np.repeat(hit_match[:m], hit_count[:m])  # one event per bounce
         cols, count = ctx.events(BallBounced).reserve(which.shape[0])
-        n, m = int(count[0]), which.shape[0]
-        cols["ball"][n:n + m] = q.entities[which]
-        cols["tick"][n:n + m] = ctx.tick
-        cols["position"][n:n + m] = pos[q.rows[Position][which]]
-        count[0] = n + m
+        n, k = int(count[0]), which.shape[0]
+        cols["ball"][n:n + k] = q.entities[which]
+        cols["tick"][n:n + k] = ctx.tick
+        cols["position"][n:n + k] = pos[q.rows[Position][which]]
+        count[0] = n + k

@@ -7,7 +7,7 @@ from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
 from engine.ballistics import BallPhysics, sample_path
 from engine.trajectory import (
-    Rule, SolveFailure, Status, Trajectory, solve, solve_fast, solve_reference, solve_reference_continued)
+    Rule, SolveFailure, Status, Trajectory, solve, solve_fast, solve_reference, solve_reference_all)
 
 PAPER = BallPhysics(9.8, 0.2, 0.7, 0.75, 0.11, 0.0, 0.0, 0.2)
 DT = 1 / 120
@@ -42,7 +42,7 @@ def test_fast_path_and_reference_agree_to_a_micrometre(req):
     p0, target, T = np.array([x0, y0, z0]), np.array([x1, y1, z1]), ticks * DT
     status, v0, t1 = solve_fast(p0, target, T, n, PAPER, 60.0, 0, f, np.zeros(3))
     assume(status == 0)
-    ref_status, u = solve_reference_continued(p0, target, T, n, PAPER, t1, 60.0)
+    ref_status, u = solve_reference_all(p0, target, T, n, PAPER, 60.0, 0, f, np.zeros(3))
     assert ref_status == 0
     # Same launch, so the same path to within a micrometre all the way.
     fast_path, _ = sample_path(p0, v0, PAPER, DT, ticks)
@@ -102,5 +102,24 @@ def test_the_reference_reports_no_convergence_instead_of_a_wrong_answer():
     p0, target = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.25, 0.0])
     status, _ = solve_reference(p0, target, 138 / 120, 0, PAPER, np.array([0.0, 4.98282609, 0.0]), 60.0)
     assert status == Status.NO_CONVERGENCE
-    status, u = solve_reference_continued(p0, target, 138 / 120, 0, PAPER, -1.0, 60.0)
-    assert status == Status.OK  # continuation from the drag-free flight finds it
+    status, u = solve_reference_all(p0, target, 138 / 120, 0, PAPER, 60.0, 0, 0.5, np.zeros(3))
+    assert status == Status.OK  # started from many flights, one reaches it
+
+
+def test_fast_path_and_reference_agree_on_a_seeded_sweep():
+    """600 random requests, a third of them with two bounces (where spike roots hide)."""
+    rng = np.random.default_rng(7)
+    compared = 0
+    for _ in range(600):
+        p0 = np.array([rng.uniform(-6, 6), rng.uniform(0.2, 1.6), rng.uniform(-6, 6)])
+        target = np.array([rng.uniform(-10, 10), rng.uniform(0.2, 1.6), rng.uniform(-10, 10)])
+        ticks, n, f = int(rng.integers(30, 361)), int(rng.integers(0, 3)), rng.uniform(0.05, 0.95)
+        status, v0, _ = solve_fast(p0, target, ticks * DT, n, PAPER, 60.0, 0, f, np.zeros(3))
+        ref_status, u = solve_reference_all(p0, target, ticks * DT, n, PAPER, 60.0, 0, f, np.zeros(3))
+        assert (status == 0) == (ref_status == 0), (p0, target, ticks, n, f)
+        if status == 0:
+            a, _ = sample_path(p0, v0, PAPER, DT, ticks)
+            b, _ = sample_path(p0, u, PAPER, DT, ticks)
+            assert np.abs(a - b).max() < 1e-6, (p0, target, ticks, n, f)
+            compared += 1
+    assert compared > 450
