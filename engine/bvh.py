@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .atomic import atomic_path
 from .errors import EngineError
 
 CHANNEL_NAMES = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")
@@ -272,11 +273,5 @@ def write_bvh(motion: Motion, path: str | os.PathLike) -> None:
     out.append(f"Frames: {motion.frames}")
     out.append(f"Frame Time: {motion.frame_time!r}")
     out.extend(" ".join(map(repr, row)) for row in motion.values.tolist())
-    tmp = f"{os.fspath(path)}.tmp-{os.getpid()}"
-    try:
-        with open(tmp, "w", newline="\n") as f:
-            f.write("\n".join(out) + "\n")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    with atomic_path(path) as tmp, open(tmp, "w", newline="\n") as f:
+        f.write("\n".join(out) + "\n")

@@ -17,5 +17,9 @@ class SnapshotError(EngineError):
     """A snapshot file cannot be read back into this world."""
 
 
+class MotionError(EngineError):
+    """A motion edit or the motion database cannot be made from the clips given."""
+
+
 class RecordingError(EngineError):
     """An input recording is malformed or does not match the input channels."""

@@ -68,6 +68,17 @@ class EventChannel:
             cols[name][row] = value
         count[0] = row + 1
 
+    def emit_many(self, **columns) -> None:
+        """Append len(first column) records at once; each value is an array (or a scalar for all)."""
+        n = max(np.shape(v)[0] if np.ndim(v) else 1 for v in columns.values())
+        cols, count = self.reserve(n)
+        start = int(count[0])
+        for name, value in columns.items():
+            if name not in cols:
+                raise SchemaError(f"event {self.event.__name__} has no field {name!r}")
+            cols[name][start:start + n] = value
+        count[0] = start + n
+
     def reserve(self, n: int) -> tuple[dict[str, np.ndarray], np.ndarray]:
         """Room for n more records: (full columns, count array). Write rows count..count+n-1."""
         buf = self._current

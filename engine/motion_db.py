@@ -31,7 +31,9 @@ from typing import Callable
 
 import numpy as np
 
+from .atomic import atomic_path
 from .bvh import Motion, Skeleton, read_bvh
+from .errors import MotionError
 from .hit_analysis import HitParams, arc_timing, find_hits, link_sections, motion_vector
 from .kinematics import central_velocity, motion_positions
 from .motion_edit import crop, mirror, time_scale, turn
@@ -193,9 +195,9 @@ def _load_clips(spec: MotionSpec) -> list[tuple[str, Motion, ClipSpec, bool]]:
         base.append((c.name, m, c, False))
     mirrored = [(n + "_mirror", mirror(m, list(spec.mirror_prefixes)), c, True) for n, m, c, _ in base]
     names = base[0][1].skeleton.names
-    for n, m, _, _ in base:
+    for _, m, _, _ in base:
         if m.skeleton.names != names or not np.array_equal(m.skeleton.parents, base[0][1].skeleton.parents):
-            raise ValueError(f"{m.source}: its skeleton differs from {base[0][1].source}'s")
+            raise MotionError(f"{m.source}: its skeleton differs from {base[0][1].source}'s")
     return base + mirrored
 
 
@@ -258,7 +260,7 @@ def build(spec: MotionSpec, progress: Callable[[str, float], None] | None = None
         "values", "positions", "feat_pos", "feat_vel", "facing")}
     clip_rows, hit_rows, link_rows, fh_rows, fs_rows = [], [], [], [], []
     start = 0
-    for ci, (name, motion, cs, is_mirror) in enumerate(clips):
+    for ci, (_, motion, cs, is_mirror) in enumerate(clips):
         say("kinematics and sections", ci / len(clips))
         hit_bone = -1
         if cs.hit_bone:
@@ -360,14 +362,8 @@ def save(db: MotionDatabase, path: Path) -> None:
     meta = {"format": FORMAT, "spec_key": db.spec_key, "joint_names": db.joint_names, "channel_names": db.channel_names,
             "class_names": db.class_names, "clip_names": db.clip_names, "build_seconds": db.build_seconds}
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
-    try:
-        with open(tmp, "wb") as f:
-            np.savez(f, __meta__=np.frombuffer(json.dumps(meta).encode(), np.uint8), **db.arrays)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        np.savez(f, __meta__=np.frombuffer(json.dumps(meta).encode(), np.uint8), **db.arrays)
 
 
 def load(path: Path) -> MotionDatabase:

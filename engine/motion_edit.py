@@ -11,13 +11,14 @@ from dataclasses import replace
 import numpy as np
 
 from .bvh import Motion
+from .errors import MotionError
 from .kinematics import ChannelMap, axis_rotation, euler_from_matrix, local_rotation, matmul3
 
 
 def crop(motion: Motion, first: int, last: int) -> Motion:
     """Frames first..last inclusive."""
     if not 0 <= first <= last < motion.frames:
-        raise ValueError(f"{motion.source}: frames [{first}, {last}] outside 0..{motion.frames - 1}")
+        raise MotionError(f"{motion.source}: frames [{first}, {last}] outside 0..{motion.frames - 1}")
     return replace(motion, values=motion.values[first:last + 1].copy())
 
 
@@ -46,7 +47,7 @@ def mirror(motion: Motion, prefixes: list[tuple[str, str]]) -> Motion:
     swapped = values.copy()
     for a, b in mirror_pairs(sk.names, prefixes):
         if sk.channels[a] != sk.channels[b]:
-            raise ValueError(f"{motion.source}: {sk.names[a]} and {sk.names[b]} have different channels")
+            raise MotionError(f"{motion.source}: {sk.names[a]} and {sk.names[b]} have different channels")
         swapped[:, slices[b]] = values[:, slices[a]]
         swapped[:, slices[a]] = values[:, slices[b]]
     return replace(motion, values=swapped)
@@ -59,7 +60,7 @@ def time_scale(motion: Motion, speed: float) -> Motion:
     jump from 179 to -179 degrees interpolates through 180.
     """
     if speed <= 0:
-        raise ValueError(f"speed must be positive, got {speed}")
+        raise MotionError(f"speed must be positive, got {speed}")
     n = motion.frames
     out_frames = int(np.floor((n - 1) / speed)) + 1
     t = np.arange(out_frames) * speed
@@ -83,7 +84,7 @@ def turn(motion: Motion, degrees: float, pivot_xz: tuple[float, float] = (0.0, 0
     axes, cols = cmap.rot_axes[0], cmap.rot_cols[0]
     px, pz = cmap.pos_cols[0, 0], cmap.pos_cols[0, 2]
     if np.any(axes < 0) or len(set(axes.tolist())) != 3 or px < 0 or pz < 0:
-        raise ValueError(f"{motion.source}: turning needs a root with X/Z positions and three rotation channels")
+        raise MotionError(f"{motion.source}: turning needs a root with X/Z positions and three rotation channels")
     yaw = axis_rotation(1, float(degrees))
     values = motion.values.copy()
     c, s = np.cos(np.deg2rad(degrees)), np.sin(np.deg2rad(degrees))

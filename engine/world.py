@@ -14,6 +14,7 @@ import zipfile
 
 import numpy as np
 
+from .atomic import atomic_path
 from .commands import CommandBuffer
 from .entity import EntityAllocator
 from .errors import SchemaError, SnapshotError
@@ -202,16 +203,10 @@ class World:
         }
         arrays = dict(self._state_items())
         arrays["meta"] = np.frombuffer(json.dumps(meta, sort_keys=True).encode(), np.uint8)
-        tmp = f"{os.fspath(path)}.tmp-{os.getpid()}"
-        try:
-            with open(tmp, "wb") as f:
-                np.savez(f, **{k.replace("/", "~"): v for k, v in arrays.items()})
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.remove(tmp)
+        with atomic_path(path) as tmp, open(tmp, "wb") as f:
+            np.savez(f, **{k.replace("/", "~"): v for k, v in arrays.items()})
+            f.flush()
+            os.fsync(f.fileno())
 
     def restore(self, path: str | os.PathLike) -> None:
         """Replace this world's state by a snapshot's, checking it against the declarations."""

@@ -9,7 +9,6 @@ import re
 import sys
 
 from engine import EngineError
-from engine.bvh import BvhError
 from game.errors import DataError, UsageError
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from pathlib import Path
@@ -15,6 +14,7 @@ from engine.motion_db import analyze_motion, side_of
 from engine.motion_edit import crop
 from game.config import load_motions
 from game.errors import UsageError
+from game.figures import pyplot, save_figure
 
 
 def _listed_clip(spec, path: Path):
@@ -61,10 +61,7 @@ def analyze_file(path: str, bone: str | None, frames: tuple[int, int] | None, mo
 
 def plot_analysis(report: dict, out: str) -> None:
     """The paper's Fig. 2: height with threshold and F_H, speed with F_S, S_B and S_H bars."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     frames, height, speed = report["_curves"]
     fig, (ax_h, ax_s, ax_bar) = plt.subplots(3, 1, sharex=True, figsize=(10, 6.5),
@@ -88,14 +85,7 @@ def plot_analysis(report: dict, out: str) -> None:
     ax_bar.set_xlabel("frame")
     fig.suptitle(f"{Path(report['file']).name}: hit-bone analysis")
     fig.tight_layout()
-    tmp = f"{out}.tmp-{os.getpid()}.png"
-    try:
-        fig.savefig(tmp, dpi=100)
-        os.replace(tmp, out)
-    finally:
-        plt.close(fig)
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    save_figure(fig, out)
 
 
 def _progress(stage: str, fraction: float) -> None:

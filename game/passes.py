@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -13,6 +12,7 @@ from engine.pass_planning import ball_centre, choose, solve_nearest_time
 from engine.trajectory import Rule, SolveFailure, Trajectory, solve
 from game.config import load_engine, load_motions, load_sport
 from game.errors import UsageError
+from game.figures import pyplot, save_figure
 
 RULES = {"bounce_fraction": Rule.BOUNCE_FRACTION, "least_speed": Rule.LEAST_SPEED,
          "hit_direction": Rule.HIT_DIRECTION}
@@ -137,10 +137,7 @@ def _fmt(p) -> str:
 def plot_pass(report: dict, out: str) -> None:
     """The paper's Fig. 6: candidate flights from the passer's S_B (grey), the one passing
     closest to the receiver (blue) and the exact flight to the target (red); side and top views."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     start = np.array(report["launch_point"])
     target = np.array(report["target"])
@@ -176,11 +173,4 @@ def plot_pass(report: dict, out: str) -> None:
     fig.suptitle(f"pass: {report['travel_time']:.3f} s, {len(report['bounces'])} bounce(s), "
                  f"launch {report['launch_speed']:.2f} m/s")
     fig.tight_layout()
-    tmp = f"{out}.tmp-{os.getpid()}.png"
-    try:
-        fig.savefig(tmp, dpi=100)
-        os.replace(tmp, out)
-    finally:
-        plt.close(fig)
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    save_figure(fig, out)

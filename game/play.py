@@ -54,10 +54,11 @@ def play(args) -> int:
                            session.config.clock.max_steps_per_frame)
     pyglet.gl.glClearColor(0.06, 0.08, 0.12, 1.0)  # opaque, so screenshots are not transparent
     batch = pyglet.graphics.Batch()
-    floor = pyglet.shapes.Line(0, 80, WIDTH, 80, thickness=2, color=(200, 190, 150), batch=batch)
     label = pyglet.text.Label("", x=10, y=HEIGHT - 24, color=(255, 255, 255, 255), batch=batch)
     dots: list = []
-    state = {"before": mover_points(session), "after": mover_points(session)}
+    state = {"before": mover_points(session), "after": mover_points(session),
+             # held for the life of the window: a shape leaves its batch when it is collected
+             "scenery": [pyglet.shapes.Line(0, 80, WIDTH, 80, thickness=2, color=(200, 190, 150), batch=batch)]}
 
     def draw(fraction: float):
         window.clear()

@@ -46,9 +46,5 @@ def ball_flight(ctx):
                            pos, ctx.column(Velocity, "value"), phys, ctx.dt, q.aligned, hit_match, hit_count)
     if m:
         which = np.repeat(hit_match[:m], hit_count[:m])  # one event per bounce
-        cols, count = ctx.events(BallBounced).reserve(which.shape[0])
-        n, k = int(count[0]), which.shape[0]
-        cols["ball"][n:n + k] = q.entities[which]
-        cols["tick"][n:n + k] = ctx.tick
-        cols["position"][n:n + k] = pos[q.rows[Position][which]]
-        count[0] = n + k
+        ctx.events(BallBounced).emit_many(ball=q.entities[which], tick=ctx.tick,
+                                          position=pos[q.rows[Position][which]])

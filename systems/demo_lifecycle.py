@@ -25,11 +25,7 @@ def demo_lifecycle(ctx):
     gone = q.entities[expired_kernel(born, ctx.column(Mover, "lifetime_ticks")[rows], ctx.tick)]
     if gone.shape[0]:
         ctx.commands.despawn(gone)
-        cols, count = ctx.events(MoverExpired).reserve(gone.shape[0])
-        n = int(count[0])
-        cols["entity"][n:n + gone.shape[0]] = gone
-        cols["tick"][n:n + gone.shape[0]] = ctx.tick
-        count[0] = n + gone.shape[0]
+        ctx.events(MoverExpired).emit_many(entity=gone, tick=ctx.tick)
     if ctx.tick % demo.spawn_every_ticks == 0:
         direction = ctx.rng.normal(size=3)
         direction[1] = abs(direction[1]) + 0.5

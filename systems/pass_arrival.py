@@ -5,7 +5,6 @@ arrives in tick A - 1: BallArrived reports the miss distance and the pass is des
 through the command buffer.
 """
 
-import numba
 import numpy as np
 
 from components.ball import BallArrived
@@ -14,28 +13,16 @@ from components.passes import PendingPass
 from engine import system
 
 
-@numba.njit(cache=True)
-def arrived_kernel(arrival_tick, tick):
-    return np.flatnonzero(arrival_tick == tick + 1)
-
-
 @system(reads=(PendingPass, Position), emits=(BallArrived,), commands=True)
 def pass_arrival(ctx):
     q = ctx.query(PendingPass)
     rows = q.rows[PendingPass]
-    done = arrived_kernel(ctx.column(PendingPass, "arrival_tick")[rows], ctx.tick)
+    done = np.flatnonzero(ctx.column(PendingPass, "arrival_tick")[rows] == ctx.tick + 1)
     if not done.shape[0]:
         return
     balls = ctx.column(PendingPass, "ball")[rows[done]]
     ball_rows = ctx.rows_of(Position, balls)
     error = np.linalg.norm(ctx.column(Position, "value")[ball_rows] - ctx.column(PendingPass, "target")[rows[done]],
                            axis=1)
-    cols, count = ctx.events(BallArrived).reserve(done.shape[0])
-    n = int(count[0])
-    m = done.shape[0]
-    cols["pending_pass"][n:n + m] = q.entities[done]
-    cols["ball"][n:n + m] = balls
-    cols["tick"][n:n + m] = ctx.tick + 1
-    cols["error"][n:n + m] = error
-    count[0] = n + m
+    ctx.events(BallArrived).emit_many(pending_pass=q.entities[done], ball=balls, tick=ctx.tick + 1, error=error)
     ctx.commands.despawn(q.entities[done])

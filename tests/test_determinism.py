@@ -126,3 +126,16 @@ def test_snapshot_write_is_atomic(tmp_path):
     assert path.read_bytes() != before
     assert zipfile.is_zipfile(path)
     assert [p.name for p in tmp_path.iterdir()] == ["s.snap"]  # no temporary left behind
+
+
+def test_atomic_path_leaves_the_old_file_on_error(tmp_path):
+    from engine.atomic import atomic_path
+
+    target = tmp_path / "data.bin"
+    target.write_bytes(b"old")
+    with pytest.raises(RuntimeError):
+        with atomic_path(target) as tmp:
+            with open(tmp, "wb") as f:
+                f.write(b"half")
+            raise RuntimeError("disk full")
+    assert target.read_bytes() == b"old" and [p.name for p in tmp_path.iterdir()] == ["data.bin"]

@@ -159,3 +159,12 @@ def test_a_variant_kicks_towards_its_direction(db, spec):
         kick = float(yaw_degrees(vel[peak, db.hit_bone[hit], [0, 2]]))
         expected = db.variant_direction[v] + db.hit_kick_yaw[hit]
         assert abs((kick - expected + 180) % 360 - 180) < 1e-6
+
+
+def test_a_frame_range_past_the_clip_end_is_one_error(tmp_path):
+    from test_config import motions_variant
+
+    bad = motions_variant(tmp_path, "frames = [1, 801]", "frames = [1, 9000]")
+    r = run_cli("db", "build", "--motions", bad)
+    assert r.returncode == 2
+    assert "10_01.bvh: frames [1, 9000] outside 0..801" in r.stderr and r.stderr.count("\n") == 1
