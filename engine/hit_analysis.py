@@ -36,6 +36,7 @@ class HitParams:
     min_peak_speed: float         # m/s
     merge_peaks_frames: int       # two F_S closer than this: keep the faster
     max_hit_gap_frames: int       # an F_H farther than this from every F_S forms no hit
+    descent_epsilon: float        # metres per frame: a slower fall ends the descent to S_H's ends
 
 
 @dataclass(frozen=True)
@@ -89,11 +90,13 @@ def merge_close_peaks(peaks, values, distance):
 
 
 @numba.njit(cache=True)
-def descend(height, start, step, stop):
-    """Walk from `start` in direction `step` while the curve strictly falls: the frame where
-    it stops falling (on a flat floor, the first floor frame)."""
+def descend(height, start, step, stop, epsilon):
+    """Walk from `start` in direction `step` while the curve falls by more than `epsilon`
+    per frame: the frame where the foot has (nearly) stopped coming down. The tolerance
+    makes the end independent of the sampling rate (a 30 Hz stream resampled to 120 Hz
+    has none of the millimetre wiggles that stop a strict descent)."""
     f = start
-    while f + step != stop and height[f + step] < height[f]:
+    while f + step != stop and height[f + step] < height[f] - epsilon:
         f += step
     return f
 
@@ -128,8 +131,8 @@ def find_hits(height: np.ndarray, speed: np.ndarray, p: HitParams) -> tuple[np.n
         peaks = sorted(owner[f_s])
         before = [q for q in peaks if q <= f_s]
         s_b = (before[-1], f_s) if before else (f_s, peaks[0])
-        lo = descend(h, peaks[0], -1, -1)
-        hi = descend(h, peaks[-1], 1, n)
+        lo = descend(h, peaks[0], -1, -1, p.descent_epsilon)
+        hi = descend(h, peaks[-1], 1, n, p.descent_epsilon)
         s_h = (min(lo, s_b[0]), max(hi, s_b[1]))
         hits.append(Hit(s_h, s_b, tuple(peaks), f_s))
     return fh, fs, _drop_overlaps(hits)

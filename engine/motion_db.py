@@ -63,6 +63,14 @@ class TransitionParams:
 
 
 @dataclass(frozen=True)
+class MatchWeights:
+    speed_weight: float          # w_v of D_m
+    motion_weight: float         # w_m
+    timing_weight: float         # w_t
+    user_window_seconds: float   # the online detector's buffer
+
+
+@dataclass(frozen=True)
 class MotionSpec:
     source: str                               # the data file the spec was read from
     metres_per_unit: float
@@ -79,6 +87,7 @@ class MotionSpec:
     classes: tuple[tuple[str, float], ...]    # (name, highest v_max of the class), ascending
     directions: tuple[float, ...]             # degrees from +Z towards +X
     transition: TransitionParams
+    matching: MatchWeights
 
     def fingerprint(self) -> str:
         """Hash of every parameter and the bytes of every clip file: the cache key."""
@@ -88,6 +97,7 @@ class MotionSpec:
                 digests[path] = hashlib.sha256(f.read()).hexdigest()
         spec = asdict(self)
         spec.pop("source")
+        spec.pop("matching")  # used at run time only: it changes nothing in the database
         for clip in spec["clips"]:  # by content, not location: a moved checkout keeps its cache
             clip["path"] = digests[clip["path"]]
         return hashlib.sha256((FORMAT + json.dumps(spec, sort_keys=True)).encode()).hexdigest()
@@ -132,6 +142,17 @@ class MotionDatabase:
 
     def clip_frames(self, clip: int) -> slice:
         return slice(int(self.clip_start[clip]), int(self.clip_start[clip + 1]))
+
+    def leg_length(self, feet: tuple[int, int], frames: int) -> float:
+        """Median root-to-foot distance of both feet over the first `frames` frames of the
+        first link section (a stance): the size user kicks are scaled to. A user is measured
+        the same way over the same time while standing (engine.online_hits)."""
+        first = int(self.link_first[0])
+        last = min(int(self.link_last[0]), first + frames - 1)
+        root = int(np.flatnonzero(self.skeleton_parents < 0)[0])
+        span = self.positions[first:last + 1]
+        d = np.concatenate([np.linalg.norm(span[:, f] - span[:, root], axis=1) for f in feet])
+        return float(np.median(d))
 
     def skeleton(self) -> Skeleton:
         return Skeleton(list(self.joint_names), self.skeleton_parents.astype(np.int32), self.skeleton_offsets,

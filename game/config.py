@@ -14,7 +14,7 @@ from pathlib import Path
 
 from engine.ballistics import BallPhysics
 from engine.hit_analysis import HitParams
-from engine.motion_db import ClipSpec, MotionSpec, TransitionParams
+from engine.motion_db import ClipSpec, MatchWeights, MotionSpec, TransitionParams
 from game.errors import DataError
 
 DATA_DIR = Path(__file__).resolve().parent.parent / "data"
@@ -210,6 +210,7 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
         min_peak_speed=a.number("min_peak_speed", 0, 100),
         merge_peaks_frames=a.number("merge_peaks_frames", 0, 10_000, integer=True),
         max_hit_gap_frames=a.number("max_hit_gap_frames", 1, 10_000, integer=True),
+        descent_epsilon=a.number("descent_epsilon", 0, 1),
     )
     samples = a.number("motion_samples", 2, 1000, integer=True)
     min_link = a.number("min_link_frames", 1, 100_000, integer=True)
@@ -230,13 +231,17 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
     transition = TransitionParams(window, tr.number("stride_frames", 1, 10_000, integer=True),
                                   tr.number("position_weight", 0, 1e6), tr.number("velocity_weight", 0, 1e6))
     tr.done()
+    mt = root.table("matching")
+    matching = MatchWeights(mt.number("speed_weight", 0, 1e6), mt.number("motion_weight", 0, 1e6),
+                            mt.number("timing_weight", 0, 1e6), mt.number("user_window_seconds", 0.5, 60))
+    mt.done()
     if min_link < window:
         raise DataError(f"{root.path}: analysis.min_link_frames ({min_link}) must be at least "
                         f"transitions.window_frames ({window})")
     root.done()
     return MotionSpec(str(Path(path)), metres, skeleton["root"], skeleton["left_hip"], skeleton["right_hip"],
                       tuple(tuple(p) for p in pairs), bones, default_bone, tuple(clips), hit, samples, min_link,
-                      tuple(classes), directions, transition)
+                      tuple(classes), directions, transition, matching)
 
 
 def _odd(t: Table, key: str) -> int:

@@ -10,7 +10,7 @@ from game.config import load_motions
 FASTEST = {"10_01": 598, "10_02": 351, "10_03": 137, "10_05": 304, "10_06": 412}
 NEXT_TO = 8  # frames: "an S_B next to the fastest frame" means within this many frames (67 ms)
 
-PARAMS = HitParams(1, 1, 0.2, 5.0, 24, 60)
+PARAMS = HitParams(1, 1, 0.2, 5.0, 24, 60, 0.0)
 
 
 def bump(n, centre, width, height):
