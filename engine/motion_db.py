@@ -71,6 +71,15 @@ class MatchWeights:
 
 
 @dataclass(frozen=True)
+class Playback:
+    blend_half_life: float       # s, inertialization at a link transition
+    hit_blend_half_life: float   # s, into a hit section
+    spot_pull: float             # share of the way back to the spot per transition
+    spot_radius: float           # m, the farthest a player may stray from its spot
+    min_link_frames_played: int
+
+
+@dataclass(frozen=True)
 class MotionSpec:
     source: str                               # the data file the spec was read from
     metres_per_unit: float
@@ -88,6 +97,7 @@ class MotionSpec:
     directions: tuple[float, ...]             # degrees from +Z towards +X
     transition: TransitionParams
     matching: MatchWeights
+    playback: Playback
 
     def fingerprint(self) -> str:
         """Hash of every parameter and the bytes of every clip file: the cache key."""
@@ -97,7 +107,8 @@ class MotionSpec:
                 digests[path] = hashlib.sha256(f.read()).hexdigest()
         spec = asdict(self)
         spec.pop("source")
-        spec.pop("matching")  # used at run time only: it changes nothing in the database
+        spec.pop("matching")  # used at run time only: they change nothing in the database
+        spec.pop("playback")
         for clip in spec["clips"]:  # by content, not location: a moved checkout keeps its cache
             clip["path"] = digests[clip["path"]]
         return hashlib.sha256((FORMAT + json.dumps(spec, sort_keys=True)).encode()).hexdigest()

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from engine.ballistics import BallPhysics
 from engine.hit_analysis import HitParams
-from engine.motion_db import ClipSpec, MatchWeights, MotionSpec, TransitionParams
+from engine.motion_db import ClipSpec, MatchWeights, MotionSpec, Playback, TransitionParams
 from game.errors import DataError
 
 DATA_DIR = Path(__file__).resolve().parent.parent / "data"
@@ -235,13 +235,19 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
     matching = MatchWeights(mt.number("speed_weight", 0, 1e6), mt.number("motion_weight", 0, 1e6),
                             mt.number("timing_weight", 0, 1e6), mt.number("user_window_seconds", 0.5, 60))
     mt.done()
+    pb = root.table("playback")
+    playback = Playback(pb.number("blend_half_life", 0, 10, low_open=True),
+                        pb.number("hit_blend_half_life", 0, 10, low_open=True),
+                        pb.number("spot_pull", 0, 1), pb.number("spot_radius", 0, 100),
+                        pb.number("min_link_frames_played", 1, 100_000, integer=True))
+    pb.done()
     if min_link < window:
         raise DataError(f"{root.path}: analysis.min_link_frames ({min_link}) must be at least "
                         f"transitions.window_frames ({window})")
     root.done()
     return MotionSpec(str(Path(path)), metres, skeleton["root"], skeleton["left_hip"], skeleton["right_hip"],
                       tuple(tuple(p) for p in pairs), bones, default_bone, tuple(clips), hit, samples, min_link,
-                      tuple(classes), directions, transition, matching)
+                      tuple(classes), directions, transition, matching, playback)
 
 
 def _odd(t: Table, key: str) -> int:

@@ -1,0 +1,51 @@
+"""Players: where they stand, what they play, how their transitions blend, what is drawn.
+
+Poses are world joint positions of the motion database's skeleton, up to MAX_JOINTS.
+"""
+
+import numpy as np
+
+from engine import Component, Field
+
+MAX_JOINTS = 48  # the CMU skeleton has 38 with its end sites; Kinect 25, Azure 32, MediaPipe 33
+
+LINK, HIT = 0, 1  # PoseState.mode
+
+
+class Player(Component):
+    team = Field(np.int64)
+    spot = Field(np.float64, (2,))      # home position on the court: x, z (m)
+    home_yaw = Field(np.float64)        # facing at home, degrees from +Z towards +X
+
+
+class PoseState(Component):
+    frame = Field(np.int64)             # the database frame played (a row of its base-clip frames)
+    mode = Field(np.int64)              # LINK or HIT
+    link = Field(np.int64)              # the link section S_L played, -1 during a hit
+    segment_last = Field(np.int64)      # last frame of the current segment
+    jump_from = Field(np.int64)         # in LINK: the frame at which the S_T jump is taken ...
+    jump_to = Field(np.int64)           # ... the frame it lands on ...
+    jump_link = Field(np.int64)         # ... in this link section
+    yaw = Field(np.float64)             # degrees the clip is turned about the vertical
+    pivot = Field(np.float64, (3,))     # the clip point (ground) placed on the anchor
+    anchor = Field(np.float64, (3,))
+
+
+class HitPlan(Component):
+    """The queued next segment: a hit section to start on a given tick."""
+    start_tick = Field(np.int64)        # -1: nothing queued
+    first = Field(np.int64)             # its first and last database frames (S_H)
+    last = Field(np.int64)
+    yaw = Field(np.float64)
+    pivot = Field(np.float64, (3,))
+    anchor = Field(np.float64, (3,))
+
+
+class Inertialization(Component):
+    offset = Field(np.float64, (MAX_JOINTS, 3))     # added to the played pose, decaying
+    velocity = Field(np.float64, (MAX_JOINTS, 3))
+
+
+class DrawnPose(Component):
+    joints = Field(np.float64, (MAX_JOINTS, 3))     # world positions shown at this tick
+    velocity = Field(np.float64, (MAX_JOINTS, 3))
