@@ -16,3 +16,4 @@ class PendingPass(Component):
     v0 = Field(np.float64, (3,))
     target = Field(np.float64, (3,))
     bounces = Field(np.int64)
+    receiver_joint = Field(np.int64)  # the receiver's hit bone (-1: no receiver), for the contact error

@@ -67,7 +67,7 @@ class MatchWeights:
     speed_weight: float          # w_v of D_m
     motion_weight: float         # w_m
     timing_weight: float         # w_t
-    user_window_seconds: float   # the online detector's buffer
+    calibration_seconds: float   # the user's stance at the start of a stream
 
 
 @dataclass(frozen=True)
@@ -89,6 +89,7 @@ class MotionSpec:
     mirror_prefixes: tuple[tuple[str, str], ...]
     feature_bones: tuple[str, ...]
     default_hit_bone: str                     # for analysing a file that is not one of the clips
+    user_joints: tuple[str, ...]              # the skeleton's joints matching a user stream's five
     clips: tuple[ClipSpec, ...]
     hit: HitParams
     motion_samples: int
@@ -109,6 +110,7 @@ class MotionSpec:
         spec.pop("source")
         spec.pop("matching")  # used at run time only: they change nothing in the database
         spec.pop("playback")
+        spec.pop("user_joints")
         for clip in spec["clips"]:  # by content, not location: a moved checkout keeps its cache
             clip["path"] = digests[clip["path"]]
         return hashlib.sha256((FORMAT + json.dumps(spec, sort_keys=True)).encode()).hexdigest()

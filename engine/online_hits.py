@@ -43,24 +43,34 @@ class UserKick:
     features: KickFeatures
 
 
+class DetectorState:
+    """The detector's whole state, as plain attributes. The game keeps it in a component
+    row instead (components.user.UserStream, through a RowView) so snapshots carry it."""
+
+    def __init__(self, window_frames: int, forward_yaw: float | None = None):
+        self.frames = np.zeros((window_frames, len(JOINTS), 3))
+        self.count = self.base = self.rejected = 0
+        self.start_time = self.last_time = 0.0
+        self.last_joints = np.zeros((len(JOINTS), 3))
+        self.has_last = False
+        self.scale = 0.0
+        self.forward_yaw = 0.0 if forward_yaw is None else float(forward_yaw)
+        self.forward_known = forward_yaw is not None
+        self.reported_left = self.reported_right = -1
+
+
 class OnlineHitDetector:
-    def __init__(self, params: HitParams, fps: float, window_seconds: float, samples: int, db_leg_length: float,
-                 calibration_seconds: float = 1.0, forward_yaw: float | None = None):
+    def __init__(self, params: HitParams, fps: float, samples: int, db_leg_length: float,
+                 calibration_seconds: float, state):
         self.params = params
         self.fps = float(fps)
         self.samples = samples
         self.db_leg = db_leg_length
         self.calibration_frames = max(2, int(round(calibration_seconds * fps)))
-        self.forward_yaw = forward_yaw
-        self.scale = None                                  # database leg / user leg, after calibration
-        self.capacity = max(int(window_seconds * fps), 4 * self.calibration_frames)
-        self.frames = np.zeros((self.capacity, len(JOINTS), 3))
-        self.count = 0                                     # frames in the buffer
-        self.base = 0                                      # grid index of buffer row 0
-        self.start_time = None
-        self.last = None                                   # (time, joints) of the newest sample
-        self.rejected = 0                                  # samples out of order or not finite
-        self._reported = {foot: -1 for foot, _ in FEET}    # last S_H frame reported per foot
+        self.s = state
+        self.capacity = state.frames.shape[0]
+        if self.capacity < 2 * self.calibration_frames:
+            raise ValueError("the stream window must hold at least two calibration periods")
         self._lookahead = params.height_smoothing_frames // 2 + 1
         # Frames after F_S before its group is settled (see the module's text).
         self._settle = max(params.max_hit_gap_frames + 1,
@@ -68,57 +78,62 @@ class OnlineHitDetector:
 
     def push(self, t: float, joints: np.ndarray) -> list[UserKick]:
         """One sample: joints (5, 3) in metres, Y up, in JOINTS order. Returns kicks now final."""
+        s = self.s
         joints = np.asarray(joints, np.float64)
         if joints.shape != (len(JOINTS), 3) or not np.all(np.isfinite(joints)) or not np.isfinite(t):
-            self.rejected += 1
+            s.rejected += 1
             return []
-        if self.last is None:
-            self.start_time, self.last = t, (t, joints)
+        if not s.has_last:
+            s.start_time, s.last_time, s.last_joints, s.has_last = t, t, joints, True
             self._append(joints)
             return self._calibrate_and_detect()
-        t0, j0 = self.last
+        t0, j0 = s.last_time, np.array(s.last_joints)
         if t <= t0:
-            self.rejected += 1
+            s.rejected += 1
             return []
         added = False
         while True:  # every grid time in (t0, t]
-            g = self.start_time + (self.base + self.count) / self.fps
+            g = s.start_time + (s.base + s.count) / self.fps
             if g > t + 1e-12:
                 break
             w = (g - t0) / (t - t0)
-            self._append((j0 + (joints - j0) * w) * (self.scale or 1.0))
+            self._append((j0 + (joints - j0) * w) * (s.scale or 1.0))
             added = True
-        self.last = (t, joints)
+        s.last_time, s.last_joints = t, joints
         return self._calibrate_and_detect() if added else []
 
     def _append(self, frame: np.ndarray) -> None:
-        if self.count == self.capacity:
+        s = self.s
+        if s.count == self.capacity:
             keep = self.capacity // 2  # slide: drop the older half
-            self.frames[:keep] = self.frames[self.count - keep:self.count]
-            self.base += self.count - keep
-            self.count = keep
-        self.frames[self.count] = frame
-        self.count += 1
+            s.frames[:keep] = s.frames[s.count - keep:s.count]
+            s.base += s.count - keep
+            s.count = keep
+        s.frames[s.count] = frame
+        s.count += 1
 
     def _calibrate_and_detect(self) -> list[UserKick]:
-        if self.scale is None:
-            if self.base + self.count < self.calibration_frames:
+        s = self.s
+        if s.scale == 0.0:
+            if s.base + s.count < self.calibration_frames:
                 return []
-            stance = self.frames[:self.count]
+            stance = s.frames[:s.count]
             legs = np.concatenate([np.linalg.norm(stance[:, f] - stance[:, ROOT], axis=1) for _, f in FEET])
             # From now on the stream is at the database's body size, so the analysis's
             # thresholds (metres, m/s) mean the same for every user.
-            self.scale = self.db_leg / float(np.median(legs))
-            self.frames[:self.count] *= self.scale
-            if self.forward_yaw is None:
-                self.forward_yaw = float(yaw_degrees(facing_from_hips(stance[:, LEFT_HIP],
-                                                                      stance[:, RIGHT_HIP]).mean(axis=0)))
-            self._reported = {foot: self.base + self.count - 1 for foot, _ in FEET}  # nothing from the stance
+            s.scale = self.db_leg / float(np.median(legs))
+            s.frames[:s.count] *= s.scale
+            if not s.forward_known:
+                s.forward_yaw = float(yaw_degrees(facing_from_hips(stance[:, LEFT_HIP],
+                                                                   stance[:, RIGHT_HIP]).mean(axis=0)))
+                s.forward_known = True
+            s.reported_left = s.reported_right = s.base + s.count - 1  # nothing from the stance
         return self._detect()
 
     def _detect(self) -> list[UserKick]:
-        buf = self.frames[:self.count]
-        newest = self.count - 1
+        s = self.s
+        buf = s.frames[:s.count]
+        newest = s.count - 1
         found = []  # (foot, joint, hit, v_max) of both feet
         for foot, joint in FEET:
             pos = np.ascontiguousarray(buf[:, joint])
@@ -127,17 +142,18 @@ class OnlineHitDetector:
                 found.append((foot, joint, h, float(speed[h.S_H[0]:h.S_H[1] + 1].max())))
         out = []
         for foot, joint, h, v_max in found:
-            first, last = self.base + h.S_H[0], self.base + h.S_H[1]
+            first, last = s.base + h.S_H[0], s.base + h.S_H[1]
             settled = h.S_H[1] + self._lookahead <= newest and h.F_S + self._settle <= newest
-            if first <= self._reported[foot] or not settled or h.S_H[0] == 0:
+            reported = f"reported_{foot}"
+            if first <= getattr(s, reported) or not settled or h.S_H[0] == 0:
                 continue  # already told, not final yet, or cut by the window's start
-            self._reported[foot] = last
+            setattr(s, reported, last)
             if any(f != foot and g.S_H[0] <= h.S_H[1] and h.S_H[0] <= g.S_H[1] and v > v_max
                    for f, _, g, v in found):
                 continue  # the other foot's overlapping section is faster: this is the plant step
             a, b = h.S_H
             facing = facing_from_hips(buf[a:a + 1, LEFT_HIP], buf[a:a + 1, RIGHT_HIP])[0]
             features = kick_features(foot, buf[a:b + 1, joint], buf[a:b + 1, ROOT], facing, self.fps,
-                                     self.samples, 1.0, self.forward_yaw)
-            out.append(UserKick(foot, first, last, self.base + newest, features))
+                                     self.samples, 1.0, s.forward_yaw)
+            out.append(UserKick(foot, first, last, s.base + newest, features))
         return out

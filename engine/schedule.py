@@ -130,6 +130,11 @@ class SystemContext:
             raise StaleEntityError(f"system {self.system.name}: {what}")
         return rows
 
+    def row_view(self, component, entity: int):
+        """One entity's row of a written component as attributes (see engine.storage.RowView)."""
+        row = int(self.rows_of(component, np.array([entity], np.int64))[0])
+        return self.store(component).row_view(row)
+
     def store(self, component):
         """The whole store, for systems that write entity ids or rows (writes only)."""
         if component not in self.system.writes:

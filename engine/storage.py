@@ -115,6 +115,9 @@ class ComponentStore:
             self.columns[name] = grown
         self.version += 1  # views handed out before the growth point at old buffers
 
+    def row_view(self, row: int) -> "RowView":
+        return RowView(self, row)
+
     # -- state for hashing and snapshots -------------------------------------------
     def state_arrays(self) -> dict[str, np.ndarray]:
         out = {"entities": self.entities[: self.count]}
@@ -143,3 +146,28 @@ class ComponentStore:
         for f in self.component.fields:
             self.columns[f.name][:n] = arrays["f." + f.name]
         self.version += 1
+
+
+class RowView:
+    """One component row as attributes, for the rare logic that handles one entity in Python
+    (a user's sensor stream, say). Array fields read as views; scalar fields as values;
+    assignment writes through to the store. Valid until the next structural change."""
+
+    __slots__ = ("_store", "_row")
+
+    def __init__(self, store: ComponentStore, row: int):
+        object.__setattr__(self, "_store", store)
+        object.__setattr__(self, "_row", row)
+
+    def __getattr__(self, name):
+        col = self._store.columns.get(name)
+        if col is None:
+            raise SchemaError(f"{self._store.component.__name__} has no field {name!r}")
+        value = col[self._row]
+        return value if col.ndim > 1 else value.item()
+
+    def __setattr__(self, name, value):
+        col = self._store.columns.get(name)
+        if col is None:
+            raise SchemaError(f"{self._store.component.__name__} has no field {name!r}")
+        col[self._row] = value

@@ -177,6 +177,9 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
         raise sk.error("mirror_prefixes", f"expected a list of [left, right] name prefixes, got {pairs!r}")
     bones = tuple(sk.strings("feature_bones"))
     default_bone = sk.string("default_hit_bone")
+    user_joints = tuple(sk.strings("user_joints"))
+    if len(user_joints) != 5:
+        raise sk.error("user_joints", f"expected 5 names (root, left hip, right hip, left foot, right foot), got {len(user_joints)}")
     sk.done()
 
     clips = []
@@ -233,7 +236,7 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
     tr.done()
     mt = root.table("matching")
     matching = MatchWeights(mt.number("speed_weight", 0, 1e6), mt.number("motion_weight", 0, 1e6),
-                            mt.number("timing_weight", 0, 1e6), mt.number("user_window_seconds", 0.5, 60))
+                            mt.number("timing_weight", 0, 1e6), mt.number("calibration_seconds", 0.1, 10))
     mt.done()
     pb = root.table("playback")
     playback = Playback(pb.number("blend_half_life", 0, 10, low_open=True),
@@ -246,7 +249,7 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
                         f"transitions.window_frames ({window})")
     root.done()
     return MotionSpec(str(Path(path)), metres, skeleton["root"], skeleton["left_hip"], skeleton["right_hip"],
-                      tuple(tuple(p) for p in pairs), bones, default_bone, tuple(clips), hit, samples, min_link,
+                      tuple(tuple(p) for p in pairs), bones, default_bone, user_joints, tuple(clips), hit, samples, min_link,
                       tuple(classes), directions, transition, matching, playback)
 
 
@@ -283,6 +286,22 @@ class TrajectoryConfig:
 
 
 @dataclass(frozen=True)
+class PlayerSpec:
+    team: int
+    spot: tuple[float, float]   # x, z
+    home_yaw: float             # degrees from +Z towards +X
+
+
+@dataclass(frozen=True)
+class RallyConfig:
+    order: tuple[int, ...]      # player indices: each passes to the next, cyclically
+    user_player: int            # whose kicks the user's sensor picks; -1 for nobody
+    serve_delay_seconds: float
+    restart_delay_seconds: float
+    near_distance: float        # tactics: a nearer teammate gets a toss, a farther one a pass
+
+
+@dataclass(frozen=True)
 class SportConfig:
     path: Path
     name: str
@@ -292,6 +311,8 @@ class SportConfig:
     contact: ContactModel
     kick_limits: dict[str, float]   # class name -> fastest launch, m/s
     trajectory: TrajectoryConfig
+    players: tuple[PlayerSpec, ...]
+    rally: RallyConfig
 
 
 def load_sport(path: str | Path = SPORT_FILE) -> SportConfig:
@@ -331,5 +352,22 @@ def load_sport(path: str | Path = SPORT_FILE) -> SportConfig:
     t.done()
     if trajectory.min_flight_seconds >= trajectory.max_flight_seconds:
         raise DataError(f"{root.path}: trajectory.min_flight_seconds must be less than max_flight_seconds")
+    players = []
+    for t in root.tables("players"):
+        x, z = t.numbers("spot", 2)
+        players.append(PlayerSpec(t.number("team", 0, 16, integer=True), (float(x), float(z)),
+                                  t.number("home_yaw", -360, 360)))
+        t.done()
+    t = root.table("rally")
+    order = tuple(t.numbers("order", integer=True))
+    if len(order) < 2 or any(not 0 <= i < len(players) for i in order):
+        raise t.error("order", f"expected two or more player numbers from 0 to {len(players) - 1}, got {list(order)}")
+    user = t.number("user_player", -1, len(players) - 1, integer=True)
+    rally = RallyConfig(order, user, t.number("serve_delay_seconds", 0, 60), t.number("restart_delay_seconds", 0, 60),
+                        t.number("near_distance", 0, 1000))
+    t.done()
+    for needed in ("toss", "pass", "attack"):
+        if needed not in limits:
+            raise DataError(f"{root.path}: kicks.{needed}: missing (the tactics use toss, pass and attack)")
     root.done()
-    return SportConfig(Path(path), name, motions, physics, mass, contact, limits, trajectory)
+    return SportConfig(Path(path), name, motions, physics, mass, contact, limits, trajectory, tuple(players), rally)

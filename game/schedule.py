@@ -13,15 +13,32 @@ A sync point (commands applied) follows every phase.
 
 from engine import InputQueue, Schedule
 from systems.apply_impulses import apply_impulses
+from systems.ball_flight import ball_flight
 from systems.demo_gravity import demo_gravity
 from systems.demo_lifecycle import demo_lifecycle
 from systems.integrate import integrate
+from systems.launch_passes import launch_passes
+from systems.pass_arrival import pass_arrival
+from systems.player_motion import player_motion
+from systems.rally import rally
+from systems.user_ingest import USER_RECORD, user_ingest
 
 PHASES = ("input", "sensor", "hit", "plan", "motion", "ball", "rules", "extract")
 
 INPUT_CHANNELS = {
     "impulse": ("<f8", (3,)),  # a kick to every demo mover: dvx, dvy, dvz in m/s
+    "user_joints": ("<f8", (USER_RECORD,)),  # a user sensor sample: time, then 5 joints (systems/user_ingest)
 }
+
+
+def match_schedule() -> Schedule:
+    """A match: the user's kicks, the rally's plans, players, the ball, passes ending."""
+    return (Schedule(PHASES)
+            .add("sensor", user_ingest)
+            .add("plan", launch_passes, rally)   # launches first: the rally plans on a launch
+            .add("motion", player_motion)
+            .add("ball", ball_flight)
+            .add("rules", pass_arrival))
 
 
 def demo_schedule() -> Schedule:

@@ -10,10 +10,11 @@ import numpy as np
 from components.ball import BallArrived
 from components.body import Position
 from components.passes import PendingPass
+from components.players import DrawnPose
 from engine import system
 
 
-@system(reads=(PendingPass, Position), emits=(BallArrived,), commands=True)
+@system(reads=(PendingPass, Position, DrawnPose), emits=(BallArrived,), commands=True)
 def pass_arrival(ctx):
     q = ctx.query(PendingPass)
     rows = q.rows[PendingPass]
@@ -22,7 +23,16 @@ def pass_arrival(ctx):
         return
     balls = ctx.column(PendingPass, "ball")[rows[done]]
     ball_rows = ctx.rows_of(Position, balls)
-    error = np.linalg.norm(ctx.column(Position, "value")[ball_rows] - ctx.column(PendingPass, "target")[rows[done]],
-                           axis=1)
-    ctx.events(BallArrived).emit_many(pending_pass=q.entities[done], ball=balls, tick=ctx.tick + 1, error=error)
+    ball_at = ctx.column(Position, "value")[ball_rows]
+    error = np.linalg.norm(ball_at - ctx.column(PendingPass, "target")[rows[done]], axis=1)
+    contact = np.full(done.shape[0], np.nan)
+    receivers = ctx.column(PendingPass, "receiver")[rows[done]]
+    joints = ctx.column(PendingPass, "receiver_joint")[rows[done]]
+    has = np.flatnonzero(joints >= 0)
+    if has.shape[0]:
+        pose_rows = ctx.rows_of(DrawnPose, receivers[has])
+        bones = ctx.column(DrawnPose, "joints")[pose_rows, joints[has]]
+        contact[has] = np.linalg.norm(ball_at[has] - bones, axis=1) - ctx.resource("ball_physics").radius
+    ctx.events(BallArrived).emit_many(pending_pass=q.entities[done], ball=balls, tick=ctx.tick + 1, error=error,
+                                      contact_error=contact)
     ctx.commands.despawn(q.entities[done])

@@ -5,11 +5,9 @@ import pytest
 
 from engine import motion_db
 from engine.kick_matching import match_kick
-from engine.online_hits import OnlineHitDetector
+from components.user import USER_WINDOW_FRAMES
+from engine.online_hits import DetectorState, OnlineHitDetector
 from game.config import load_motions
-
-STREAM_JOINTS = ("Hips", "LeftUpLeg", "RightUpLeg", "LeftToeBase_End", "RightToeBase_End")
-
 
 @pytest.fixture(scope="module")
 def setup():
@@ -22,7 +20,7 @@ def stream_of(db, clip_name, rate=30.0, scale=1.0, turn=0.0, shift=(0.0, 0.0, 0.
     the subject's, turned `turn` degrees about the vertical and moved by `shift`."""
     clip = db.clip_names.index(clip_name)
     frames = db.clip_frames(clip)
-    cols = [db.joint_names.index(j) for j in STREAM_JOINTS]
+    cols = [db.joint_names.index(j) for j in load_motions().user_joints]
     pos = db.positions[frames][:, cols] * scale
     a = np.deg2rad(turn)
     rot = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
@@ -37,9 +35,8 @@ CALIBRATION_SECONDS = 0.8  # the CMU kicks with a stance stand still for longer 
 
 def detect(spec, db, times, joints, forward_yaw=0.0):
     feet = (db.joint_names.index("LeftToeBase_End"), db.joint_names.index("RightToeBase_End"))
-    det = OnlineHitDetector(spec.hit, 120.0, spec.matching.user_window_seconds, spec.motion_samples,
-                            db.leg_length(feet, int(CALIBRATION_SECONDS * 120)),
-                            calibration_seconds=CALIBRATION_SECONDS, forward_yaw=forward_yaw)
+    det = OnlineHitDetector(spec.hit, 120.0, spec.motion_samples, db.leg_length(feet, int(CALIBRATION_SECONDS * 120)),
+                            CALIBRATION_SECONDS, DetectorState(USER_WINDOW_FRAMES, forward_yaw))
     kicks = []
     for t, j in zip(times, joints):
         kicks += det.push(t, j)
@@ -116,6 +113,6 @@ def test_garbage_samples_are_dropped_and_counted(setup):
             noisy_t += [t + 0.001, t - 0.5]  # a NaN frame, then one from the past
             noisy_j += [np.full_like(j, np.nan), j]
     det, kicks = detect(spec, db, np.array(noisy_t), np.array(noisy_j))
-    assert det.rejected == 2 * len([i for i in range(len(times)) if i % 25 == 7])
+    assert det.s.rejected == 2 * len([i for i in range(len(times)) if i % 25 == 7])
     assert [k.foot for k in kicks] == ["right"]
     assert db.clip_names[match(spec, db, kicks[0]).clip] == "10_02"

@@ -1,0 +1,43 @@
+"""A rally: who kicks next, from where and when, and what was planned."""
+
+import numpy as np
+
+from engine import Component, Event, Field
+
+SERVE, PLAY = 0, 1  # Rally.state: waiting to serve (also after a dead ball), ball in play
+
+
+class Rally(Component):
+    ball = Field(np.int64)
+    state = Field(np.int64)
+    serve_tick = Field(np.int64)            # SERVE: when the next serve is planned
+    turn = Field(np.int64)                  # position in the sport's order of the next kicker
+    pending = Field(np.int64)               # PLAY: the pass in flight (or about to leave)
+    launch_tick = Field(np.int64)           # PLAY: the next pass leaves at this tick ...
+    launch_point = Field(np.float64, (3,))  # ... the ball's centre there ...
+    launch_bone = Field(np.float64, (3,))   # ... the kicker's hit bone and its velocity
+    launch_foot_velocity = Field(np.float64, (3,))
+    next_hit = Field(np.int64)              # PLAY: the hit section the next kicker plays ...
+    next_variant = Field(np.int64)          # ... its directional variant ...
+    next_dm = Field(np.float64)             # ... and the D_m of the user's kick that chose it (NaN: tactics)
+    passes = Field(np.int64)
+
+
+class PlayerNumber(Component):
+    """A player's number in its match (the sport file's order refers to it)."""
+    match = Field(np.int64)
+    number = Field(np.int64)
+
+
+class PassPlanned(Event):
+    pending_pass = Field(np.int64)
+    match = Field(np.int64)
+    passer = Field(np.int64)                # player numbers
+    receiver = Field(np.int64)
+    hit = Field(np.int64)                   # the passer's hit section (its clip and foot) ...
+    variant = Field(np.int64)               # ... its directional variant ...
+    kick_class = Field(np.int64)            # ... its kick class ...
+    d_m = Field(np.float64)                 # ... and the D_m of the user's kick that chose it, or NaN
+    launch_tick = Field(np.int64)
+    arrival_tick = Field(np.int64)
+    bounces = Field(np.int64)

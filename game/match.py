@@ -1,0 +1,112 @@
+"""A footvolley match: the world assembled from the sport file, the motion database and
+the user's stream, and a record of what happened (for `simulate --json`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from components.ball import Ball, BallArrived
+from components.body import Position, Velocity
+from components.rally import SERVE, PassPlanned, PlayerNumber, Rally
+from components.user import KickChoice, UserKickDetected, UserStream
+from engine import NULL, World, motion_db
+from engine.motion_db import side_of
+from game.config import DATA_DIR, load_engine, load_motions, load_sport
+from game.errors import DataError
+from game.players import player_components
+from game.schedule import input_queue, match_schedule
+from systems.player_motion import MotionTables
+from systems.user_ingest import KickMatcher
+
+DEFAULT_USER_MOTION = DATA_DIR / "user" / "default_kicks.rec"
+
+
+class Match:
+    def __init__(self, seed: int = 0, sport_file: str | Path | None = None):
+        self.engine = load_engine()
+        self.sport = load_sport(sport_file) if sport_file else load_sport()
+        self.spec = load_motions(self.sport.motions)
+        self.db, _, _ = motion_db.cached(self.spec)
+        missing = {"toss", "pass", "attack"} - set(self.db.class_names)
+        if missing:
+            raise DataError(f"{self.spec.source}: classes: the tactics need {', '.join(sorted(missing))}")
+        self.world = World(seed=seed, dt=1.0 / self.engine.clock.tick_hz)
+        w = self.world
+        w.resources.update(sport=self.sport, ball_physics=self.sport.physics,
+                           motion_tables=MotionTables(self.db, self.spec.playback),
+                           kick_matcher=KickMatcher(self.db, self.spec))
+        tables = w.resources["motion_tables"]
+        self.match = w.spawn()
+        first = self.sport.players[0].spot
+        self.ball = w.spawn({Ball: {"in_flight": False},
+                             Position: {"value": (first[0], self.sport.physics.radius, first[1])},
+                             Velocity: {"value": (0.0, 0.0, 0.0)}})
+        self.players = []
+        for i, p in enumerate(self.sport.players):
+            comps = player_components(tables, p.team, np.array(p.spot), p.home_yaw)
+            comps[PlayerNumber] = {"match": self.match, "number": i}
+            comps[KickChoice] = {"hit": -1, "d_m": float("nan")}
+            if i == self.sport.rally.user_player:
+                comps[UserStream] = {"reported_left": -1, "reported_right": -1}
+            self.players.append(w.spawn(comps))
+        w.insert(self.match, Rally, ball=self.ball, state=SERVE, pending=NULL, next_hit=-1, next_dm=float("nan"),
+                 serve_tick=int(round(self.sport.rally.serve_delay_seconds / w.dt)))
+        self.inputs = input_queue()
+        self._bound = match_schedule().bind(w)
+        self.passes: list[dict] = []
+        self.user_kicks: list[dict] = []
+        self._by_pass: dict[int, dict] = {}
+
+    def step(self) -> None:
+        w = self.world
+        self._bound.run_tick(self.inputs.drain(w.tick))
+        self.inputs.next_tick = w.tick
+        self._note_events()
+
+    def run(self, ticks: int, trace: list | None = None) -> None:
+        for _ in range(ticks):
+            self.step()
+            if trace is not None:
+                trace.append(self.world.state_hash())
+
+    def restore(self, path) -> None:
+        self.world.restore(path)
+        self.inputs.next_tick = self.world.tick
+
+    def _note_events(self) -> None:
+        """The report of what happened; read after the tick, never by the simulation."""
+        db, w = self.db, self.world
+        planned = w.events(PassPlanned).current()
+        for i in range(planned["pending_pass"].shape[0]):
+            hit = int(planned["hit"][i])
+            entry = {
+                "passer": int(planned["passer"][i]), "receiver": int(planned["receiver"][i]),
+                "clip": db.clip_names[int(db.hit_clip[hit])], "hit": hit, "variant": int(planned["variant"][i]),
+                "direction": float(db.variant_direction[int(planned["variant"][i])]),
+                "foot": side_of(db.joint_names[int(db.hit_bone[hit])], self.spec.mirror_prefixes),
+                "class": db.class_names[int(planned["kick_class"][i])],
+                "D_m": None if np.isnan(planned["d_m"][i]) else float(planned["d_m"][i]),
+                "launch_tick": int(planned["launch_tick"][i]), "arrival_tick": int(planned["arrival_tick"][i]),
+                "contact_error": None, "bounces": int(planned["bounces"][i]),
+            }
+            self.passes.append(entry)
+            self._by_pass[int(planned["pending_pass"][i])] = entry
+        arrived = w.events(BallArrived).current()
+        for pending, tick, err in zip(arrived["pending_pass"].tolist(), arrived["tick"].tolist(),
+                                      arrived["contact_error"].tolist()):
+            entry = self._by_pass.get(pending)
+            if entry is not None:
+                entry["contact_error"] = err
+                entry["arrived_tick"] = tick
+        kicks = w.events(UserKickDetected).current()
+        for i in range(kicks["tick"].shape[0]):
+            hit = int(kicks["hit"][i])
+            self.user_kicks.append({
+                "start_tick": int(kicks["first_frame"][i]), "end_tick": int(kicks["last_frame"][i]),
+                "detected_tick": int(kicks["tick"][i]), "v_max": float(kicks["v_max"][i]),
+                "foot": "left" if kicks["foot"][i] == 0 else "right",
+                "clip": db.clip_names[int(db.hit_clip[hit])], "hit": hit, "variant": int(kicks["variant"][i]),
+                "direction": float(db.variant_direction[int(kicks["variant"][i])]), "D_m": float(kicks["d_m"][i]),
+            })

@@ -1,0 +1,223 @@
+"""Plan phase: the rally. The ball holder's kick plus Table 1 make the next PendingPass, and
+the receiver's hit section is queued so its contact frame comes when the ball arrives.
+
+A serve runs the whole of Table 1: the server's S_B candidates (steps 1-2), the
+receiver's (step 3), the exact flight (step 4) and the receiver's schedule (step 5). Each
+later pass is planned on the tick the previous one leaves: its passer's contact is that
+pass's target, fixed by its step 3, so steps 3-5 remain, with the passer's foot velocity
+there giving the flight time. A pass that cannot be made ends the rally; the next serve
+comes `restart_delay_seconds` later.
+
+Which hit section a player plays: the user's last matched kick if the user drives that
+player (KickChoice), else the tactics: a toss to a teammate nearer than near_distance, a
+pass to a farther one, an attack over the net; among the database's sections of that
+class the world's generator picks one.
+
+This logic runs in Python, once per serve or pass (a few times a second per match), and
+never per player per tick.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from components.ball import Ball, PassLaunched
+from components.body import Position, Velocity
+from components.passes import PendingPass
+from components.players import DrawnPose, HitPlan, Player
+from components.rally import PLAY, SERVE, PassPlanned, PlayerNumber, Rally
+from components.user import KickChoice
+from engine import system
+from engine.pass_planning import HitWindow, ball_centre, choose, plan_pass, solve_nearest_time
+from engine.trajectory import Rule, SolveFailure
+
+RULES = {"bounce_fraction": Rule.BOUNCE_FRACTION, "least_speed": Rule.LEAST_SPEED,
+         "hit_direction": Rule.HIT_DIRECTION}
+
+
+class _Match:
+    """One match's players as the planner sees them this tick."""
+
+    def __init__(self, ctx, match: int):
+        q = ctx.query(PlayerNumber, Player, DrawnPose)
+        nums = ctx.column(PlayerNumber, "number")[q.rows[PlayerNumber]]
+        mine = ctx.column(PlayerNumber, "match")[q.rows[PlayerNumber]] == match
+        self.entity = {int(n): int(e) for n, e, m in zip(nums, q.entities, mine) if m}
+        self.ctx = ctx
+
+    def ground(self, number: int) -> np.ndarray:
+        """The player's root on the ground, now."""
+        t = self.ctx.resource("motion_tables")
+        row = self.ctx.rows_of(DrawnPose, np.array([self.entity[number]]))[0]
+        p = self.ctx.column(DrawnPose, "joints")[row, t.root]
+        return np.array([p[0], 0.0, p[2]])
+
+    def team(self, number: int) -> int:
+        row = self.ctx.rows_of(Player, np.array([self.entity[number]]))[0]
+        return int(self.ctx.column(Player, "team")[row])
+
+
+def _kick_class(ctx, match: _Match, kicker: int, target: int) -> str:
+    rally = ctx.resource("sport").rally
+    if match.team(kicker) != match.team(target):
+        return "attack"
+    near = np.linalg.norm(match.ground(target) - match.ground(kicker)) < rally.near_distance
+    return "toss" if near else "pass"
+
+
+def _choose_hit(ctx, match: _Match, kicker: int, target: int) -> tuple[int, str, float]:
+    """(hit row, kick class, D_m or NaN): the user's matched kick, else the tactics'."""
+    db = ctx.resource("motion_tables").db
+    choice = ctx.row_view(KickChoice, match.entity[kicker])
+    if choice.hit >= 0:
+        hit, d_m = choice.hit, choice.d_m
+        choice.hit = -1  # used once
+        return hit, db.class_names[int(db.hit_class[hit])], d_m
+    wanted = _kick_class(ctx, match, kicker, target)
+    rows = np.flatnonzero(db.hit_class == db.class_names.index(wanted))
+    return int(rows[ctx.rng.integers(rows.shape[0])]), wanted, float("nan")
+
+
+def _facing(db, hit: int, frm: np.ndarray, to: np.ndarray) -> float:
+    """The facing that sends this hit's kick from `frm` towards `to`, degrees."""
+    d = to - frm
+    return float(np.rad2deg(np.arctan2(d[0], d[2]))) - float(db.hit_kick_yaw[hit])
+
+
+def _queue_hit(ctx, match: _Match, number: int, hit: int, facing: float, stand: np.ndarray, contact_tick: int,
+               contact_frame: int) -> None:
+    """Step 5: queue the player's hit so `contact_frame` is drawn at time contact_tick * dt."""
+    t = ctx.resource("motion_tables")
+    db = t.db
+    clip = int(db.hit_clip[hit])
+    first = int(db.hit_first[hit])
+    sb_first = int(db.hit_S_B_first[hit])
+    plan = ctx.row_view(HitPlan, match.entity[number])
+    plan.start_tick = contact_tick - 1 - (contact_frame - first)
+    plan.first, plan.last = first, int(db.hit_last[hit])
+    plan.yaw = facing - float(db.clip_forward_yaw[clip])
+    plan.pivot = t.positions[sb_first, t.root] * np.array([1.0, 0.0, 1.0])  # as MotionDatabase.placed
+    plan.anchor = stand
+
+
+def _variant(db, hit: int, facing: float) -> int:
+    rows = np.flatnonzero(db.variant_clip == db.hit_clip[hit])
+    gap = np.abs((db.variant_direction[rows] - facing + 180.0) % 360.0 - 180.0)
+    return int(rows[np.argmin(gap)])
+
+
+@system(reads=(Player, PlayerNumber, DrawnPose), writes=(Rally, HitPlan, KickChoice, Ball, Position, Velocity),
+        listens=(PassLaunched,), emits=(PassPlanned,), commands=True, rng=True)
+def rally(ctx):
+    q = ctx.query(Rally)
+    if not len(q):
+        return
+    launched = set(ctx.events(PassLaunched).current()["pending_pass"].tolist())
+    for match in q.entities.tolist():
+        r = ctx.row_view(Rally, match)
+        if r.state == SERVE and r.serve_tick == ctx.tick:
+            _serve(ctx, match, r)
+        elif r.state == PLAY and r.pending in launched:
+            _next_pass(ctx, match, r)
+
+
+def _limits(ctx):
+    sport = ctx.resource("sport")
+    dt = ctx.dt
+    return sport, max(1, int(np.ceil(sport.trajectory.min_flight_seconds / dt))), \
+        int(sport.trajectory.max_flight_seconds / dt)
+
+
+def _receiver_side(ctx, m: _Match, r, receiver: int):
+    """The receiver's hit (chosen for its own kick, towards the player after it), facing and
+    window: step 3's input."""
+    db = ctx.resource("motion_tables").db
+    order = ctx.resource("sport").rally.order
+    after = order[(r.turn + 2) % len(order)]
+    hit, _, d_m = _choose_hit(ctx, m, receiver, after)
+    stand = m.ground(receiver)
+    facing = _facing(db, hit, stand, m.ground(after))
+    window = db.hit_window(hit, facing, (stand[0], stand[2]))
+    lead = int(db.hit_S_B_last[hit] - db.hit_first[hit]) + 2  # the receiver needs this long to swing
+    next_target = m.ground(after) + np.array([0.0, 0.5, 0.0])
+    return (hit, d_m, facing, stand, window), lead, next_target
+
+
+def _serve(ctx, match: int, r) -> None:
+    db = ctx.resource("motion_tables").db
+    sport, min_ticks, max_ticks = _limits(ctx)
+    order = sport.rally.order
+    m = _Match(ctx, match)
+    server, receiver = order[r.turn % len(order)], order[(r.turn + 1) % len(order)]
+    s_hit, s_class, s_dm = _choose_hit(ctx, m, server, receiver)
+    s_stand = m.ground(server)
+    s_facing = _facing(db, s_hit, s_stand, m.ground(receiver))
+    s_window = db.hit_window(s_hit, s_facing, (s_stand[0], s_stand[2]))
+    recv, lead, next_target = _receiver_side(ctx, m, r, receiver)
+    t = sport.trajectory
+    plan = plan_pass(s_window, recv[4], next_target, sport.contact.gain, sport.physics, ctx.dt, t.bounces,
+                     sport.kick_limits[s_class], max(min_ticks, lead), max_ticks, RULES[t.rule], t.bounce_fraction)
+    if isinstance(plan, SolveFailure):
+        r.serve_tick = ctx.tick + 1 + int(sport.rally.restart_delay_seconds / ctx.dt)
+        return
+    s_contact = int(db.hit_S_B_first[s_hit]) + plan.launch_frame
+    launch = ctx.tick + 2 + (s_contact - int(db.hit_first[s_hit]))
+    _queue_hit(ctx, m, server, s_hit, s_facing, s_stand, launch, s_contact)
+    ball = ctx.rows_of(Ball, np.array([r.ball]))[0]
+    ctx.column(Ball, "in_flight")[ball] = False  # held by the server's pending hit
+    ctx.column(Position, "value")[ctx.rows_of(Position, np.array([r.ball]))[0]] = plan.trajectory.p0
+    ctx.column(Velocity, "value")[ctx.rows_of(Velocity, np.array([r.ball]))[0]] = 0.0
+    _commit(ctx, m, match, r, server, receiver, (s_hit, _variant(db, s_hit, s_facing), s_class, s_dm), recv,
+            plan.receiver_frame, launch, plan.travel_ticks, plan.trajectory)
+
+
+def _next_pass(ctx, match: int, r) -> None:
+    db = ctx.resource("motion_tables").db
+    sport, min_ticks, max_ticks = _limits(ctx)
+    order = sport.rally.order
+    m = _Match(ctx, match)
+    passer, receiver = order[r.turn % len(order)], order[(r.turn + 1) % len(order)]
+    kick_class = db.class_names[int(db.hit_class[r.next_hit])]  # chosen for this kick when it was received
+    kick = (r.next_hit, r.next_variant, kick_class, r.next_dm)
+    recv, lead, next_target = _receiver_side(ctx, m, r, receiver)
+    r_window = recv[4]
+    phys, t = sport.physics, sport.trajectory
+    f_h2, _, _ = choose(r_window, next_target, sport.contact.gain, phys, ctx.dt, max_ticks)      # step 3
+    p_h2 = ball_centre(r_window.positions[f_h2], r_window.velocities[f_h2], phys.radius)
+    here = HitWindow(np.array([r.launch_bone]), np.array([r.launch_foot_velocity]))
+    _, ticks, _ = choose(here, p_h2, sport.contact.gain, phys, ctx.dt, max_ticks)
+    found = solve_nearest_time(np.array(r.launch_point), p_h2, ticks, max(min_ticks, lead), max_ticks, ctx.dt,
+                               t.bounces, phys, sport.kick_limits[kick_class], RULES[t.rule], t.bounce_fraction,
+                               np.array(r.launch_foot_velocity))                                  # step 4
+    if isinstance(found, SolveFailure):
+        r.state = SERVE  # a dead ball: the next serve is the receiver's
+        r.turn = (r.turn + 1) % len(order)
+        r.serve_tick = ctx.tick + 1 + int(sport.rally.restart_delay_seconds / ctx.dt)
+        return
+    travel, trajectory = found
+    _commit(ctx, m, match, r, passer, receiver, kick, recv, f_h2, r.launch_tick, travel, trajectory)
+
+
+def _commit(ctx, m, match, r, passer, receiver, kick, recv, receiver_row, launch, travel, trajectory) -> None:
+    """Queue the receiver's hit (step 5), spawn the PendingPass, and note where the next pass
+    leaves. kick = the passer's (hit, variant, class, D_m); recv = _receiver_side's."""
+    db = ctx.resource("motion_tables").db
+    p_hit, p_variant, p_class, p_dm = kick
+    r_hit, r_dm, r_facing, r_stand, r_window = recv
+    r_contact = int(db.hit_S_B_first[r_hit]) + receiver_row
+    arrival = launch + travel
+    _queue_hit(ctx, m, receiver, r_hit, r_facing, r_stand, arrival, r_contact)
+    pending = ctx.commands.spawn({PendingPass: {
+        "passer": m.entity[passer], "receiver": m.entity[receiver], "ball": r.ball, "launch_tick": launch,
+        "arrival_tick": arrival, "p0": trajectory.p0, "v0": trajectory.v0, "target": trajectory.target,
+        "bounces": trajectory.bounces, "receiver_joint": int(db.hit_bone[r_hit])}})
+    ctx.events(PassPlanned).emit(pending_pass=pending, match=match, passer=passer, receiver=receiver, hit=p_hit,
+                                 variant=p_variant, kick_class=db.class_names.index(p_class), d_m=p_dm,
+                                 launch_tick=launch, arrival_tick=arrival, bounces=trajectory.bounces)
+    r.state, r.pending, r.passes = PLAY, pending, r.passes + 1
+    r.turn = (r.turn + 1) % len(ctx.resource("sport").rally.order)
+    r.launch_tick = arrival
+    r.launch_point = trajectory.target
+    r.launch_bone = r_window.positions[receiver_row]
+    r.launch_foot_velocity = r_window.velocities[receiver_row]
+    r.next_hit, r.next_variant, r.next_dm = r_hit, _variant(db, r_hit, r_facing), r_dm
