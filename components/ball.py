@@ -27,3 +27,4 @@ class BallArrived(Event):
     tick = Field(np.int64)        # the world tick at which the ball is at the target
     error = Field(np.float64)     # metres between the ball's centre and the planned target
     contact_error = Field(np.float64)  # |ball centre - receiver's hit bone| - radius (m); NaN without a receiver
+    frame_error = Field(np.int64)      # frames the receiver's pose is off its planned contact frame (0 without)

@@ -17,3 +17,4 @@ class PendingPass(Component):
     target = Field(np.float64, (3,))
     bounces = Field(np.int64)
     receiver_joint = Field(np.int64)  # the receiver's hit bone (-1: no receiver), for the contact error
+    receiver_frame = Field(np.int64)  # the database frame the receiver shows when the ball arrives

@@ -36,6 +36,7 @@ class HitPlan(Component):
     start_tick = Field(np.int64)        # -1: nothing queued
     first = Field(np.int64)             # its first and last database frames (S_H)
     last = Field(np.int64)
+    facing = Field(np.float64)          # the facing it starts with, degrees: the player turns to it first
     yaw = Field(np.float64)
     pivot = Field(np.float64, (3,))
     anchor = Field(np.float64, (3,))

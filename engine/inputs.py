@@ -42,17 +42,18 @@ class InputQueue:
         tick = self.next_tick if tick is None else int(tick)
         number = self._names.index(channel)
         self._pending.setdefault(tick, []).append((number, arr))
-        if self._recording is not None:
-            payload = arr.tobytes()
-            self._recording.write(_RECORD.pack(tick, number, len(payload)) + payload)
 
     def drain(self, tick: int) -> dict[str, np.ndarray]:
-        """All records stamped `tick`, per channel, in arrival order; later ticks stay queued."""
+        """All records stamped `tick`, per channel, in arrival order; later ticks stay queued.
+        A recording receives exactly what is drained: what entered the simulation."""
         records = self._pending.pop(tick, None)
-        if self._recording is not None:
-            self._recording.flush()
         if not records:
             return self._empty
+        if self._recording is not None:
+            for number, arr in records:
+                payload = arr.tobytes()
+                self._recording.write(_RECORD.pack(tick, number, len(payload)) + payload)
+            self._recording.flush()
         out = {}
         for number, name in enumerate(self._names):
             rows = [arr for n, arr in records if n == number]
@@ -70,7 +71,7 @@ class InputQueue:
 
     # -- recording and replay ------------------------------------------------------
     def record_to(self, path: str | os.PathLike) -> None:
-        """From now on, append every pushed record to `path` (a new file)."""
+        """From now on, append every drained record to `path` (a new file)."""
         f = open(path, "wb")
         header = {"channels": {n: [dt.str, list(shape)] for n, (dt, shape) in self.channels.items()}}
         f.write(MAGIC + json.dumps(header, sort_keys=True).encode() + b"\n")

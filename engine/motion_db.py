@@ -74,9 +74,12 @@ class MatchWeights:
 class Playback:
     blend_half_life: float       # s, inertialization at a link transition
     hit_blend_half_life: float   # s, into a hit section
-    spot_pull: float             # share of the way back to the spot per transition
+    return_speed: float          # m/s back towards the spot, when no hit is queued
     spot_radius: float           # m, the farthest a player may stray from its spot
     min_link_frames_played: int
+    turn_rate: float             # degrees per second towards the next hit's facing
+    approach_speed: float        # m/s towards where the next hit must start
+    hit_pre_roll_frames: int     # a hit segment starts this long before its S_H, in the same clip
 
 
 @dataclass(frozen=True)

@@ -4,24 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import math
 import re
 import sys
 
 from engine import EngineError
 from game.errors import DataError, UsageError
-
-
-def _impulse(text: str):
-    """TICK:DVX,DVY,DVZ"""
-    try:
-        tick, _, vec = text.partition(":")
-        values = [float(v) for v in vec.split(",")]
-        if len(values) != 3 or int(tick) < 0:
-            raise ValueError
-        return int(tick), values
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected TICK:DVX,DVY,DVZ, got {text!r}") from None
 
 
 def _nonnegative(text: str) -> int:
@@ -69,15 +58,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    sim = sub.add_parser("simulate", help="run the simulation headless and report its state hash")
+    sim = sub.add_parser("simulate", help="play the sport's rally headless and report it")
     sim.add_argument("--ticks", type=_nonnegative, required=True, help="fixed steps to run")
     sim.add_argument("--seed", type=_nonnegative, default=0, help="seed of the world's generator (default 0)")
+    sim.add_argument("--sport", metavar="FILE", help="sport file (default data/sports/footvolley.toml)")
+    sim.add_argument("--user-motion", metavar="FILE",
+                     help="the user's kicks: a BVH, or an input recording (default: the shipped recording)")
+    sim.add_argument("--no-user", action="store_true", help="no user: every player follows the tactics")
     sim.add_argument("--json", action="store_true", help="print one JSON object")
     sim.add_argument("--trace", action="store_true", help="include the state hash after every tick")
-    sim.add_argument("--impulse", type=_impulse, action="append", default=[], metavar="TICK:DVX,DVY,DVZ",
-                     help="push an input record on a tick (repeatable)")
     sim.add_argument("--record", metavar="FILE", help="write every input record to FILE")
-    sim.add_argument("--replay", metavar="FILE", help="feed the input records of FILE")
+    sim.add_argument("--replay", metavar="FILE", help="feed the input records of FILE (instead of --user-motion)")
     sim.add_argument("--restore", metavar="FILE", help="start from a snapshot instead of tick 0")
     sim.add_argument("--snapshot", metavar="FILE", help="save a snapshot to FILE (see --snapshot-at)")
     sim.add_argument("--snapshot-at", type=_nonnegative, metavar="K",
@@ -123,48 +114,53 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_simulate(args) -> int:
-    from game.session import Session
+    from game.match import DEFAULT_USER_MOTION, Match
+    from game.user_motion import load_user_motion
 
-    session = Session(seed=args.seed)
+    match = Match(seed=args.seed, sport_file=args.sport)
     if args.restore:
-        session.restore(args.restore)
+        match.restore(args.restore)
     if args.replay:
-        session.inputs.load(args.replay, from_tick=session.world.tick)
+        match.inputs.load(args.replay, from_tick=match.world.tick)
+    elif not args.no_user:
+        if args.user_motion and not os.path.isfile(args.user_motion):
+            raise UsageError(f"--user-motion {args.user_motion}: no such file")
+        load_user_motion(match.inputs, args.user_motion or DEFAULT_USER_MOTION, match.spec, 1.0 / match.world.dt)
     if args.record:
-        session.inputs.record_to(args.record)
-    for tick, vec in args.impulse:
-        session.inputs.push("impulse", vec, tick=tick)
-    start = session.world.tick
+        match.inputs.record_to(args.record)
+    start = match.world.tick
     end = start + args.ticks
     snap_at = args.snapshot_at if args.snapshot_at is not None else end
     if args.snapshot and not start <= snap_at <= end:
         raise UsageError(f"--snapshot-at {snap_at}: outside the run's ticks {start}..{end}")
     trace = [] if args.trace else None
     try:
-        while session.world.tick < end:
-            if args.snapshot and session.world.tick == snap_at:
-                session.world.snapshot(args.snapshot)
-            session.run(1, trace)
+        while match.world.tick < end:
+            if args.snapshot and match.world.tick == snap_at:
+                match.world.snapshot(args.snapshot)
+            match.run(1, trace)
         if args.snapshot and snap_at == end:
-            session.world.snapshot(args.snapshot)
+            match.world.snapshot(args.snapshot)
     finally:
-        session.inputs.close()
-    report = {
-        "ticks": args.ticks,
-        "seed": session.world.seed,
-        "start_tick": start,
-        "tick": session.world.tick,
-        "state_hash": session.world.state_hash(),
-        "entities": int(session.world.entities.alive.sum()),
-    }
+        match.inputs.close()
+    report = {"ticks": args.ticks, "seed": match.world.seed, "sport": match.sport.name, "start_tick": start,
+              "tick": match.world.tick, "state_hash": match.world.state_hash(),
+              "passes": match.passes, "user_kicks": match.user_kicks}
     if trace is not None:
         report["hashes"] = trace
     if args.json:
         print(json.dumps(report))
     else:
-        for key, value in report.items():
-            if key != "hashes":
-                print(f"{key}: {value}")
+        print(f"{report['sport']}: ticks {start}..{match.world.tick}, seed {report['seed']}, "
+              f"state {report['state_hash']}")
+        for p in match.passes:
+            err = "in flight" if p["contact_error"] is None else f"contact {p['contact_error'] * 100:+.2f} cm"
+            who = "user" if p["D_m"] is not None else "tactics"
+            print(f"  pass {p['passer']} -> {p['receiver']}: {p['clip']} ({p['foot']}, {p['class']}, {who}), "
+                  f"ticks {p['launch_tick']}..{p['arrival_tick']}, {p['bounces']} bounce(s), {err}")
+        for k in match.user_kicks:
+            print(f"  user kick ticks {k['start_tick']}..{k['end_tick']}: {k['foot']}, {k['v_max']:.1f} m/s "
+                  f"-> {k['clip']} at {k['direction']:g} deg, D_m {k['D_m']:.3f}")
     return 0
 
 
@@ -175,9 +171,9 @@ def cmd_play(args) -> int:
 
 
 def cmd_schedule(args) -> int:
-    from game.schedule import demo_schedule
+    from game.schedule import match_schedule
 
-    print(demo_schedule().describe())
+    print(match_schedule().describe())
     return 0
 
 

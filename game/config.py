@@ -124,18 +124,8 @@ class ClockConfig:
 
 
 @dataclass(frozen=True)
-class DemoConfig:
-    spawn_every_ticks: int
-    lifetime_ticks: int
-    launch_speed: float
-    gravity: float
-    restitution: float
-
-
-@dataclass(frozen=True)
 class EngineConfig:
     clock: ClockConfig
-    demo: DemoConfig
 
 
 def load_engine(path: str | Path = DATA_DIR / "engine.toml") -> EngineConfig:
@@ -147,17 +137,8 @@ def load_engine(path: str | Path = DATA_DIR / "engine.toml") -> EngineConfig:
         max_steps_per_frame=t.number("max_steps_per_frame", 1, 1000, integer=True),
     )
     t.done()
-    t = root.table("demo")
-    demo = DemoConfig(
-        spawn_every_ticks=t.number("spawn_every_ticks", 1, 1_000_000, integer=True),
-        lifetime_ticks=t.number("lifetime_ticks", 1, 1_000_000_000, integer=True),
-        launch_speed=t.number("launch_speed", 0, 100),
-        gravity=t.number("gravity", 0, 100),
-        restitution=t.number("restitution", 0, 1),
-    )
-    t.done()
     root.done()
-    return EngineConfig(clock, demo)
+    return EngineConfig(clock)
 
 
 MOTIONS_FILE = DATA_DIR / "motions" / "footvolley.toml"
@@ -241,8 +222,10 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
     pb = root.table("playback")
     playback = Playback(pb.number("blend_half_life", 0, 10, low_open=True),
                         pb.number("hit_blend_half_life", 0, 10, low_open=True),
-                        pb.number("spot_pull", 0, 1), pb.number("spot_radius", 0, 100),
-                        pb.number("min_link_frames_played", 1, 100_000, integer=True))
+                        pb.number("return_speed", 0, 100), pb.number("spot_radius", 0, 100),
+                        pb.number("min_link_frames_played", 1, 100_000, integer=True),
+                        pb.number("turn_rate", 0, 100_000), pb.number("approach_speed", 0, 100),
+                        pb.number("hit_pre_roll_frames", 0, 10_000, integer=True))
     pb.done()
     if min_link < window:
         raise DataError(f"{root.path}: analysis.min_link_frames ({min_link}) must be at least "

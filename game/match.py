@@ -35,7 +35,7 @@ class Match:
         self.world = World(seed=seed, dt=1.0 / self.engine.clock.tick_hz)
         w = self.world
         w.resources.update(sport=self.sport, ball_physics=self.sport.physics,
-                           motion_tables=MotionTables(self.db, self.spec.playback),
+                           motion_tables=MotionTables(self.db, self.spec.playback, self.spec.transition),
                            kick_matcher=KickMatcher(self.db, self.spec))
         tables = w.resources["motion_tables"]
         self.match = w.spawn()
@@ -52,7 +52,7 @@ class Match:
                 comps[UserStream] = {"reported_left": -1, "reported_right": -1}
             self.players.append(w.spawn(comps))
         w.insert(self.match, Rally, ball=self.ball, state=SERVE, pending=NULL, next_hit=-1, next_dm=float("nan"),
-                 serve_tick=int(round(self.sport.rally.serve_delay_seconds / w.dt)))
+                 serve_tick=0)  # planned at once; the serve delay is the server holding the ball
         self.inputs = input_queue()
         self._bound = match_schedule().bind(w)
         self.passes: list[dict] = []
@@ -94,12 +94,13 @@ class Match:
             self.passes.append(entry)
             self._by_pass[int(planned["pending_pass"][i])] = entry
         arrived = w.events(BallArrived).current()
-        for pending, tick, err in zip(arrived["pending_pass"].tolist(), arrived["tick"].tolist(),
-                                      arrived["contact_error"].tolist()):
+        for pending, tick, err, frames in zip(arrived["pending_pass"].tolist(), arrived["tick"].tolist(),
+                                              arrived["contact_error"].tolist(), arrived["frame_error"].tolist()):
             entry = self._by_pass.get(pending)
             if entry is not None:
                 entry["contact_error"] = err
                 entry["arrived_tick"] = tick
+                entry["hit_frame_error"] = frames
         kicks = w.events(UserKickDetected).current()
         for i in range(kicks["tick"].shape[0]):
             hit = int(kicks["hit"][i])

@@ -1,8 +1,9 @@
-"""`footvolley play`: the window. Until the players exist it shows the demo world.
+"""`footvolley play`: the match in a window (or offscreen with --headless).
 
 The loop is the fixed-step pattern: each frame measures its duration (the only wall
 clock in the program), the clock turns it into whole ticks, and the frame is drawn
-between the last two states by the clock's fraction.
+between the last two states by the clock's fraction. The view is a fixed three-quarter
+projection of the court; skeletons are drawn bone by bone in team colours.
 """
 
 from __future__ import annotations
@@ -11,14 +12,44 @@ import os
 
 import numpy as np
 
+from components.ball import Ball
 from components.body import Position
-from components.demo import Mover
+from components.players import DrawnPose, Player
 from engine import FixedStepClock
 from game.errors import UsageError
-from game.session import Session
+from game.match import DEFAULT_USER_MOTION, Match
+from game.user_motion import load_user_motion
 
 WIDTH, HEIGHT = 1280, 720
-PIXELS_PER_METRE = 60.0
+PIXELS_PER_METRE = 52.0
+TEAM_COLOURS = ((230, 90, 70), (70, 140, 240), (240, 200, 60), (120, 220, 120))
+BALL_COLOUR = (250, 250, 250)
+
+
+def to_screen(points: np.ndarray) -> np.ndarray:
+    """World (x, y, z) to pixels: x across, height up, depth z drawn up and to the right."""
+    p = np.asarray(points, np.float64).reshape(-1, 3)
+    sx = WIDTH / 2 + (p[:, 0] + 0.35 * p[:, 2]) * PIXELS_PER_METRE
+    sy = 200 + (p[:, 1] + 0.3 * p[:, 2]) * PIXELS_PER_METRE
+    return np.column_stack([sx, sy])
+
+
+def snapshot_of(match: Match) -> dict:
+    """What is drawn: every player's joints and the ball, by entity."""
+    w = match.world
+    q = w.query(Player, DrawnPose)
+    joints = len(match.db.joint_names)
+    ball_row = w.store(Position).row(match.ball & 0xFFFFFFFF)
+    return {"players": q.entities.copy(), "teams": w.column(Player, "team")[q.rows[Player]].copy(),
+            "joints": w.column(DrawnPose, "joints")[q.rows[DrawnPose], :joints].copy(),
+            "ball": w.column(Position, "value")[ball_row].copy()}
+
+
+def blend(before: dict, after: dict, fraction: float) -> dict:
+    if not np.array_equal(before["players"], after["players"]):
+        return after
+    return {**after, "joints": before["joints"] + (after["joints"] - before["joints"]) * fraction,
+            "ball": before["ball"] + (after["ball"] - before["ball"]) * fraction}
 
 
 def _open_window(headless: bool):
@@ -35,56 +66,84 @@ def _open_window(headless: bool):
     return pyglet, pyglet.window.Window(WIDTH, HEIGHT, caption="footvolley", config=config, vsync=False)
 
 
-def mover_points(session: Session) -> tuple[np.ndarray, np.ndarray]:
-    """(entity ids, positions) of the demo movers."""
-    q = session.world.query(Mover, Position)
-    return q.entities, session.world.column(Position, "value")[q.rows[Position]].copy()
+class Scene:
+    """The shapes of one frame, made once and moved every frame."""
 
+    def __init__(self, pyglet, match: Match):
+        self.pyglet = pyglet
+        self.match = match
+        self.batch = pyglet.graphics.Batch()
+        self.parents = match.db.skeleton_parents
+        sport = match.sport
+        xs = [p.spot[0] for p in sport.players]
+        half = max(abs(x) for x in xs) + 3.0
+        corners = np.array([[-half, 0, -4], [half, 0, -4], [half, 0, 4], [-half, 0, 4]], float)
+        c = to_screen(corners)
+        self.static = [pyglet.shapes.Line(*c[i], *c[(i + 1) % 4], thickness=2, color=(200, 190, 150),
+                                          batch=self.batch) for i in range(4)]
+        net_h = sport.physics.net_height
+        if net_h > 0:
+            nx = sport.physics.net_x
+            n = to_screen(np.array([[nx, 0, -4], [nx, net_h, -4], [nx, net_h, 4], [nx, 0, 4]], float))
+            self.static += [pyglet.shapes.Line(*n[i], *n[i + 1], thickness=2, color=(230, 230, 230),
+                                               batch=self.batch) for i in range(3)]
+        self.shadow = pyglet.shapes.Ellipse(0, 0, 9, 4, color=(40, 40, 40), batch=self.batch)
+        self.ball = pyglet.shapes.Circle(0, 0, max(4.0, sport.physics.radius * PIXELS_PER_METRE), color=BALL_COLOUR,
+                                         batch=self.batch)
+        self.bones: list = []
+        self.label = pyglet.text.Label("", x=10, y=HEIGHT - 24, color=(255, 255, 255, 255), batch=self.batch)
 
-def to_screen(points: np.ndarray) -> np.ndarray:
-    return np.column_stack([WIDTH / 2 + points[:, 0] * PIXELS_PER_METRE, 80 + points[:, 1] * PIXELS_PER_METRE])
+    def update(self, state: dict) -> None:
+        joints = state["joints"]
+        n_players, n_joints = joints.shape[0], joints.shape[1]
+        bones = [(p, j, int(self.parents[j])) for p in range(n_players) for j in range(n_joints) if self.parents[j] >= 0]
+        while len(self.bones) < len(bones):
+            self.bones.append(self.pyglet.shapes.Line(0, 0, 0, 0, thickness=3, batch=self.batch))
+        screen = to_screen(joints.reshape(-1, 3)).reshape(n_players, n_joints, 2)
+        for line, (p, j, parent) in zip(self.bones, bones):
+            line.x, line.y = screen[p, parent]
+            line.x2, line.y2 = screen[p, j]
+            line.color = TEAM_COLOURS[int(state["teams"][p]) % len(TEAM_COLOURS)]
+        bx, by = to_screen(state["ball"])[0]
+        gx, gy = to_screen(state["ball"] * np.array([1.0, 0.0, 1.0]))[0]
+        self.ball.x, self.ball.y = bx, by
+        self.shadow.x, self.shadow.y = gx, gy
+        m = self.match
+        kick = m.user_kicks[-1] if m.user_kicks else None
+        text = f"tick {m.world.tick}   passes {len(m.passes)}"
+        if kick:
+            text += f"   last user kick: {kick['foot']} {kick['v_max']:.1f} m/s -> {kick['clip']}, D_m {kick['D_m']:.2f}"
+        self.label.text = text + "   esc: quit"
+
+    def draw(self) -> None:
+        self.batch.draw()
 
 
 def play(args) -> int:
     if args.screenshot and not args.headless:
         raise UsageError("--screenshot needs --headless")
-    session = Session(seed=args.seed)
+    match = Match(seed=args.seed)
+    load_user_motion(match.inputs, DEFAULT_USER_MOTION, match.spec, 1.0 / match.world.dt)
     pyglet, window = _open_window(args.headless)
-    clock = FixedStepClock(session.config.clock.tick_hz, session.config.clock.max_frame_seconds,
-                           session.config.clock.max_steps_per_frame)
     pyglet.gl.glClearColor(0.06, 0.08, 0.12, 1.0)  # opaque, so screenshots are not transparent
-    batch = pyglet.graphics.Batch()
-    label = pyglet.text.Label("", x=10, y=HEIGHT - 24, color=(255, 255, 255, 255), batch=batch)
-    dots: list = []
-    state = {"before": mover_points(session), "after": mover_points(session),
-             # held for the life of the window: a shape leaves its batch when it is collected
-             "scenery": [pyglet.shapes.Line(0, 80, WIDTH, 80, thickness=2, color=(200, 190, 150), batch=batch)]}
+    clock = FixedStepClock(match.engine.clock.tick_hz, match.engine.clock.max_frame_seconds,
+                           match.engine.clock.max_steps_per_frame)
+    scene = Scene(pyglet, match)
+    state = {"before": snapshot_of(match), "after": snapshot_of(match)}
 
     def draw(fraction: float):
         window.clear()
-        (ids0, p0), (ids1, p1) = state["before"], state["after"]
-        # Interpolate only when both states hold the same entities in the same rows.
-        same = ids0.shape == ids1.shape and np.array_equal(ids0, ids1)
-        points = to_screen(p0 + (p1 - p0) * fraction if same else p1)
-        while len(dots) < len(points):
-            dots.append(pyglet.shapes.Circle(0, 0, 8, color=(240, 200, 60), batch=batch))
-        for dot, (x, y) in zip(dots, points):
-            dot.visible = True
-            dot.x, dot.y = x, y
-        for dot in dots[len(points):]:
-            dot.visible = False
-        label.text = f"tick {session.world.tick}   movers {len(points)}   space: kick   esc: quit"
-        batch.draw()
+        scene.update(blend(state["before"], state["after"], fraction))
+        scene.draw()
 
     def advance(steps: int):
         for _ in range(steps):
             state["before"] = state["after"]
-            session.step()
-            state["after"] = mover_points(session)
+            match.step()
+            state["after"] = snapshot_of(match)
 
     if args.headless:
-        for _ in range(args.ticks or 1):
-            advance(1)
+        advance(args.ticks or 1)
         draw(1.0)  # the state after the last tick
         if args.screenshot:
             pyglet.image.get_buffer_manager().get_color_buffer().save(args.screenshot)
@@ -93,9 +152,7 @@ def play(args) -> int:
 
     @window.event
     def on_key_press(symbol, modifiers):
-        if symbol == pyglet.window.key.SPACE:
-            session.inputs.push("impulse", (0.0, 4.0, 0.0))
-        elif symbol == pyglet.window.key.ESCAPE:
+        if symbol == pyglet.window.key.ESCAPE:
             window.close()
 
     window.on_draw = lambda: draw(clock.fraction)

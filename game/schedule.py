@@ -12,11 +12,7 @@ A sync point (commands applied) follows every phase.
 """
 
 from engine import InputQueue, Schedule
-from systems.apply_impulses import apply_impulses
 from systems.ball_flight import ball_flight
-from systems.demo_gravity import demo_gravity
-from systems.demo_lifecycle import demo_lifecycle
-from systems.integrate import integrate
 from systems.launch_passes import launch_passes
 from systems.pass_arrival import pass_arrival
 from systems.player_motion import player_motion
@@ -26,7 +22,6 @@ from systems.user_ingest import USER_RECORD, user_ingest
 PHASES = ("input", "sensor", "hit", "plan", "motion", "ball", "rules", "extract")
 
 INPUT_CHANNELS = {
-    "impulse": ("<f8", (3,)),  # a kick to every demo mover: dvx, dvy, dvz in m/s
     "user_joints": ("<f8", (USER_RECORD,)),  # a user sensor sample: time, then 5 joints (systems/user_ingest)
 }
 
@@ -39,14 +34,6 @@ def match_schedule() -> Schedule:
             .add("motion", player_motion)
             .add("ball", ball_flight)
             .add("rules", pass_arrival))
-
-
-def demo_schedule() -> Schedule:
-    """The Foundation's demo world, until the players exist."""
-    return (Schedule(PHASES)
-            .add("input", apply_impulses)
-            .add("motion", demo_gravity, integrate)
-            .add("rules", demo_lifecycle))
 
 
 def input_queue() -> InputQueue:

@@ -5,8 +5,12 @@ cheapest precomputed one that leaves it at least `min_link_frames_played` to pla
 jumps there; a hit section S_H queued in HitPlan starts on its tick; a hit section runs
 on into the link section that follows it in its clip. Every jump adds the pose difference
 as an offset that a critically damped spring decays (engine.inertialization), so no joint
-jumps. At each S_T the player is moved part of the way back to its spot (spot_pull), so
-the run-up in the kicks does not walk players across the court.
+jumps. A player with no hit to go to is moved back towards its spot (at return_speed),
+so the run-up in the kicks does not walk players across the court.
+
+While a hit is queued, a player in a link section turns towards the facing the hit starts
+with (at `turn_rate`, about its root) and moves towards where the hit's root must start (at
+`approach_speed`), so the hit begins where the plan put it with little left to blend.
 
 Placement: a database frame's joints p are drawn at R(yaw) (p - pivot) + anchor, the
 same placement as MotionDatabase.placed(), so a planned hit meets the ball where planned.
@@ -18,20 +22,36 @@ import numpy as np
 from components.players import HIT, LINK, MAX_JOINTS, DrawnPose, HitPlan, Inertialization, Player, PoseState
 from engine import SchemaError, system
 from engine.inertialization import decay_offsets
+from engine.transitions import pose_distance
 
 
 @numba.njit(cache=True)
-def choose_jump(link, frame, min_frames, link_first, link_last, t_from, t_to, t_cost):
-    """(from, to, next link) of the cheapest transition out of `link` that leaves at least
-    min_frames to play from `frame`; if none is that far, the cheapest one, at the section's end."""
+def choose_jump(link, frame, min_frames, link_first, link_last, t_from, t_to, t_cost, feat_pos, feat_vel, w_p, w_v):
+    """(from, to, next link) of the cheapest precomputed transition out of `link` that leaves
+    at least min_frames to play from `frame`. If none is that far ahead, a motion-matching
+    search from the section's last frame: the frame of another link section nearest in D_p."""
     best, best_j = np.inf, -1
     for j in range(t_cost.shape[1]):
         if t_cost[link, j] < best and t_from[link, j] >= frame + min_frames:
             best, best_j = t_cost[link, j], j
     if best_j >= 0:
         return t_from[link, best_j], t_to[link, best_j], best_j
-    any_j = np.argmin(t_cost[link])
-    return link_last[link], link_first[any_j], any_j
+    to, j = nearest_link_frame(link_last[link], link, link_first, link_last, feat_pos, feat_vel, w_p, w_v)
+    return link_last[link], to, j
+
+
+@numba.njit(cache=True)
+def nearest_link_frame(frame, exclude, link_first, link_last, feat_pos, feat_vel, w_p, w_v):
+    """(frame, link) of the link-section frame nearest in D_p to `frame`, outside link `exclude`."""
+    best, best_f, best_j = np.inf, link_first[0], 0
+    for j in range(link_first.shape[0]):
+        if j == exclude:
+            continue
+        for f in range(link_first[j], link_last[j] - 11):  # leave room to play before the next jump
+            d = pose_distance(feat_pos, feat_vel, frame, f, w_p, w_v)
+            if d < best:
+                best, best_f, best_j = d, f, j
+    return best_f, best_j
 
 
 @numba.njit(cache=True)
@@ -47,10 +67,10 @@ def place(positions, frame, yaw, pivot, anchor, out):
 
 @numba.njit(cache=True)
 def player_motion_kernel(rows_pl, rows_ps, rows_hp, rows_in, rows_dp, spot, st_frame, st_mode, st_link, st_last,
-                         st_from, st_to, st_jlink, st_yaw, st_pivot, st_anchor, hp_tick, hp_first, hp_last, hp_yaw,
-                         hp_pivot, hp_anchor, off, off_v, drawn, drawn_v, positions, link_first, link_last,
-                         link_of_frame, t_from, t_to, t_cost, root, tick, dt, half_link, half_hit, pull,
-                         min_frames):
+                         st_from, st_to, st_jlink, st_yaw, st_pivot, st_anchor, hp_tick, hp_first, hp_last,
+                         hp_facing, hp_yaw, hp_pivot, hp_anchor, off, off_v, drawn, drawn_v, positions, facings,
+                         link_first, link_last, link_of_frame, t_from, t_to, t_cost, feat_pos, feat_vel, w_p, w_v,
+                         root, tick, dt, half_link, half_hit, return_speed, min_frames, turn_rate, approach_speed):
     joints = positions.shape[1]
     raw = np.empty((joints, 3))
     nxt = np.empty((joints, 3))
@@ -65,15 +85,8 @@ def player_motion_kernel(rows_pl, rows_ps, rows_hp, rows_in, rows_dp, spot, st_f
             hp_tick[hp] = -1
             switched = True
         elif st_mode[ps] == LINK and st_frame[ps] == st_from[ps]:  # take the transition S_T
-            here = drawn[dp, root]
-            pl = rows_pl[i]
-            st_frame[ps], st_link[ps] = st_to[ps], st_jlink[ps]
-            st_last[ps] = link_last[st_link[ps]]
-            st_pivot[ps, 0], st_pivot[ps, 1], st_pivot[ps, 2] = (positions[st_frame[ps], root, 0], 0.0,
-                                                                  positions[st_frame[ps], root, 2])
-            st_anchor[ps, 0] = here[0] + (spot[pl, 0] - here[0]) * pull
-            st_anchor[ps, 1] = 0.0
-            st_anchor[ps, 2] = here[2] + (spot[pl, 1] - here[2]) * pull
+            jump(ps, st_to[ps], st_jlink[ps], st_frame, st_link, st_last, st_yaw, st_pivot, st_anchor, positions,
+                 facings, link_last, drawn[dp, root], root)
             switched = True
         else:
             st_frame[ps] += 1
@@ -81,14 +94,28 @@ def player_motion_kernel(rows_pl, rows_ps, rows_hp, rows_in, rows_dp, spot, st_f
                 k = link_of_frame[st_frame[ps]] if st_frame[ps] < link_of_frame.shape[0] else -1
                 if k >= 0:  # the hit runs on into the link section after it
                     st_mode[ps], st_link[ps], st_last[ps] = LINK, k, link_last[k]
-                else:  # a hit at a clip's end: continue from the first link section
-                    st_mode[ps], st_link[ps] = LINK, 0
-                    st_frame[ps], st_last[ps] = link_first[0], link_last[0]
+                else:  # a hit at its clip's end: on to the nearest link frame, by D_p
+                    to, k = nearest_link_frame(st_frame[ps] - 1, -1, link_first, link_last, feat_pos, feat_vel,
+                                               w_p, w_v)
+                    st_frame[ps] -= 1
+                    st_mode[ps] = LINK
+                    jump(ps, to, k, st_frame, st_link, st_last, st_yaw, st_pivot, st_anchor, positions, facings,
+                         link_last, drawn[dp, root], root)
                     switched = True
         if st_mode[ps] == LINK and (switched or st_frame[ps] == link_first[st_link[ps]] or st_from[ps] < st_frame[ps]):
             st_from[ps], st_to[ps], st_jlink[ps] = choose_jump(st_link[ps], st_frame[ps], min_frames, link_first,
-                                                               link_last, t_from, t_to, t_cost)
+                                                               link_last, t_from, t_to, t_cost, feat_pos, feat_vel,
+                                                               w_p, w_v)
         f = st_frame[ps]
+        if st_mode[ps] == LINK and hp_tick[hp] >= 0:
+            turn_towards(st_yaw, st_anchor, ps, positions, facings, f, st_pivot[ps], hp_facing[hp], turn_rate * dt,
+                         root)
+            tx, tz = root_at(positions, hp_first[hp], hp_yaw[hp], hp_pivot[hp], hp_anchor[hp], root)
+            approach(st_anchor, ps, positions, f, st_yaw[ps], st_pivot[ps], tx, tz, approach_speed * dt, root)
+        elif st_mode[ps] == LINK:
+            pl = rows_pl[i]
+            approach(st_anchor, ps, positions, f, st_yaw[ps], st_pivot[ps], spot[pl, 0], spot[pl, 1],
+                     return_speed * dt, root)
         place(positions, f, st_yaw[ps], st_pivot[ps], st_anchor[ps], raw)
         if switched:  # the old pose, carried on one tick, minus the new: the offset to decay
             place(positions, min(f + 1, positions.shape[0] - 1), st_yaw[ps], st_pivot[ps], st_anchor[ps], nxt)
@@ -104,15 +131,71 @@ def player_motion_kernel(rows_pl, rows_ps, rows_hp, rows_in, rows_dp, spot, st_f
                 drawn[dp, j, a] = shown
 
 
+@numba.njit(cache=True)
+def jump(ps, to, link, st_frame, st_link, st_last, st_yaw, st_pivot, st_anchor, positions, facings, link_last, here,
+         root):
+    """Land on frame `to` of link section `link`: keep the world facing (D_p matches poses in
+    their own root frames) and put the new frame's root where the player is."""
+    st_yaw[ps] += _yaw_of(facings, st_frame[ps]) - _yaw_of(facings, to)
+    st_frame[ps], st_link[ps], st_last[ps] = to, link, link_last[link]
+    st_pivot[ps, 0], st_pivot[ps, 1], st_pivot[ps, 2] = positions[to, root, 0], 0.0, positions[to, root, 2]
+    st_anchor[ps, 0], st_anchor[ps, 1], st_anchor[ps, 2] = here[0], 0.0, here[2]
+
+
+@numba.njit(cache=True)
+def _yaw_of(facings, frame):
+    """A frame's own facing in its clip, degrees."""
+    return np.rad2deg(np.arctan2(facings[frame, 0], facings[frame, 1]))
+
+
+@numba.njit(cache=True)
+def turn_towards(st_yaw, st_anchor, ps, positions, facings, frame, pivot, target, max_step, root):
+    """Turn the played clip about the player's root by at most max_step degrees towards the
+    world facing `target` (the clip's facing at `frame`, turned by yaw, is the current one)."""
+    now = st_yaw[ps] + _yaw_of(facings, frame)
+    gap = (target - now + 180.0) % 360.0 - 180.0
+    step = min(max(gap, -max_step), max_step)
+    if step == 0.0:
+        return
+    rx, rz = root_at(positions, frame, st_yaw[ps], pivot, st_anchor[ps], root)  # the root, where it is drawn
+    c2, s2 = np.cos(np.deg2rad(step)), np.sin(np.deg2rad(step))
+    ax, az = st_anchor[ps, 0] - rx, st_anchor[ps, 2] - rz
+    st_anchor[ps, 0], st_anchor[ps, 2] = rx + c2 * ax + s2 * az, rz - s2 * ax + c2 * az
+    st_yaw[ps] += step
+
+
+@numba.njit(cache=True)
+def root_at(positions, frame, yaw, pivot, anchor, root):
+    """Where a frame's root is drawn under a placement: (x, z)."""
+    c, s = np.cos(np.deg2rad(yaw)), np.sin(np.deg2rad(yaw))
+    x = positions[frame, root, 0] - pivot[0]
+    z = positions[frame, root, 2] - pivot[2]
+    return c * x + s * z + anchor[0], -s * x + c * z + anchor[2]
+
+
+@numba.njit(cache=True)
+def approach(st_anchor, ps, positions, frame, yaw, pivot, tx, tz, max_step, root):
+    """Move the played clip by at most max_step so its root comes towards (tx, tz)."""
+    x, z = root_at(positions, frame, yaw, pivot, st_anchor[ps], root)
+    dx, dz = tx - x, tz - z
+    d = np.sqrt(dx * dx + dz * dz)
+    if d > max_step:
+        dx, dz = dx * max_step / d, dz * max_step / d
+    st_anchor[ps, 0] += dx
+    st_anchor[ps, 2] += dz
+
+
 class MotionTables:
     """The database arrays the motion kernel reads, prepared once (a resource, not state)."""
 
-    def __init__(self, db, playback):
+    def __init__(self, db, playback, weights):
         if len(db.joint_names) > MAX_JOINTS:
             raise SchemaError(f"the skeleton has {len(db.joint_names)} joints; players hold at most {MAX_JOINTS}")
         self.db = db
         self.playback = playback
+        self.weights = weights  # D_p's, for transitions found at run time
         self.positions = np.ascontiguousarray(db.positions)
+        self.facings = np.ascontiguousarray(db.facing)
         self.link_first = db.link_first.astype(np.int64)
         self.link_last = db.link_last.astype(np.int64)
         self.link_of_frame = np.full(db.positions.shape[0], -1, np.int64)
@@ -133,8 +216,9 @@ def player_motion(ctx):
         q.rows[Player], q.rows[PoseState], q.rows[HitPlan], q.rows[Inertialization], q.rows[DrawnPose],
         col(Player, "spot"), *(col(PoseState, f) for f in (
             "frame", "mode", "link", "segment_last", "jump_from", "jump_to", "jump_link", "yaw", "pivot", "anchor")),
-        *(col(HitPlan, f) for f in ("start_tick", "first", "last", "yaw", "pivot", "anchor")),
+        *(col(HitPlan, f) for f in ("start_tick", "first", "last", "facing", "yaw", "pivot", "anchor")),
         col(Inertialization, "offset"), col(Inertialization, "velocity"), col(DrawnPose, "joints"),
-        col(DrawnPose, "velocity"), t.positions, t.link_first, t.link_last, t.link_of_frame,
-        t.db.T_from, t.db.T_to, t.db.T_cost, t.root, ctx.tick, ctx.dt, pb.blend_half_life,
-        pb.hit_blend_half_life, pb.spot_pull, pb.min_link_frames_played)
+        col(DrawnPose, "velocity"), t.positions, t.facings, t.link_first, t.link_last, t.link_of_frame,
+        t.db.T_from, t.db.T_to, t.db.T_cost, t.db.feat_pos, t.db.feat_vel, t.weights.position_weight,
+        t.weights.velocity_weight, t.root, ctx.tick, ctx.dt, pb.blend_half_life,
+        pb.hit_blend_half_life, pb.return_speed, pb.min_link_frames_played, pb.turn_rate, pb.approach_speed)

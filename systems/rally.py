@@ -78,6 +78,25 @@ def _choose_hit(ctx, match: _Match, kicker: int, target: int) -> tuple[int, str,
     return int(rows[ctx.rng.integers(rows.shape[0])]), wanted, float("nan")
 
 
+def _segment_first(tables, hit: int) -> int:
+    """The first frame a hit is played from: hit_pre_roll_frames before its S_H, inside its clip
+    (the run-up of the kick), so the blend into it is over before the contact."""
+    db = tables.db
+    clip_start = int(db.clip_start[int(db.hit_clip[hit])])
+    return max(clip_start, int(db.hit_first[hit]) - tables.playback.hit_pre_roll_frames)
+
+
+def _stand(tables, hit: int, facing: float, here: np.ndarray) -> np.ndarray:
+    """Where the root at the hit's S_B start lands when the hit's first played frame has its
+    root at `here` (the player's position now): the run-up then starts from where the
+    player stands, instead of the player being thrown back to where it would have begun."""
+    db, root = tables.db, tables.root
+    d = tables.positions[int(db.hit_S_B_first[hit]), root] - tables.positions[_segment_first(tables, hit), root]
+    a = np.deg2rad(facing - float(db.clip_forward_yaw[int(db.hit_clip[hit])]))
+    c, s = np.cos(a), np.sin(a)
+    return here + np.array([c * d[0] + s * d[2], 0.0, -s * d[0] + c * d[2]])
+
+
 def _facing(db, hit: int, frm: np.ndarray, to: np.ndarray) -> float:
     """The facing that sends this hit's kick from `frm` towards `to`, degrees."""
     d = to - frm
@@ -90,12 +109,14 @@ def _queue_hit(ctx, match: _Match, number: int, hit: int, facing: float, stand: 
     t = ctx.resource("motion_tables")
     db = t.db
     clip = int(db.hit_clip[hit])
-    first = int(db.hit_first[hit])
+    first = _segment_first(t, hit)
     sb_first = int(db.hit_S_B_first[hit])
     plan = ctx.row_view(HitPlan, match.entity[number])
     plan.start_tick = contact_tick - 1 - (contact_frame - first)
     plan.first, plan.last = first, int(db.hit_last[hit])
     plan.yaw = facing - float(db.clip_forward_yaw[clip])
+    start_facing = db.facing[first]  # the clip's own facing at the hit's first frame, turned by yaw
+    plan.facing = plan.yaw + float(np.rad2deg(np.arctan2(start_facing[0], start_facing[1])))
     plan.pivot = t.positions[sb_first, t.root] * np.array([1.0, 0.0, 1.0])  # as MotionDatabase.placed
     plan.anchor = stand
 
@@ -135,10 +156,11 @@ def _receiver_side(ctx, m: _Match, r, receiver: int):
     order = ctx.resource("sport").rally.order
     after = order[(r.turn + 2) % len(order)]
     hit, _, d_m = _choose_hit(ctx, m, receiver, after)
-    stand = m.ground(receiver)
-    facing = _facing(db, hit, stand, m.ground(after))
+    here = m.ground(receiver)
+    facing = _facing(db, hit, here, m.ground(after))
+    stand = _stand(ctx.resource("motion_tables"), hit, facing, here)
     window = db.hit_window(hit, facing, (stand[0], stand[2]))
-    lead = int(db.hit_S_B_last[hit] - db.hit_first[hit]) + 2  # the receiver needs this long to swing
+    lead = int(db.hit_S_B_last[hit]) - _segment_first(ctx.resource("motion_tables"), hit) + 2  # time to swing
     next_target = m.ground(after) + np.array([0.0, 0.5, 0.0])
     return (hit, d_m, facing, stand, window), lead, next_target
 
@@ -150,8 +172,9 @@ def _serve(ctx, match: int, r) -> None:
     m = _Match(ctx, match)
     server, receiver = order[r.turn % len(order)], order[(r.turn + 1) % len(order)]
     s_hit, s_class, s_dm = _choose_hit(ctx, m, server, receiver)
-    s_stand = m.ground(server)
-    s_facing = _facing(db, s_hit, s_stand, m.ground(receiver))
+    here = m.ground(server)
+    s_facing = _facing(db, s_hit, here, m.ground(receiver))
+    s_stand = _stand(ctx.resource("motion_tables"), s_hit, s_facing, here)
     s_window = db.hit_window(s_hit, s_facing, (s_stand[0], s_stand[2]))
     recv, lead, next_target = _receiver_side(ctx, m, r, receiver)
     t = sport.trajectory
@@ -161,7 +184,8 @@ def _serve(ctx, match: int, r) -> None:
         r.serve_tick = ctx.tick + 1 + int(sport.rally.restart_delay_seconds / ctx.dt)
         return
     s_contact = int(db.hit_S_B_first[s_hit]) + plan.launch_frame
-    launch = ctx.tick + 2 + (s_contact - int(db.hit_first[s_hit]))
+    wait = int(round(sport.rally.serve_delay_seconds / ctx.dt))  # the server holds the ball this long first
+    launch = ctx.tick + 2 + wait + (s_contact - _segment_first(ctx.resource("motion_tables"), s_hit))
     _queue_hit(ctx, m, server, s_hit, s_facing, s_stand, launch, s_contact)
     ball = ctx.rows_of(Ball, np.array([r.ball]))[0]
     ctx.column(Ball, "in_flight")[ball] = False  # held by the server's pending hit
@@ -210,7 +234,7 @@ def _commit(ctx, m, match, r, passer, receiver, kick, recv, receiver_row, launch
     pending = ctx.commands.spawn({PendingPass: {
         "passer": m.entity[passer], "receiver": m.entity[receiver], "ball": r.ball, "launch_tick": launch,
         "arrival_tick": arrival, "p0": trajectory.p0, "v0": trajectory.v0, "target": trajectory.target,
-        "bounces": trajectory.bounces, "receiver_joint": int(db.hit_bone[r_hit])}})
+        "bounces": trajectory.bounces, "receiver_joint": int(db.hit_bone[r_hit]), "receiver_frame": r_contact}})
     ctx.events(PassPlanned).emit(pending_pass=pending, match=match, passer=passer, receiver=receiver, hit=p_hit,
                                  variant=p_variant, kick_class=db.class_names.index(p_class), d_m=p_dm,
                                  launch_tick=launch, arrival_tick=arrival, bounces=trajectory.bounces)

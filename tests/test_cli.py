@@ -20,7 +20,7 @@ def test_simulate_json_is_deterministic_across_processes():
 
 
 def test_bad_flags_exit_with_status_2_and_one_message():
-    for args in (["simulate", "--ticks", "-3"], ["simulate", "--ticks", "5", "--impulse", "x:1"],
+    for args in (["simulate", "--ticks", "-3"], ["simulate", "--ticks", "5", "--user-motion", "/nonexistent.bvh"],
                  ["simulate"], ["frobnicate"]):
         r = run_cli(*args)
         assert r.returncode == 2, args

@@ -9,32 +9,46 @@ import pytest
 from components.body import Position
 from conftest import run_cli
 from engine import SnapshotError, World
-from game.session import Session
+from conftest import ROOT
+from game.match import DEFAULT_USER_MOTION, Match
+from game.user_motion import load_user_motion
 from helpers import Ping, Slot
 
 
-def trace(seed, ticks, impulses=()):
-    session = Session(seed=seed)
-    for tick, vec in impulses:
-        session.inputs.push("impulse", vec, tick=tick)
+def match(seed, user=True):
+    m = Match(seed=seed)
+    if user:
+        load_user_motion(m.inputs, DEFAULT_USER_MOTION, m.spec, 1.0 / m.world.dt)
+    return m
+
+
+def trace(seed, ticks, user=True):
     hashes = []
-    session.run(ticks, hashes)
+    match(seed, user).run(ticks, hashes)
     return hashes
 
 
 def test_same_seed_gives_identical_hash_sequences():
-    a = trace(11, 400, [(50, (0, 3, 0))])
-    b = trace(11, 400, [(50, (0, 3, 0))])
+    a = trace(11, 600)
+    b = trace(11, 600)
     assert a == b
-    assert len(set(a)) == 400  # the state really changes every tick
+    assert len(set(a)) == 600  # the state really changes every tick
 
 
-def test_seed_and_input_each_change_the_run():
-    base = trace(11, 200)
-    assert trace(12, 200)[-1] != base[-1]
-    kicked = trace(11, 200, [(120, (1, 0, 0))])
-    assert kicked[:120] == base[:120]  # identical until the input's tick ...
-    assert kicked[120] != base[120]  # ... and different from it on
+def test_seed_and_user_input_each_change_the_run():
+    base = match(11)
+    base.run(1700)
+    other_seed = match(12)
+    other_seed.run(1700)
+    assert other_seed.world.state_hash() != base.world.state_hash()
+    assert [p["clip"] for p in other_seed.passes] != [p["clip"] for p in base.passes]  # the tactics draw
+    quiet = match(11, user=False)
+    quiet.run(1700)
+    first_user_pass = next(i for i, p in enumerate(base.passes) if p["D_m"] is not None)
+    # The user's kick is chosen when the pass to the user's player is planned, the pass before.
+    same = first_user_pass - 1
+    assert quiet.passes[:same] == base.passes[:same]  # the same until the user's kick
+    assert quiet.passes[first_user_pass]["D_m"] is None
 
 
 def test_hash_covers_every_column_the_generator_and_the_events():
@@ -55,40 +69,43 @@ def test_hash_covers_every_column_the_generator_and_the_events():
 
 
 def test_snapshot_restored_in_a_new_process_continues_bit_for_bit(tmp_path):
-    snap, rec = tmp_path / "k80.snap", tmp_path / "in.rec"
-    full = run_cli("simulate", "--ticks", 200, "--seed", 5, "--json", "--trace", "--snapshot", snap,
-                   "--snapshot-at", 80, "--impulse", "100:0,2,0", "--impulse", "30:1,0,0", "--record", rec)
+    snap, rec = tmp_path / "k1200.snap", tmp_path / "in.rec"
+    full = run_cli("simulate", "--ticks", 2600, "--seed", 5, "--json", "--trace", "--snapshot", snap,
+                   "--snapshot-at", 1200, "--record", rec)
     assert full.returncode == 0, full.stderr
-    hashes = json.loads(full.stdout)["hashes"]
-    resumed = run_cli("simulate", "--restore", snap, "--replay", rec, "--ticks", 120, "--json", "--trace")
+    out = json.loads(full.stdout)
+    assert any(p["D_m"] is not None for p in out["passes"])  # the user's kicks are in the run
+    resumed = run_cli("simulate", "--restore", snap, "--replay", rec, "--ticks", 1400, "--json", "--trace")
     assert resumed.returncode == 0, resumed.stderr
-    out = json.loads(resumed.stdout)
-    assert out["start_tick"] == 80 and out["seed"] == 5
-    assert out["hashes"] == hashes[80:]
+    again = json.loads(resumed.stdout)
+    assert again["start_tick"] == 1200 and again["seed"] == 5
+    assert again["hashes"] == out["hashes"][1200:]
 
 
 def test_replaying_a_recorded_input_file_reproduces_the_run(tmp_path):
     rec = tmp_path / "in.rec"
-    live = run_cli("simulate", "--ticks", 300, "--seed", 2, "--json", "--record", rec,
-                   "--impulse", "40:0,5,0", "--impulse", "40:-1,0,0", "--impulse", "250:0,0,3")
-    replay = run_cli("simulate", "--ticks", 300, "--seed", 2, "--json", "--replay", rec)
-    plain = run_cli("simulate", "--ticks", 300, "--seed", 2, "--json")
-    assert live.returncode == replay.returncode == plain.returncode == 0
-    assert json.loads(replay.stdout)["state_hash"] == json.loads(live.stdout)["state_hash"]
-    assert json.loads(plain.stdout)["state_hash"] != json.loads(live.stdout)["state_hash"]
+    clip = ROOT / "data" / "mocap" / "10_02.bvh"
+    live = run_cli("simulate", "--ticks", 1200, "--seed", 2, "--json", "--record", rec, "--user-motion", clip)
+    replay = run_cli("simulate", "--ticks", 1200, "--seed", 2, "--json", "--replay", rec)
+    plain = run_cli("simulate", "--ticks", 1200, "--seed", 2, "--json", "--no-user")
+    assert live.returncode == replay.returncode == plain.returncode == 0, live.stderr
+    live_out = json.loads(live.stdout)
+    assert [k["clip"] for k in live_out["user_kicks"]] == ["10_02"]  # the BVH came in as a sensor would
+    assert json.loads(replay.stdout)["state_hash"] == live_out["state_hash"]
+    assert json.loads(plain.stdout)["state_hash"] != live_out["state_hash"]
 
 
 def test_snapshot_round_trip_in_process_and_schema_check(tmp_path):
-    session = Session(seed=9)
-    session.run(77)
+    m = match(9)
+    m.run(300)
     path = tmp_path / "s.snap"
-    session.world.snapshot(path)
+    m.world.snapshot(path)
     expected = []
-    session.run(50, expected)
-    other = Session(seed=0)
+    m.run(400, expected)
+    other = match(0)
     other.restore(path)
     got = []
-    other.run(50, got)
+    other.run(400, got)
     assert got == expected
 
     # A snapshot whose saved schema differs from the declaration is refused by name.
@@ -101,14 +118,14 @@ def test_snapshot_round_trip_in_process_and_schema_check(tmp_path):
     with open(bad, "wb") as f:
         np.savez(f, **arrays)
     with pytest.raises(SnapshotError, match="component:Position was saved as"):
-        Session().restore(bad)
+        match(0).restore(bad)
 
 
 def test_corrupt_snapshot_is_one_clear_error(tmp_path):
     junk = tmp_path / "junk.snap"
     junk.write_bytes(b"PK\x03\x04 not really a zip")
     with pytest.raises(SnapshotError, match="junk.snap: not a readable snapshot"):
-        Session().restore(junk)
+        match(0).restore(junk)
     r = run_cli("simulate", "--ticks", 1, "--restore", junk)
     assert r.returncode == 2
     assert r.stderr.strip().startswith("footvolley: error:") and "junk.snap" in r.stderr
@@ -116,13 +133,13 @@ def test_corrupt_snapshot_is_one_clear_error(tmp_path):
 
 
 def test_snapshot_write_is_atomic(tmp_path):
-    session = Session(seed=1)
-    session.run(10)
+    m = match(1)
+    m.run(10)
     path = tmp_path / "s.snap"
-    session.world.snapshot(path)
+    m.world.snapshot(path)
     before = path.read_bytes()
-    session.run(10)
-    session.world.snapshot(path)
+    m.run(10)
+    m.world.snapshot(path)
     assert path.read_bytes() != before
     assert zipfile.is_zipfile(path)
     assert [p.name for p in tmp_path.iterdir()] == ["s.snap"]  # no temporary left behind

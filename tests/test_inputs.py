@@ -25,9 +25,12 @@ def test_recording_round_trip_and_partial_load(tmp_path):
     q.record_to(path)
     for t in range(10):
         q.push("key", (t, -t), tick=t)
+    q.push("key", (99, 99), tick=50)  # never drained: never entered the simulation, so not recorded
+    for t in range(10):
+        q.drain(t)
     q.close()
     replay = InputQueue(CHANNELS)
-    assert replay.load(path, from_tick=4) == 6
+    assert replay.load(path, from_tick=4) == 6  # ticks 4..9; tick 50 was never drained
     assert replay.pending_ticks() == list(range(4, 10))
     assert replay.drain(7)["key"].tolist() == [[7, -7]]
 
@@ -37,6 +40,7 @@ def test_bad_recordings_are_named_errors(tmp_path):
     q = InputQueue(CHANNELS)
     q.record_to(path)
     q.push("key", (1, 1), tick=0)
+    q.drain(0)
     q.close()
     data = path.read_bytes()
     (tmp_path / "cut.rec").write_bytes(data[:-3])

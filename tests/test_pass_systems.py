@@ -30,7 +30,8 @@ def queue_pass(world, ball, trajectory: Trajectory, launch_tick: int, ticks: int
     return world.commands.spawn({PendingPass: {
         "passer": NULL, "receiver": NULL, "ball": ball, "launch_tick": launch_tick,
         "arrival_tick": launch_tick + ticks, "p0": trajectory.p0, "v0": trajectory.v0,
-        "target": trajectory.target, "bounces": trajectory.bounces, "receiver_joint": -1}})
+        "target": trajectory.target, "bounces": trajectory.bounces, "receiver_joint": -1,
+        "receiver_frame": -1}})
 
 
 @pytest.mark.parametrize("start, target, ticks, bounces", [

@@ -15,7 +15,7 @@ SPOTS = [(-4.0, -2.0), (-4.0, 2.0), (4.0, -2.0), (4.0, 2.0), (-8.0, 0.0), (8.0, 
 @pytest.fixture(scope="module")
 def tables():
     spec = load_motions()
-    return MotionTables(motion_db.build(spec), spec.playback)
+    return MotionTables(motion_db.build(spec), spec.playback, spec.transition)
 
 
 def six_players(tables, seed=0):
@@ -67,11 +67,14 @@ def test_a_queued_hit_meets_its_planned_contact_point(tables):
     window = db.hit_window(hit, facing, stand)  # what the planner uses
     sb_first = int(db.hit_S_B_first[hit])
     root_ground = db.positions[sb_first, tables.root] * np.array([1, 0, 1])
+    first = max(int(db.clip_start[clip]), int(db.hit_first[hit]) - tables.playback.hit_pre_roll_frames)
+    yaw = facing - float(db.clip_forward_yaw[clip])
     start = world.tick + 10
-    world.insert(ids[0], HitPlan, start_tick=start, first=int(db.hit_first[hit]), last=int(db.hit_last[hit]),
-                 yaw=facing - float(db.clip_forward_yaw[clip]), pivot=root_ground, anchor=(stand[0], 0.0, stand[1]))
+    world.insert(ids[0], HitPlan, start_tick=start, first=first, last=int(db.hit_last[hit]), yaw=yaw,
+                 facing=yaw + float(np.rad2deg(np.arctan2(*db.facing[first]))), pivot=root_ground,
+                 anchor=(stand[0], 0.0, stand[1]))
     contact = int(db.hit_F_S[hit])  # the frame the planner would launch from
-    arrive = start + (contact - int(db.hit_first[hit]))
+    arrive = start + (contact - first)
     while world.tick <= arrive:
         bound.run_tick()
         if world.tick == start + 1:

@@ -16,30 +16,33 @@ def read_png(path) -> np.ndarray:
     return np.frombuffer(raw, np.uint8).reshape(image.height, image.width, 3)  # row 0 = bottom
 
 
-def test_headless_screenshot_shows_movers_where_the_simulation_puts_them(tmp_path):
-    from game.play import HEIGHT, WIDTH, mover_points, to_screen
-    from game.session import Session
+def test_headless_screenshot_shows_the_ball_and_players_where_the_simulation_puts_them(tmp_path):
+    from game.match import DEFAULT_USER_MOTION, Match
+    from game.play import BALL_COLOUR, HEIGHT, TEAM_COLOURS, WIDTH, snapshot_of, to_screen
+    from game.user_motion import load_user_motion
 
     shot = tmp_path / "shot.png"
-    r = run_cli("play", "--headless", "--ticks", 100, "--seed", 4, "--screenshot", shot)
+    r = run_cli("play", "--headless", "--ticks", 240, "--seed", 4, "--screenshot", shot)
     assert r.returncode == 0, r.stderr
-    pixels = read_png(shot)
+    pixels = read_png(shot).astype(int)
     assert pixels.shape == (HEIGHT, WIDTH, 3)
 
-    session = Session(seed=4)
-    session.run(100)
-    _, points = mover_points(session)
-    screen = to_screen(points)
-    visible = [(x, y) for x, y in screen if 10 < x < WIDTH - 10 and 10 < y < HEIGHT - 40]
-    assert len(visible) >= 2
-    for x, y in visible:
-        r_, g, b = pixels[int(round(y)), int(round(x))]
-        assert r_ > 200 and g > 160 and b < 120, (x, y, (r_, g, b))  # the mover's yellow
-    # Background far from any mover and from the floor line stays dark.
-    far = [(40, 400), (1240, 650)]
-    for x, y in far:
-        if min(np.hypot(sx - x, sy - y) for sx, sy in screen) > 20:
-            assert pixels[y, x].max() < 40
+    match = Match(seed=4)  # the same run in this process gives the positions to probe
+    load_user_motion(match.inputs, DEFAULT_USER_MOTION, match.spec, 1.0 / match.world.dt)
+    match.run(240)
+    state = snapshot_of(match)
+
+    def near(point, colour, radius=2):
+        x, y = np.round(to_screen(point)[0]).astype(int)
+        patch = pixels[y - radius:y + radius + 1, x - radius:x + radius + 1].reshape(-1, 3)
+        return np.abs(patch - np.array(colour)).sum(axis=1).min() < 60
+
+    assert near(state["ball"], BALL_COLOUR)
+    head = match.db.joint_names.index("Head")
+    for joints, team in zip(state["joints"], state["teams"]):
+        assert near(joints[head], TEAM_COLOURS[team])  # every player's head is drawn in its team colour
+    background = pixels[HEIGHT - 40, 40]
+    assert background.max() < 40  # and the rest is the dark background
 
 
 def test_play_without_display_names_the_flag():

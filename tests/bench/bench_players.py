@@ -23,7 +23,7 @@ SPOTS = [(-4.0, -2.0), (-4.0, 2.0), (4.0, -2.0), (4.0, 2.0), (-8.0, 0.0), (8.0, 
 
 def per_tick(matches: int, ticks: int) -> tuple[float, float]:
     spec = load_motions()
-    tables = MotionTables(motion_db.cached(spec)[0], spec.playback)
+    tables = MotionTables(motion_db.cached(spec)[0], spec.playback, spec.transition)
     world = World()
     world.resources["motion_tables"] = tables
     for m in range(matches):

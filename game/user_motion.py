@@ -1,0 +1,98 @@
+"""The user's motion from files: a BVH played as if a sensor sent it, and the shipped
+default recording made from the real clips.
+
+A user stream is samples of the five joints of engine.online_hits.JOINTS; in the input
+queue each is one `user_joints` record [time, 15 coordinates], stamped with the first
+tick at which it has arrived (so a replay is fed exactly as a live sensor would be).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from engine import InputQueue
+from engine.bvh import read_bvh
+from engine.kinematics import motion_positions
+from engine.motion_edit import crop
+
+DEFAULT_SEQUENCE = ("10_01", "10_02_mirror", "10_05", "10_01_mirror")  # right, left, right, left
+DEFAULT_RATE = 30.0       # Hz, a Kinect's rate
+BLEND_SECONDS = 0.5       # between two clips of the default stream
+
+
+def push_stream(queue: InputQueue, times: np.ndarray, joints: np.ndarray, tick_hz: float) -> None:
+    for t, j in zip(times, joints):
+        queue.push("user_joints", np.concatenate([[t], j.reshape(-1)]), tick=int(np.ceil(t * tick_hz - 1e-9)))
+
+
+def bvh_stream(path, spec) -> tuple[np.ndarray, np.ndarray]:
+    """(times, joints (n, 5, 3)) of a BVH at its own rate; a clip listed in the motion
+    data file plays its listed frames (CMU's frame 0 is a reference pose)."""
+    motion = read_bvh(path)
+    listed = next((c for c in spec.clips if c.derived_from is None and Path(c.path) == Path(path).resolve()), None)
+    if listed:
+        motion = crop(motion, listed.first, listed.last)
+    pos, _ = motion_positions(motion, spec.metres_per_unit)
+    cols = [motion.skeleton.index(j) for j in spec.user_joints]
+    return np.arange(motion.frames) * motion.frame_time, pos[:, cols]
+
+
+def default_stream(db, spec) -> tuple[np.ndarray, np.ndarray]:
+    """The shipped user: the kicks of DEFAULT_SEQUENCE one after another, each clip moved to
+    start where the last ended and blended into it, sampled at DEFAULT_RATE."""
+    cols = [db.joint_names.index(j) for j in spec.user_joints]
+    fps = float(db.clip_fps[0])
+    pieces = []
+    for name in DEFAULT_SEQUENCE:
+        frames = db.clip_frames(db.clip_names.index(name))
+        piece = db.positions[frames][:, cols].copy()
+        if pieces:
+            prev = pieces[-1]
+            piece += (prev[-1, 0] - piece[0, 0]) * np.array([1.0, 0.0, 1.0])  # root ground to root ground
+            n = int(BLEND_SECONDS * fps)
+            w = np.linspace(0.0, 1.0, n)[:, None, None]
+            bridge = prev[-1] * (1 - w) + piece[0] * w
+            pieces.append(bridge)
+        pieces.append(piece)
+    joints = np.concatenate(pieces)
+    step = fps / DEFAULT_RATE
+    keep = np.arange(0, joints.shape[0], step).astype(int)
+    return keep / fps, joints[keep]
+
+
+def write_default_recording(db, spec, path, tick_hz: float) -> None:
+    from game.schedule import input_queue
+
+    queue = input_queue()
+    queue.record_to(path)
+    push_stream(queue, *default_stream(db, spec), tick_hz)
+    for tick in queue.pending_ticks():  # a recording holds what is drained, tick by tick
+        queue.drain(tick)
+    queue.close()
+
+
+def load_user_motion(queue: InputQueue, path, spec, tick_hz: float) -> None:
+    """Queue a BVH (played as a sensor) or one of our input recordings."""
+    if str(path).lower().endswith(".bvh"):
+        push_stream(queue, *bvh_stream(path, spec), tick_hz)
+    else:
+        queue.load(path)
+
+
+def main() -> None:
+    """Rewrite the shipped default recording: `python -m game.user_motion`."""
+    from engine import motion_db
+    from game.config import load_engine, load_motions, load_sport
+    from game.match import DEFAULT_USER_MOTION
+
+    spec = load_motions(load_sport().motions)
+    db, _, _ = motion_db.cached(spec)
+    DEFAULT_USER_MOTION.parent.mkdir(parents=True, exist_ok=True)
+    write_default_recording(db, spec, DEFAULT_USER_MOTION, load_engine().clock.tick_hz)
+    print(f"wrote {DEFAULT_USER_MOTION}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,72 @@
+"""A whole rally on the real data: contacts, timing, smooth poses, the ball never loose."""
+
+import numpy as np
+import pytest
+
+from components.ball import Ball
+from components.passes import PendingPass
+from components.body import Position
+from components.players import LINK, DrawnPose, PoseState
+from game.match import DEFAULT_USER_MOTION, Match
+from game.user_motion import load_user_motion
+
+
+@pytest.fixture(scope="module")
+def long_rally():
+    match = Match(seed=7)
+    load_user_motion(match.inputs, DEFAULT_USER_MOTION, match.spec, 1.0 / match.world.dt)
+    db = match.db
+    joints = len(db.joint_names)
+    link_step = np.zeros(joints)
+    for a, b in zip(db.link_first, db.link_last):
+        link_step = np.maximum(link_step, np.linalg.norm(np.diff(db.positions[a:b + 1], axis=0), axis=2).max(axis=0))
+    w = match.world
+    prev = w.column(DrawnPose, "joints")[:, :joints].copy()
+    prev_frame = w.column(PoseState, "frame").copy()
+    worst = np.zeros(joints)
+    loose = []
+    finite = True
+    for _ in range(10_000):
+        match.step()
+        now = w.column(DrawnPose, "joints")[:, :joints]
+        frame, mode = w.column(PoseState, "frame"), w.column(PoseState, "mode")
+        finite &= bool(np.all(np.isfinite(now))) and bool(np.all(np.isfinite(w.column(Position, "value"))))
+        # At a transition (the frame does not just advance) or in link motion; inside a hit the
+        # clip's own kick is played, with its own (faster) limbs.
+        checked = (frame != prev_frame + 1) | (mode == LINK)
+        if checked.any():
+            step = np.linalg.norm(now - prev, axis=2)[checked].max(axis=0)
+            worst = np.maximum(worst, step)
+        prev, prev_frame = now.copy(), frame.copy()
+        in_flight = bool(w.get(match.ball, Ball, "in_flight"))
+        held = any(t > w.tick - 1 for t in w.column(PendingPass, "launch_tick").tolist())
+        if not (in_flight or held):
+            loose.append(w.tick)
+    return match, worst, link_step, loose, finite
+
+
+def test_every_pass_meets_its_receiver(long_rally):
+    match = long_rally[0]
+    arrived = [p for p in match.passes if p["contact_error"] is not None]
+    assert len(arrived) >= 30
+    assert max(abs(p["contact_error"]) for p in arrived) <= 0.02          # within 2 cm of the hit bone
+    assert all(p["hit_frame_error"] == 0 for p in arrived)                # its hit frame, on the arrival tick
+    assert all(p["arrived_tick"] == p["arrival_tick"] for p in arrived)
+    assert {p["class"] for p in arrived} == {"toss", "pass", "attack"}    # the tactics use every class
+    assert {p["foot"] for p in arrived} == {"left", "right"}
+
+
+def test_the_users_kicks_pick_the_clips_of_the_users_player(long_rally):
+    match = long_rally[0]
+    user_passes = [p for p in match.passes if p["D_m"] is not None]
+    assert len(user_passes) >= 2
+    assert all(p["passer"] == match.sport.rally.user_player for p in user_passes)
+    kicked = {k["clip"] for k in match.user_kicks}
+    assert {p["clip"] for p in user_passes} <= kicked
+
+
+def test_ten_thousand_ticks_of_smooth_poses_and_a_ball_that_is_never_loose(long_rally):
+    match, worst, link_step, loose, finite = long_rally
+    assert finite
+    assert np.all(worst <= 1.5 * link_step), match.db.joint_names[int(np.argmax(worst / link_step))]
+    assert loose == []
