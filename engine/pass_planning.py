@@ -114,23 +114,44 @@ def plan_pass(passer: HitWindow, receiver: HitWindow, next_target, gain: float, 
 
 def solve_nearest_time(p0, target, preferred: int, min_ticks: int, max_ticks: int, dt: float, bounces: int,
                        phys: BallPhysics, max_speed: float, rule: Rule, fraction: float, direction):
-    """(ticks, Trajectory) for the flight time nearest `preferred` ticks that can be met,
-    searching outwards within [min_ticks, max_ticks]; else the first SolveFailure met."""
+    """(ticks, Trajectory) for a flight time near `preferred` ticks that can be met, within
+    [min_ticks, max_ticks]; else the first SolveFailure met.
+
+    The times that can be met form runs; a coarse scan outwards (every COARSE ticks) finds
+    the first one, and the ticks between it and the last coarse miss are then tried from the
+    preferred side, so the answer is within one tick of the nearest feasible time in almost
+    every case, at a tenth of the solves of a tick-by-tick search.
+    """
+    start = int(np.clip(preferred, min_ticks, max_ticks))
+
+    def attempt(ticks):
+        return solve(p0, target, ticks * dt, bounces, phys, max_speed, rule, fraction, direction)
+
     failure = None
-    for ticks in _outwards(int(np.clip(preferred, min_ticks, max_ticks)), min_ticks, max_ticks):
-        result = solve(p0, target, ticks * dt, bounces, phys, max_speed, rule, fraction, direction)
-        if isinstance(result, Trajectory):
-            return ticks, result
-        failure = failure or result
-        if result.status in (Status.BELOW_GROUND, Status.NOT_FINITE):
-            return result  # no other time can help
+    for ticks in _outwards(start, min_ticks, max_ticks, COARSE):
+        result = attempt(ticks)
+        if isinstance(result, SolveFailure):
+            failure = failure or result
+            if result.status in (Status.BELOW_GROUND, Status.NOT_FINITE):
+                return result  # no other time can help
+            continue
+        if abs(ticks - start) > COARSE:  # refine between the last miss on this side and the hit
+            step = 1 if ticks > start else -1
+            for t in range(ticks - step * (COARSE - 1), ticks, step):
+                finer = attempt(t)
+                if isinstance(finer, Trajectory):
+                    return t, finer
+        return ticks, result
     return failure or SolveFailure(Status.BAD_TIME)
 
 
-def _outwards(start: int, low: int, high: int):
-    """start, start+1, start-1, start+2, ... within [low, high]."""
+COARSE = 6  # ticks between the flight times tried first
+
+
+def _outwards(start: int, low: int, high: int, stride: int):
+    """start, start+s, start-s, start+2s, ... within [low, high]."""
     yield start
-    for d in range(1, high - low + 1):
+    for d in range(stride, high - low + stride, stride):
         if start + d <= high:
             yield start + d
         if start - d >= low:

@@ -16,6 +16,7 @@ systems in the order they were added; after every phase the command buffer is ap
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from typing import Callable
 
@@ -205,8 +206,12 @@ class BoundSchedule:
             for phase in schedule.phases
         ]
 
-    def run_tick(self, inputs: dict[str, np.ndarray] | None = None) -> None:
-        """One fixed step: swap event buffers, run every phase, sync after each, advance."""
+    def run_tick(self, inputs: dict[str, np.ndarray] | None = None, timings: dict | None = None) -> None:
+        """One fixed step: swap event buffers, run every phase, sync after each, advance.
+
+        `timings`, for profiling only, accumulates seconds per system name (and "sync");
+        what it measures never reaches the simulation.
+        """
         world = self.world
         for channel in world._channels.values():
             channel.swap()
@@ -215,7 +220,15 @@ class BoundSchedule:
         for _, contexts in self._phases:
             for ctx in contexts:
                 ctx._inputs = batch
-                ctx.system.run(ctx)
+                if timings is None:
+                    ctx.system.run(ctx)
+                else:
+                    t0 = time.perf_counter()
+                    ctx.system.run(ctx)
+                    timings[ctx.system.name] = timings.get(ctx.system.name, 0.0) + time.perf_counter() - t0
             if len(commands):
+                t0 = time.perf_counter()
                 commands.apply()
+                if timings is not None:
+                    timings["sync"] = timings.get("sync", 0.0) + time.perf_counter() - t0
         world.tick += 1

@@ -23,8 +23,11 @@ from systems.user_ingest import KickMatcher
 DEFAULT_USER_MOTION = DATA_DIR / "user" / "default_kicks.rec"
 
 
+MATCH_SPACING = 12.0  # m along the net between the courts when one world holds several matches
+
+
 class Match:
-    def __init__(self, seed: int = 0, sport_file: str | Path | None = None):
+    def __init__(self, seed: int = 0, sport_file: str | Path | None = None, matches: int = 1):
         self.engine = load_engine()
         self.sport = load_sport(sport_file) if sport_file else load_sport()
         self.spec = load_motions(self.sport.motions)
@@ -37,31 +40,39 @@ class Match:
         w.resources.update(sport=self.sport, ball_physics=self.sport.physics,
                            motion_tables=MotionTables(self.db, self.spec.playback, self.spec.transition),
                            kick_matcher=KickMatcher(self.db, self.spec))
-        tables = w.resources["motion_tables"]
-        self.match = w.spawn()
-        first = self.sport.players[0].spot
-        self.ball = w.spawn({Ball: {"in_flight": False},
-                             Position: {"value": (first[0], self.sport.physics.radius, first[1])},
-                             Velocity: {"value": (0.0, 0.0, 0.0)}})
-        self.players = []
-        for i, p in enumerate(self.sport.players):
-            comps = player_components(tables, p.team, np.array(p.spot), p.home_yaw)
-            comps[PlayerNumber] = {"match": self.match, "number": i}
-            comps[KickChoice] = {"hit": -1, "d_m": float("nan")}
-            if i == self.sport.rally.user_player:
-                comps[UserStream] = {"reported_left": -1, "reported_right": -1}
-            self.players.append(w.spawn(comps))
-        w.insert(self.match, Rally, ball=self.ball, state=SERVE, pending=NULL, next_hit=-1, next_dm=float("nan"),
-                 serve_tick=0)  # planned at once; the serve delay is the server holding the ball
+        for k in range(matches):
+            self._spawn_match(k)
+        self.match, self.ball, self.players = self.matches[0]
         self.inputs = input_queue()
         self._bound = match_schedule().bind(w)
         self.passes: list[dict] = []
         self.user_kicks: list[dict] = []
         self._by_pass: dict[int, dict] = {}
 
-    def step(self) -> None:
+    def _spawn_match(self, k: int) -> None:
+        """Match k's players, ball and rally, its court moved k * MATCH_SPACING along the net;
+        the user drives a player of match 0 only."""
+        w, tables = self.world, self.world.resources["motion_tables"]
+        shift = np.array([0.0, k * MATCH_SPACING])
+        match = w.spawn()
+        first = np.array(self.sport.players[0].spot) + shift
+        ball = w.spawn({Ball: {"in_flight": False}, Position: {"value": (first[0], self.sport.physics.radius, first[1])},
+                        Velocity: {"value": (0.0, 0.0, 0.0)}})
+        players = []
+        for i, p in enumerate(self.sport.players):
+            comps = player_components(tables, p.team, np.array(p.spot) + shift, p.home_yaw)
+            comps[PlayerNumber] = {"match": match, "number": i}
+            comps[KickChoice] = {"hit": -1, "d_m": float("nan")}
+            if k == 0 and i == self.sport.rally.user_player:
+                comps[UserStream] = {"reported_left": -1, "reported_right": -1}
+            players.append(w.spawn(comps))
+        w.insert(match, Rally, ball=ball, state=SERVE, pending=NULL, next_hit=-1, next_dm=float("nan"),
+                 serve_tick=0)  # planned at once; the serve delay is the server holding the ball
+        self.matches = getattr(self, "matches", []) + [(match, ball, players)]
+
+    def step(self, timings: dict | None = None) -> None:
         w = self.world
-        self._bound.run_tick(self.inputs.drain(w.tick))
+        self._bound.run_tick(self.inputs.drain(w.tick), timings)
         self.inputs.next_tick = w.tick
         self._note_events()
 

@@ -40,9 +40,10 @@ class _Match:
 
     def __init__(self, ctx, match: int):
         q = ctx.query(PlayerNumber, Player, DrawnPose)
-        nums = ctx.column(PlayerNumber, "number")[q.rows[PlayerNumber]]
-        mine = ctx.column(PlayerNumber, "match")[q.rows[PlayerNumber]] == match
-        self.entity = {int(n): int(e) for n, e, m in zip(nums, q.entities, mine) if m}
+        rows = q.rows[PlayerNumber]
+        mine = np.flatnonzero(ctx.column(PlayerNumber, "match")[rows] == match)  # one match of many
+        nums = ctx.column(PlayerNumber, "number")[rows[mine]]
+        self.entity = dict(zip(nums.tolist(), q.entities[mine].tolist()))
         self.ctx = ctx
 
     def ground(self, number: int) -> np.ndarray:
@@ -133,12 +134,16 @@ def rally(ctx):
     q = ctx.query(Rally)
     if not len(q):
         return
-    launched = set(ctx.events(PassLaunched).current()["pending_pass"].tolist())
-    for match in q.entities.tolist():
+    rows = q.rows[Rally]
+    state, pending = ctx.column(Rally, "state")[rows], ctx.column(Rally, "pending")[rows]
+    serving = (state == SERVE) & (ctx.column(Rally, "serve_tick")[rows] == ctx.tick)
+    passing = (state == PLAY) & np.isin(pending, ctx.events(PassLaunched).current()["pending_pass"])
+    for i in np.flatnonzero(serving | passing).tolist():  # only the matches with a kick to plan
+        match = int(q.entities[i])
         r = ctx.row_view(Rally, match)
-        if r.state == SERVE and r.serve_tick == ctx.tick:
+        if serving[i]:
             _serve(ctx, match, r)
-        elif r.state == PLAY and r.pending in launched:
+        else:
             _next_pass(ctx, match, r)
 
 

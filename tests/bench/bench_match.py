@@ -1,0 +1,46 @@
+"""Whole-match benchmark; prints numbers. Run: .venv/bin/python tests/bench/bench_match.py
+
+One 6-player match tick, all systems, no rendering (aim <= 100 us), with the split per
+system; and 1,000 concurrent 6-player matches in one world (aim <= 8.3 ms per tick).
+"""
+
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+
+from game.config import DATA_DIR  # noqa: E402
+from game.match import DEFAULT_USER_MOTION, Match  # noqa: E402
+from game.user_motion import load_user_motion  # noqa: E402
+
+SIX = DATA_DIR / "sports" / "paper_six.toml"
+
+
+def run(matches: int, warm: int, ticks: int):
+    m = Match(seed=1, sport_file=SIX, matches=matches)
+    load_user_motion(m.inputs, DEFAULT_USER_MOTION, m.spec, 1.0 / m.world.dt)
+    m.run(warm)
+    times, split = [], {}
+    for _ in range(ticks):
+        t0 = time.perf_counter()
+        m.step(split)
+        times.append(time.perf_counter() - t0)
+    return times, {k: v / ticks for k, v in sorted(split.items(), key=lambda kv: -kv[1])}, len(m.passes)
+
+
+def main():
+    times, split, passes = run(1, 600, 6000)
+    print(f"one 6-player match, all systems: median {statistics.median(times) * 1e6:.0f} us, "
+          f"mean {statistics.mean(times) * 1e6:.0f} us, p99 {sorted(times)[int(0.99 * len(times))] * 1e6:.0f} us "
+          f"per tick ({passes} passes planned)")
+    print("  per system (mean):", ", ".join(f"{k} {v * 1e6:.1f} us" for k, v in split.items()))
+    times, split, passes = run(1000, 120, 120)
+    print(f"1,000 6-player matches in one world: median {statistics.median(times) * 1e3:.2f} ms, "
+          f"mean {statistics.mean(times) * 1e3:.2f} ms per tick ({passes} passes planned)")
+    print("  per system (mean):", ", ".join(f"{k} {v * 1e3:.2f} ms" for k, v in split.items()))
+
+
+if __name__ == "__main__":
+    main()
