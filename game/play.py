@@ -12,7 +12,6 @@ import os
 
 import numpy as np
 
-from components.ball import Ball
 from components.body import Position
 from components.players import DrawnPose, Player
 from engine import FixedStepClock

@@ -154,18 +154,24 @@ def _limits(ctx):
         int(sport.trajectory.max_flight_seconds / dt)
 
 
+def _kicker(ctx, m: _Match, kicker: int, target: int):
+    """A kicker's hit towards a target player: (hit, class, D_m, facing, stand, window)."""
+    tables = ctx.resource("motion_tables")
+    hit, kick_class, d_m = _choose_hit(ctx, m, kicker, target)
+    here = m.ground(kicker)
+    facing = _facing(tables.db, hit, here, m.ground(target))
+    stand = _stand(tables, hit, facing, here)
+    return hit, kick_class, d_m, facing, stand, tables.db.hit_window(hit, facing, (stand[0], stand[2]))
+
+
 def _receiver_side(ctx, m: _Match, r, receiver: int):
     """The receiver's hit (chosen for its own kick, towards the player after it), facing and
-    window: step 3's input."""
-    db = ctx.resource("motion_tables").db
+    window: step 3's input; the time it needs to swing; the point it aims at."""
     order = ctx.resource("sport").rally.order
     after = order[(r.turn + 2) % len(order)]
-    hit, _, d_m = _choose_hit(ctx, m, receiver, after)
-    here = m.ground(receiver)
-    facing = _facing(db, hit, here, m.ground(after))
-    stand = _stand(ctx.resource("motion_tables"), hit, facing, here)
-    window = db.hit_window(hit, facing, (stand[0], stand[2]))
-    lead = int(db.hit_S_B_last[hit]) - _segment_first(ctx.resource("motion_tables"), hit) + 2  # time to swing
+    hit, _, d_m, facing, stand, window = _kicker(ctx, m, receiver, after)
+    lead = int(ctx.resource("motion_tables").db.hit_S_B_last[hit]) - _segment_first(
+        ctx.resource("motion_tables"), hit) + 2
     next_target = m.ground(after) + np.array([0.0, 0.5, 0.0])
     return (hit, d_m, facing, stand, window), lead, next_target
 
@@ -176,11 +182,7 @@ def _serve(ctx, match: int, r) -> None:
     order = sport.rally.order
     m = _Match(ctx, match)
     server, receiver = order[r.turn % len(order)], order[(r.turn + 1) % len(order)]
-    s_hit, s_class, s_dm = _choose_hit(ctx, m, server, receiver)
-    here = m.ground(server)
-    s_facing = _facing(db, s_hit, here, m.ground(receiver))
-    s_stand = _stand(ctx.resource("motion_tables"), s_hit, s_facing, here)
-    s_window = db.hit_window(s_hit, s_facing, (s_stand[0], s_stand[2]))
+    s_hit, s_class, s_dm, s_facing, s_stand, s_window = _kicker(ctx, m, server, receiver)
     recv, lead, next_target = _receiver_side(ctx, m, r, receiver)
     t = sport.trajectory
     plan = plan_pass(s_window, recv[4], next_target, sport.contact.gain, sport.physics, ctx.dt, t.bounces,
