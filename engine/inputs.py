@@ -24,6 +24,27 @@ MAGIC = b"FVINPUT1\n"
 _RECORD = struct.Struct("<qHI")
 
 
+def read_headed(path, magic: bytes, what: str) -> tuple[str, dict, bytes, int]:
+    """A file of our binary formats: magic, one JSON header line, records. Returns (its
+    name, the header, all its bytes, where the records start); RecordingError otherwise."""
+    where = os.fspath(path)
+    try:
+        with open(where, "rb") as f:
+            data = f.read()
+    except OSError as exc:
+        raise RecordingError(f"{where}: cannot read ({exc.strerror})") from None
+    if not data.startswith(magic):
+        raise RecordingError(f"{where}: not {what} (bad magic)")
+    end = data.find(b"\n", len(magic))
+    try:
+        header = json.loads(data[len(magic):end])
+        if not isinstance(header, dict):
+            raise ValueError("not a JSON object")
+    except ValueError as exc:
+        raise RecordingError(f"{where}: bad header ({exc})") from None
+    return where, header, data, end + 1
+
+
 class InputQueue:
     def __init__(self, channels: dict[str, tuple]):
         """channels: name -> (dtype, per-record shape)."""
@@ -84,24 +105,15 @@ class InputQueue:
 
     def load(self, path: str | os.PathLike, from_tick: int = 0) -> int:
         """Queue every record of a recording stamped `from_tick` or later; returns how many."""
-        where = os.fspath(path)
+        where, header, data, body = read_headed(path, MAGIC, "an input recording")
         try:
-            with open(where, "rb") as f:
-                data = f.read()
-        except OSError as exc:
-            raise RecordingError(f"{where}: cannot read ({exc.strerror})") from None
-        if not data.startswith(MAGIC):
-            raise RecordingError(f"{where}: not an input recording (bad magic)")
-        end = data.find(b"\n", len(MAGIC))
-        try:
-            header = json.loads(data[len(MAGIC):end])
             saved = {n: (np.dtype(dt), tuple(shape)) for n, (dt, shape) in header["channels"].items()}
-        except (ValueError, KeyError, TypeError) as exc:
+        except (ValueError, KeyError, TypeError, AttributeError) as exc:
             raise RecordingError(f"{where}: bad header ({exc})") from None
         if saved != self.channels:
             raise RecordingError(f"{where}: recorded channels {sorted(saved)} do not match {self._names}")
         names = sorted(saved)
-        pos, count = end + 1, 0
+        pos, count = body, 0
         while pos < len(data):
             if pos + _RECORD.size > len(data):
                 raise RecordingError(f"{where}: truncated record header at byte {pos}")

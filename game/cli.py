@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
+import logging
 import math
 import re
 import sys
@@ -51,6 +51,10 @@ def _seconds(text: str) -> float:
     return value
 
 
+SENSOR_HELP = ("the user's sensor: replay:PATH (a capture, BVH or input recording), skf1-serial:PORT[@BAUD], "
+               "skf1-udp:[HOST:]PORT, joycon[:L|R], dualshock, imu-serial:PORT[@BAUD]")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="footvolley",
@@ -65,6 +69,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--user-motion", metavar="FILE",
                      help="the user's kicks: a BVH, or an input recording (default: the shipped recording)")
     sim.add_argument("--no-user", action="store_true", help="no user: every player follows the tactics")
+    sim.add_argument("--sensor", metavar="SPEC", help=SENSOR_HELP + " (instead of --user-motion)")
     sim.add_argument("--json", action="store_true", help="print one JSON object")
     sim.add_argument("--trace", action="store_true", help="include the state hash after every tick")
     sim.add_argument("--record", metavar="FILE", help="write every input record to FILE")
@@ -79,6 +84,17 @@ def build_parser() -> argparse.ArgumentParser:
     play.add_argument("--headless", action="store_true", help="render offscreen (EGL), no window")
     play.add_argument("--ticks", type=_nonnegative, help="stop after this many ticks")
     play.add_argument("--screenshot", metavar="OUT.png", help="with --headless: save the last frame")
+    play.add_argument("--sensor", metavar="SPEC", help=SENSOR_HELP + " (default: the shipped recording)")
+
+    rec = sub.add_parser("record", help="capture a sensor's raw input to a file, for replay:FILE and for tests")
+    rec.add_argument("--sensor", metavar="SPEC", required=True, help=SENSOR_HELP)
+    rec.add_argument("--out", metavar="FILE", required=True, help="the capture to write (.fvcap)")
+    rec.add_argument("--seconds", type=_seconds, metavar="S", help="stop after S seconds (default: Ctrl-C)")
+    rec.add_argument("--frames", type=_nonnegative, metavar="N", help="stop after N good frames")
+    rec.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+
+    sen = sub.add_parser("sensors", help="list connected serial ports and HID devices (opens nothing)")
+    sen.add_argument("--json", action="store_true", help="print one JSON object")
 
     sub.add_parser("schedule", help="print the phases and systems of a tick with the data they touch")
     sub.add_parser("credits", help="who made the data and the method this game stands on")
@@ -114,18 +130,20 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_simulate(args) -> int:
-    from game.match import DEFAULT_USER_MOTION, Match
-    from game.user_motion import load_user_motion
+    from game.match import Match
+    from game.user_input import RealTime, UserInput
 
+    if sum(x is not None for x in (args.replay, args.user_motion, args.sensor)) > 1 or (
+            args.no_user and (args.user_motion or args.sensor)):
+        raise UsageError("give at most one of --replay, --user-motion, --sensor, --no-user")
     match = Match(seed=args.seed, sport_file=args.sport)
     if args.restore:
         match.restore(args.restore)
+    user = None
     if args.replay:
         match.inputs.load(args.replay, from_tick=match.world.tick)
     elif not args.no_user:
-        if args.user_motion and not os.path.isfile(args.user_motion):
-            raise UsageError(f"--user-motion {args.user_motion}: no such file")
-        load_user_motion(match.inputs, args.user_motion or DEFAULT_USER_MOTION, match.spec, 1.0 / match.world.dt)
+        user = UserInput(match, args.sensor, args.user_motion)
     if args.record:
         match.inputs.record_to(args.record)
     start = match.world.tick
@@ -134,18 +152,25 @@ def cmd_simulate(args) -> int:
     if args.snapshot and not start <= snap_at <= end:
         raise UsageError(f"--snapshot-at {snap_at}: outside the run's ticks {start}..{end}")
     trace = [] if args.trace else None
+    pace = RealTime(match.world.dt) if user is not None and user.live else None
     try:
         while match.world.tick < end:
             if args.snapshot and match.world.tick == snap_at:
                 match.world.snapshot(args.snapshot)
+            if user is not None:
+                user.pump(pace.wait(match.world.tick - start) if pace else None)
             match.run(1, trace)
         if args.snapshot and snap_at == end:
             match.world.snapshot(args.snapshot)
     finally:
         match.inputs.close()
+        if user is not None:
+            user.close()
     report = {"ticks": args.ticks, "seed": match.world.seed, "sport": match.sport.name, "start_tick": start,
               "tick": match.world.tick, "state_hash": match.world.state_hash(),
               "passes": match.passes, "user_kicks": match.user_kicks}
+    if user is not None and user.status is not None:
+        report["sensor"] = user.status.as_dict()
     if trace is not None:
         report["hashes"] = trace
     if args.json:
@@ -238,6 +263,37 @@ def cmd_db(args) -> int:
     return 0
 
 
+def cmd_record(args) -> int:
+    from game.recording import record
+
+    summary = record(args.sensor, args.out, args.seconds, args.frames)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"{summary['out']}: {summary['chunks']} chunks, {summary['frames']} frames, "
+              f"{summary['dropped']} dropped, {summary['seconds']:.2f} s from {summary['sensor']}"
+              + ("" if summary["connected"] else " (it never connected)"))
+    return 0
+
+
+def cmd_sensors(args) -> int:
+    from game.recording import list_sensors
+
+    found = list_sensors()
+    if args.json:
+        print(json.dumps(found))
+        return 0
+    print("serial ports:" if found["serial"] else "serial ports: none")
+    for p in found["serial"]:
+        ids = f"{p['vid']:04x}:{p['pid']:04x}" if p["vid"] is not None else "no USB id"
+        print(f"  {p['device']}  {ids}  {p['description']}")
+    print("HID devices:" if found["hid"] else "HID devices: none")
+    for d in found["hid"]:
+        known = f"  -> --sensor {d['sensor']}" if d["sensor"] else ""
+        print(f"  {d['vid']:04x}:{d['pid']:04x}  {d['product']}  ({d['backend']}){known}")
+    return 0
+
+
 def cmd_credits(args) -> int:
     from game.credits import CREDITS
 
@@ -246,7 +302,7 @@ def cmd_credits(args) -> int:
 
 
 COMMANDS = {"credits": cmd_credits, "simulate": cmd_simulate, "play": cmd_play, "schedule": cmd_schedule, "analyze": cmd_analyze,
-            "db": cmd_db, "pass": cmd_pass}
+            "db": cmd_db, "pass": cmd_pass, "record": cmd_record, "sensors": cmd_sensors}
 
 
 _POINT_OPTIONS = ("--from", "--to")
@@ -268,6 +324,8 @@ def _glue_points(argv: list[str]) -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(_glue_points(sys.argv[1:] if argv is None else list(argv)))
+    logging.basicConfig(level=logging.INFO if getattr(args, "verbose", False) else logging.WARNING,
+                        format="footvolley: %(message)s")  # sensor connects, losses and stalls
     try:
         return COMMANDS[args.command](args)
     except (DataError, EngineError, UsageError) as exc:

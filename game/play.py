@@ -16,8 +16,8 @@ from components.body import Position
 from components.players import DrawnPose, Player
 from engine import FixedStepClock
 from game.errors import UsageError
-from game.match import DEFAULT_USER_MOTION, Match
-from game.user_motion import load_user_motion
+from game.match import Match
+from game.user_input import UserInput
 
 WIDTH, HEIGHT = 1280, 720
 PIXELS_PER_METRE = 52.0
@@ -68,9 +68,10 @@ def _open_window(headless: bool):
 class Scene:
     """The shapes of one frame, made once and moved every frame."""
 
-    def __init__(self, pyglet, match: Match):
+    def __init__(self, pyglet, match: Match, user: UserInput):
         self.pyglet = pyglet
         self.match = match
+        self.user = user
         self.batch = pyglet.graphics.Batch()
         self.parents = match.db.skeleton_parents
         sport = match.sport
@@ -91,6 +92,7 @@ class Scene:
                                          batch=self.batch)
         self.bones: list = []
         self.label = pyglet.text.Label("", x=10, y=HEIGHT - 24, color=(255, 255, 255, 255), batch=self.batch)
+        self.sensor_label = pyglet.text.Label("", x=10, y=HEIGHT - 44, color=(200, 220, 255, 255), batch=self.batch)
 
     def update(self, state: dict) -> None:
         joints = state["joints"]
@@ -113,21 +115,36 @@ class Scene:
         if kick:
             text += f"   last user kick: {kick['foot']} {kick['v_max']:.1f} m/s -> {kick['clip']}, D_m {kick['D_m']:.2f}"
         self.label.text = text + "   esc: quit"
+        self.sensor_label.text = sensor_line(self.user)
 
     def draw(self) -> None:
         self.batch.draw()
 
 
+def sensor_line(user: UserInput) -> str:
+    """The HUD's sensor status: where the user's motion comes from and how it is doing."""
+    st = user.status
+    if st is None:
+        return f"user: {user.description}"
+    state = "connected" if st.connected else "disconnected"
+    if st.connected and st.stalled:
+        state = "stalled"
+    text = f"sensor {st.name}: {state}, {st.fps:.0f} frames/s, {st.dropped} dropped"
+    return text if st.connected else f"{text} ({st.message})"
+
+
 def play(args) -> int:
+    import time
+
     if args.screenshot and not args.headless:
         raise UsageError("--screenshot needs --headless")
     match = Match(seed=args.seed)
-    load_user_motion(match.inputs, DEFAULT_USER_MOTION, match.spec, 1.0 / match.world.dt)
+    user = UserInput(match, args.sensor)
     pyglet, window = _open_window(args.headless)
     pyglet.gl.glClearColor(0.06, 0.08, 0.12, 1.0)  # opaque, so screenshots are not transparent
     clock = FixedStepClock(match.engine.clock.tick_hz, match.engine.clock.max_frame_seconds,
                            match.engine.clock.max_steps_per_frame)
-    scene = Scene(pyglet, match)
+    scene = Scene(pyglet, match, user)
     state = {"before": snapshot_of(match), "after": snapshot_of(match)}
 
     def draw(fraction: float):
@@ -135,9 +152,12 @@ def play(args) -> int:
         scene.update(blend(state["before"], state["after"], fraction))
         scene.draw()
 
+    started = time.monotonic()
+
     def advance(steps: int):
         for _ in range(steps):
             state["before"] = state["after"]
+            user.pump(time.monotonic() - started)
             match.step()
             state["after"] = snapshot_of(match)
 
@@ -147,6 +167,7 @@ def play(args) -> int:
         if args.screenshot:
             pyglet.image.get_buffer_manager().get_color_buffer().save(args.screenshot)
         window.close()
+        user.close()
         return 0
 
     @window.event
@@ -156,5 +177,8 @@ def play(args) -> int:
 
     window.on_draw = lambda: draw(clock.fraction)
     pyglet.clock.schedule(lambda dt: advance(clock.advance(dt)))
-    pyglet.app.run(1 / 60)
+    try:
+        pyglet.app.run(1 / 60)
+    finally:
+        user.close()
     return 0

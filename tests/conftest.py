@@ -41,11 +41,16 @@ def pytest_addoption(parser):
 
 
 def pytest_collection_modifyitems(config, items):
+    # Hardware tests are opt-in: without --hardware they are deselected, so a run without
+    # the device never counts them, as passed or as skipped.
+    if not config.getoption("--hardware"):
+        hardware = [item for item in items if "hardware" in item.keywords]
+        if hardware:
+            config.hook.pytest_deselected(items=hardware)
+            items[:] = [item for item in items if "hardware" not in item.keywords]
     for item in items:
         if "gl" in item.keywords and _GL_ERROR:
             item.add_marker(pytest.mark.skip(reason=f"no OpenGL: {_GL_ERROR}"))
-        if "hardware" in item.keywords and not config.getoption("--hardware"):
-            item.add_marker(pytest.mark.skip(reason="needs a real device (--hardware)"))
 
 
 def run_cli(*args, cwd=None, timeout=300):
@@ -56,3 +61,16 @@ def run_cli(*args, cwd=None, timeout=300):
     env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
     return subprocess.run([sys.executable, "-m", "game", *map(str, args)], capture_output=True, text=True,
                           cwd=cwd or ROOT, env=env, timeout=timeout)
+
+
+@pytest.fixture
+def pty_pair():
+    """(master fd, slave tty name) of a pseudo-terminal: a serial port with no device, whose
+    other end a test's fake firmware writes to."""
+    master, slave = os.openpty()
+    yield master, os.ttyname(slave)
+    for fd in (master, slave):
+        try:
+            os.close(fd)
+        except OSError:
+            pass

@@ -3,11 +3,24 @@ import json
 from conftest import ROOT, run_cli
 
 
+SUBCOMMANDS = ("simulate", "play", "record", "sensors", "schedule", "analyze", "pass", "db", "credits")
+
+
 def test_help_lists_the_subcommands():
     r = run_cli("--help")
     assert r.returncode == 0
-    for name in ("simulate", "play", "schedule", "analyze", "db", "credits"):
+    for name in SUBCOMMANDS:
         assert name in r.stdout
+
+
+def test_every_subcommand_answers_help():
+    from game.cli import COMMANDS, build_parser
+
+    assert set(COMMANDS) == set(SUBCOMMANDS)
+    parser = build_parser()
+    for name in SUBCOMMANDS:
+        sub = parser._subparsers._group_actions[0].choices[name]
+        assert sub.format_help().startswith("usage: footvolley " + name)
 
 
 def test_simulate_json_is_deterministic_across_processes():

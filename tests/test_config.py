@@ -76,3 +76,34 @@ def test_shipped_motion_file_loads():
 
     spec = load_motions()
     assert [c for c in spec.classes][0][0] == "toss" and len(spec.directions) == 8
+
+
+SENSORS = DATA_DIR / "sensors.toml"
+
+
+def test_shipped_sensor_file_loads():
+    from game.config import load_sensors
+
+    config = load_sensors()
+    assert config.source.joycon_acc_range_g == 16 and config.strapped_foot in ("left", "right")
+    assert config.estimator.min_swing_seconds < config.estimator.max_swing_seconds
+
+
+@pytest.mark.parametrize("old, new, message", [
+    ("acc_range_g = 16", "acc_range_g = 12", "joycon.acc_range_g: expected one of 2, 4, 8, 16"),
+    ("forward_axis = [1.0, 0.0, 0.0]", "forward_axis = [0.0, 0.0, 0.0]", "imu.forward_axis: expected a non-zero axis"),
+    ('strapped_foot = "right"', 'strapped_foot = "middle"', 'imu.strapped_foot: expected "left" or "right"'),
+    ("min_swing_seconds = 0.15", "min_swing_seconds = 2.0", "estimator.min_swing_seconds: expected less than"),
+    ("skf1_port = 39600", "skf1_port = 70000", "udp.skf1_port: expected an integer in [0, 65535]"),
+    ("stall_seconds = 0.5", "stall_seconds = 0.5\nstal_seconds = 1", "connection.stal_seconds: unknown key"),
+])
+def test_bad_sensor_files_name_file_and_key(tmp_path, old, new, message):
+    from game.config import load_sensors
+
+    text = SENSORS.read_text()
+    assert old in text, old
+    path = tmp_path / "sensors.toml"
+    path.write_text(text.replace(old, new, 1))
+    with pytest.raises(DataError) as info:
+        load_sensors(path)
+    assert str(path) in str(info.value) and message in str(info.value)

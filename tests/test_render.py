@@ -41,7 +41,7 @@ def test_headless_screenshot_shows_the_ball_and_players_where_the_simulation_put
     head = match.db.joint_names.index("Head")
     for joints, team in zip(state["joints"], state["teams"]):
         assert near(joints[head], TEAM_COLOURS[team])  # every player's head is drawn in its team colour
-    background = pixels[HEIGHT - 40, 40]
+    background = pixels[HEIGHT - 100, 20]  # left of the court, below the HUD lines
     assert background.max() < 40  # and the rest is the dark background
 
 

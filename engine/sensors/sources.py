@@ -1,0 +1,424 @@
+"""Sensor sources: a transport, its device's set-up, and a decoder, behind one
+non-blocking `poll(now)` that returns samples and never raises for device trouble.
+
+Bad frames are dropped and counted by reason; a device that fails is closed, shown as
+disconnected, and reopened every `reconnect_seconds`; no data for `stall_seconds` shows
+as a stall. `now` is the caller's clock (seconds): the wall clock when live, the
+recorded time when a capture is replayed, so a replay decodes exactly as it was heard.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections import Counter, deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import dualshock, joycon, skeleton
+from .capture import DATA, FEATURE, SETUP, CaptureWriter, Chunk
+from .framing import FrameError, Splitter, cobs_decode
+from .imu import ImuSamples, decode_imf1, from_raw, parse_mpu6050_line
+from .transports import HidTransport, SerialTransport, TransportError, UdpTransport
+
+log = logging.getLogger("footvolley.sensors")
+MAX_METRES = 20.0  # a joint farther than this from a tracker's origin is garbage
+
+
+@dataclass(frozen=True)
+class SkeletonSample:
+    t: float                   # seconds, the source's clock
+    joints: np.ndarray         # (5, 3) engine.online_hits.JOINTS, metres, Y up
+    levelled: bool             # already in the runtime's frame (floor at y = 0)
+
+
+@dataclass(frozen=True)
+class SourceSettings:
+    reconnect_seconds: float
+    stall_seconds: float
+    min_confidence: int        # skeleton joints below this are untrusted
+    max_frame_bytes: int
+    imu_rate_hz: float         # IMF1 sample spacing
+    mpu_lsb_per_g: float       # the MPU6050 text sketch's ranges
+    mpu_lsb_per_dps: float
+    mpu_rate_hz: float         # ... and its line rate (the lines carry no time)
+    joycon_acc_range_g: int
+    joycon_gyro_range_dps: int
+    setup_reads: int           # reads to wait for one set-up reply
+    setup_timeout_ms: int
+
+
+@dataclass
+class SourceStatus:
+    name: str
+    connected: bool = False
+    stalled: bool = False
+    frames: int = 0
+    drops: Counter = field(default_factory=Counter)
+    reconnects: int = 0
+    clipped: int = 0            # IMU samples at a sensor's full scale
+    message: str = "not opened yet"
+    _times: deque = field(default_factory=lambda: deque(maxlen=64))
+
+    @property
+    def dropped(self) -> int:
+        return sum(self.drops.values())
+
+    @property
+    def fps(self) -> float:
+        t = self._times
+        return (len(t) - 1) / (t[-1] - t[0]) if len(t) > 1 and t[-1] > t[0] else 0.0
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "connected": self.connected, "stalled": self.stalled, "frames": self.frames,
+                "dropped": self.dropped, "drops": dict(sorted(self.drops.items())), "fps": round(self.fps, 1),
+                "reconnects": self.reconnects, "clipped": self.clipped, "message": self.message}
+
+
+class Source:
+    """Base: connection management, recording, drop counting. Subclasses give `decode`."""
+
+    def __init__(self, name: str, transport, settings: SourceSettings):
+        self.transport, self.settings = transport, settings
+        self.status = SourceStatus(name)
+        self.recorder: CaptureWriter | None = None
+        self._retry_at = float("-inf")
+        self._last_data: float | None = None
+        self._now = 0.0
+        self._t0: float | None = None
+
+    # -- the one entry point -----------------------------------------------------
+    def poll(self, now: float) -> list:
+        self._now = now
+        if self._t0 is None:
+            self._t0 = now
+        st = self.status
+        if not st.connected:
+            if now < self._retry_at:
+                return []
+            try:
+                self.transport.open()
+                self.setup()
+            except (TransportError, FrameError) as exc:
+                self.transport.close()
+                self._retry_at = now + self.settings.reconnect_seconds
+                if st.message != str(exc):
+                    log.warning("%s: %s", st.name, exc)
+                st.message = str(exc)
+                return []
+            if st.frames or st.reconnects or st.message.startswith("lost"):
+                st.reconnects += 1
+            st.connected, st.stalled, st.message = True, False, "connected"
+            self._last_data = now
+            log.info("%s: connected", st.name)
+        try:
+            chunks = self.transport.read(now)
+        except TransportError as exc:
+            st.connected, st.message = False, f"lost: {exc}"
+            self._retry_at = now + self.settings.reconnect_seconds
+            log.warning("%s: %s", st.name, st.message)
+            return []
+        out = []
+        for chunk in chunks:
+            self._record(DATA, chunk)
+            out.extend(self.decode(chunk))
+        st.clipped += sum(int(s.clipped.sum()) for s in out if isinstance(s, ImuSamples))
+        if chunks:
+            self._last_data = now
+        stalled = now - self._last_data > self.settings.stall_seconds
+        if stalled != st.stalled:
+            st.stalled = stalled
+            log.warning("%s: %s", st.name, "stalled: no data" if stalled else "data again")
+        return out
+
+    def close(self) -> None:
+        self.transport.close()
+        self.status.connected = False
+
+    # -- for subclasses ------------------------------------------------------------
+    def setup(self) -> None:
+        """Talk to the device after opening it (handshakes, calibration reads)."""
+
+    def decode(self, chunk: bytes) -> list:
+        raise NotImplementedError
+
+    def drop(self, reason: str) -> None:
+        self.status.drops[reason] += 1
+
+    def accepted(self, count: int = 1) -> None:
+        self.status.frames += count
+        self.status._times.append(self._now)
+
+    def _record(self, kind: int, data: bytes) -> None:
+        if self.recorder is not None:
+            self.recorder.write(self._now - self._t0, kind, data)
+
+
+class _Modes:
+    """A serial stream that may carry a binary (COBS, 0x00-delimited) or a text (line)
+    format: both are tried until one yields a good frame, then the stream is locked to it."""
+
+    def __init__(self, max_frame: int, parse_binary, parse_text):
+        self.modes = [(Splitter(b"\x00", max_frame), parse_binary), (Splitter(b"\n", max_frame), parse_text)]
+        self.locked: int | None = None
+
+    def feed(self, chunk: bytes, source: Source) -> list:
+        out = []
+        for k, (splitter, parse) in enumerate(self.modes):
+            if self.locked is not None and k != self.locked:
+                continue
+            before = splitter.overflows
+            for frame in splitter.feed(chunk):
+                try:
+                    got = parse(frame)
+                except FrameError as exc:
+                    if self.locked == k:
+                        source.drop(str(exc))
+                    continue
+                if got is None:
+                    continue
+                self.locked = k
+                out.append(got)
+            if self.locked == k and splitter.overflows > before:
+                source.drop("overlong frame")
+        if self.locked is None and chunk:
+            source.drop("no frame yet")
+        return out
+
+
+class ReportClock:
+    """Times for reports that carry no usable device clock: a fixed period from the first
+    report, re-anchored to the host's clock only across a gap (a stall or a reconnect)."""
+
+    RESYNC_SECONDS = 0.1
+
+    def __init__(self, period: float):
+        self.period = period
+        self._next: float | None = None
+
+    def reset(self) -> None:
+        self._next = None
+
+    def next(self, now: float) -> float:
+        if self._next is None or now - self._next > self.RESYNC_SECONDS:
+            self._next = now
+        t = self._next
+        self._next += self.period
+        return t
+
+
+class SkeletonSource(Source):
+    """SKF1 frames over serial (binary COBS or the text twin) or UDP (one per datagram)."""
+
+    def __init__(self, name, transport, settings):
+        super().__init__(name, transport, settings)
+        self._modes = _Modes(settings.max_frame_bytes, lambda f: skeleton.decode(cobs_decode(f)),
+                             lambda line: skeleton.decode_text(line) if line.strip().startswith(b"$") else None)
+        self._last_t: float | None = None
+
+    def decode(self, chunk: bytes) -> list:
+        if self.transport.kind == "udp":
+            frames = []
+            try:
+                frames.append(skeleton.decode(chunk))
+            except FrameError as exc:
+                self.drop(str(exc))
+        else:
+            frames = self._modes.feed(chunk, self)
+        out = []
+        for f in frames:
+            try:
+                joints = skeleton.to_user_joints(f, self.settings.min_confidence)
+            except FrameError as exc:
+                self.drop(str(exc))
+                continue
+            t = f.t_us * 1e-6
+            if not np.abs(joints).max() <= MAX_METRES:  # NaN fails this too
+                self.drop("out of range")
+                continue
+            if self._last_t is not None and t <= self._last_t:
+                self.drop("out of order")
+                continue
+            self._last_t = t
+            self.accepted()
+            out.append(SkeletonSample(t, joints, f.frame == skeleton.RUNTIME))
+        return out
+
+
+class ImuSerialSource(Source):
+    """An Arduino IMU: IMF1 frames, or the MPU6050_raw sketch's 'a/g:' lines."""
+
+    def __init__(self, name, transport, settings):
+        super().__init__(name, transport, settings)
+        s = settings
+        self._modes = _Modes(s.max_frame_bytes, lambda f: decode_imf1(cobs_decode(f), s.imu_rate_hz)[2],
+                             self._text)
+        self._text_clock = ReportClock(1.0 / s.mpu_rate_hz)
+        self._last_t: float | None = None
+
+    def setup(self) -> None:
+        self.transport.write(b"\n")  # the DMP sketches wait for any byte before streaming
+
+    def _text(self, line: bytes):
+        raw = parse_mpu6050_line(line)
+        if raw is None:
+            return None
+        return from_raw([self._text_clock.next(self._now)], raw[None], self.settings.mpu_lsb_per_g,
+                        self.settings.mpu_lsb_per_dps)
+
+    def decode(self, chunk: bytes) -> list:
+        out = []
+        for samples in self._modes.feed(chunk, self):
+            if self._last_t is not None and samples.t[0] <= self._last_t:
+                self.drop("out of order")
+                continue
+            if not (np.all(np.isfinite(samples.accel)) and np.all(np.isfinite(samples.gyro))):
+                self.drop("not finite")
+                continue
+            self._last_t = float(samples.t[-1])
+            self.accepted()
+            out.append(samples)
+        return out
+
+
+class JoyConSource(Source):
+    """A Joy-Con: calibration from SPI, IMU on, full mode 0x30; three samples per report,
+    5 ms apart, on a report clock that follows the host's only across gaps."""
+
+    def __init__(self, name, transport, settings):
+        super().__init__(name, transport, settings)
+        self.calibration: joycon.Calibration | None = None
+        self._counter = 0
+        self._clock = ReportClock(3 * joycon.SAMPLE_SECONDS)
+
+    def _command(self, command: int, args: bytes = b"") -> bytes:
+        self.transport.write(joycon.subcommand(self._counter, command, args))
+        self._counter += 1
+        for _ in range(self.settings.setup_reads):
+            report = self.transport.read_report(joycon.REPORT_BYTES + 16, self.settings.setup_timeout_ms)
+            if report:
+                self._record(SETUP, report)
+            data = joycon.reply_data(report, command) if report else None
+            if data is not None:
+                return data
+        raise TransportError(f"Joy-Con: no reply to subcommand {command:#04x}")
+
+    def _spi(self, address: int, size: int) -> bytes:
+        data = self._command(joycon.SPI_READ, joycon.spi_read_args(address, size))
+        return data[5:5 + size]
+
+    def setup(self) -> None:
+        cal = self._spi(joycon.FACTORY_CALIBRATION, 0x18)
+        if self._spi(joycon.USER_CALIBRATION_MAGIC, 2) == b"\xb2\xa1":
+            cal = self._spi(joycon.USER_CALIBRATION, 0x18)
+        self.calibration = joycon.Calibration.parse(cal)
+        for command, args in joycon.init_sequence(self.settings.joycon_acc_range_g,
+                                                  self.settings.joycon_gyro_range_dps):
+            self._command(command, args)
+        self._clock.reset()
+
+    def decode(self, report: bytes) -> list:
+        if not report or report[0] == 0x21:
+            return []  # a late subcommand reply
+        try:
+            _, samples = joycon.decode_full_report(report, self.calibration, self.settings.joycon_acc_range_g,
+                                                   self._clock.next(self._now))
+        except FrameError as exc:
+            self.drop(str(exc))
+            return []
+        self.accepted()
+        return [samples]
+
+
+class DualShockSource(Source):
+    """A DualShock 4 or DualSense, USB or Bluetooth: calibration from its feature report
+    (which also switches a Bluetooth pad to full reports), then one sample per report."""
+
+    def __init__(self, name, transport, settings):
+        super().__init__(name, transport, settings)
+        self.layout: dualshock.Layout | None = None
+        self.calibration: dualshock.Calibration | None = None
+        self._stamp: int | None = None
+        self._t = 0.0
+
+    def setup(self) -> None:
+        pad = "dualsense" if self.transport.product_id in dualshock.DUALSENSE_PRODUCTS else "ds4"
+        self.layout = dualshock.LAYOUTS[(pad, bool(self.transport.bluetooth))]
+        report = self.transport.feature(self.layout.calibration_id, self.layout.calibration_size)
+        self._record(FEATURE, report)
+        self.calibration = dualshock.Calibration.parse(report, self.layout)
+        self._stamp = None
+
+    def decode(self, report: bytes) -> list:
+        try:
+            got = dualshock.decode_report(report, self.layout, self.calibration)
+        except FrameError as exc:
+            self.drop(str(exc))
+            return []
+        if got is None:
+            return []  # a short Bluetooth report, before full mode
+        stamp, sample = got
+        wrap = 1 << (8 * self.layout.timestamp_bytes)
+        if self._stamp is not None:
+            self._t += ((stamp - self._stamp) % wrap) * self.layout.timestamp_seconds
+        self._stamp = stamp
+        self.accepted()
+        return [ImuSamples(np.array([self._t]), sample.accel, sample.gyro, sample.clipped)]
+
+
+# -- replay ------------------------------------------------------------------------
+class ReplayTransport:
+    """A capture played back as the transport it was recorded from: data chunks come out
+    when `now` (seconds since the replay began) reaches their time; set-up reads and
+    feature reports are answered from the capture in order."""
+
+    def __init__(self, header: dict, chunks: list[Chunk]):
+        self.kind = header["transport"]
+        self.product_id = header.get("product_id")
+        self.bluetooth = bool(header.get("bluetooth", False))
+        self._data = [c for c in chunks if c.kind == DATA]
+        self._setup = [c for c in chunks if c.kind == SETUP]
+        self._features = {c.data[0]: c.data for c in chunks if c.kind == FEATURE and c.data}
+        self._next = 0
+        self._setup_next = 0
+        self._start: float | None = None
+
+    @property
+    def finished(self) -> bool:
+        return self._next >= len(self._data)
+
+    def open(self) -> None:
+        pass
+
+    def read(self, now: float) -> list[bytes]:
+        if self._start is None:
+            self._start = now
+        out = []
+        while self._next < len(self._data) and self._data[self._next].t <= now - self._start + 1e-9:
+            out.append(self._data[self._next].data)
+            self._next += 1
+        return out
+
+    def read_report(self, size: int, timeout_ms: int = 0) -> bytes:
+        if self._setup_next >= len(self._setup):
+            return b""
+        self._setup_next += 1
+        return self._setup[self._setup_next - 1].data
+
+    def write(self, data: bytes) -> None:
+        pass
+
+    def feature(self, report_id: int, size: int) -> bytes:
+        if report_id not in self._features:
+            raise TransportError(f"the capture holds no feature report {report_id:#04x}")
+        return self._features[report_id]
+
+    def close(self) -> None:
+        pass
+
+
+SOURCE_CLASSES = {"skf1-serial": SkeletonSource, "skf1-udp": SkeletonSource, "imu-serial": ImuSerialSource,
+                  "joycon": JoyConSource, "dualshock": DualShockSource}
+__all__ = ["Source", "SkeletonSource", "ImuSerialSource", "JoyConSource", "DualShockSource", "ReplayTransport",
+           "SkeletonSample", "SourceSettings", "SourceStatus", "SOURCE_CLASSES", "HidTransport",
+           "SerialTransport", "UdpTransport"]

@@ -1,0 +1,78 @@
+"""`footvolley record` and `footvolley sensors`: capturing a sensor's raw input, and
+listing what is connected without opening anything."""
+
+from __future__ import annotations
+
+import os
+import time
+
+from engine.sensors import dualshock, joycon
+from engine.sensors.spec import open_source
+from engine.sensors.transports import enumerate_hid
+from game.config import load_sensors
+from game.errors import UsageError
+from game.user_input import CAPTURE_SUFFIX, sensor_spec
+
+POLL_SECONDS = 0.001       # between polls of a live source while recording
+REPLAY_STEP = 1.0 / 120    # a capture re-recorded is stepped at the tick rate
+
+
+def record(sensor: str, out: str, seconds: float | None, frames: int | None, clock=time.monotonic,
+           sleep=time.sleep) -> dict:
+    """Capture `sensor` into `out` until `seconds` pass, `frames` good frames arrive, a
+    replayed capture ends, or Ctrl-C. Written to OUT.part and renamed at the end, so a
+    finished capture is never half-written (and a crash leaves the .part with all but
+    the last record)."""
+    config = load_sensors()
+    spec = sensor_spec(sensor, config)
+    if spec.kind == "replay" and not spec.path.endswith(CAPTURE_SUFFIX):
+        raise UsageError(f"--sensor {sensor}: record takes a live sensor or a {CAPTURE_SUFFIX} capture")
+    if spec.kind == "replay" and not os.path.isfile(spec.path):
+        raise UsageError(f"--sensor {sensor}: no such file {spec.path}")
+    folder = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(folder):
+        raise UsageError(f"--out {out}: no such folder {folder}")
+    part = out + ".part"
+    source = open_source(spec, config.source, record_to=part)
+    replay = spec.kind == "replay"
+    start, now = clock(), 0.0
+    try:
+        while True:
+            now = now + REPLAY_STEP if replay else clock() - start
+            source.poll(now)
+            st = source.status
+            if (seconds is not None and now >= seconds) or (frames is not None and st.frames >= frames):
+                break
+            if replay and source.transport.finished:
+                break
+            if not replay:
+                sleep(POLL_SECONDS)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        source.close()
+        source.recorder.close()
+    os.replace(part, out)
+    st = source.status
+    return {"out": out, "sensor": sensor, "seconds": now, "chunks": source.recorder.chunks, "frames": st.frames,
+            "dropped": st.dropped, "drops": dict(sorted(st.drops.items())), "connected": st.connected or st.frames > 0}
+
+
+def _known(vid: int, pid: int) -> str:
+    if vid == joycon.VENDOR and pid in joycon.PRODUCTS:
+        return f"joycon:{joycon.PRODUCTS[pid]}"
+    if vid == dualshock.VENDOR and (pid in dualshock.DS4_PRODUCTS or pid in dualshock.DUALSENSE_PRODUCTS):
+        return "dualshock"
+    return ""
+
+
+def list_sensors() -> dict:
+    """Serial ports with their USB ids and HID devices by id and product; nothing is opened."""
+    from serial.tools import list_ports
+
+    serial = [{"device": p.device, "vid": p.vid, "pid": p.pid, "description": p.description or ""}
+              for p in sorted(list_ports.comports(), key=lambda p: p.device)]
+    hid = [{"vid": d.get("vendor_id", 0), "pid": d.get("product_id", 0), "product": d.get("product_string") or "",
+            "backend": d["backend"], "sensor": _known(d.get("vendor_id", 0), d.get("product_id", 0))}
+           for d in enumerate_hid()]
+    return {"serial": serial, "hid": sorted(hid, key=lambda d: (d["vid"], d["pid"], d["backend"]))}
