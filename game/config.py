@@ -398,8 +398,8 @@ def load_sensors(path: str | Path = SENSORS_FILE) -> SensorConfig:
         mpu_lsb_per_dps=imu.number("mpu_lsb_per_dps", 0, 1e6, low_open=True),
         mpu_rate_hz=imu.number("mpu_rate_hz", 1, 10_000),
         joycon_acc_range_g=acc_range, joycon_gyro_range_dps=gyro_range,
-        setup_reads=jc.number("setup_reads", 1, 10_000, integer=True),
-        setup_timeout_ms=jc.number("setup_timeout_ms", 0, 10_000, integer=True),
+        setup_timeout_ms=jc.number("setup_timeout_ms", 1, 10_000, integer=True),
+        setup_attempts=jc.number("setup_attempts", 1, 100, integer=True),
     )
     estimator = ImuKickParams(
         rest_gyro_dps=est.number("rest_gyro_dps", 0, 1000, low_open=True),

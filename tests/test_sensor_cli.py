@@ -51,9 +51,10 @@ def test_a_capture_holds_set_up_and_data(joycon_capture):
     path, _, kicks = joycon_capture
     header, chunks = read_capture(path)
     assert header["sensor"] == "joycon:R" and header["transport"] == "hid" and header["product_id"] == 0x2007
-    kinds = {c.kind for c in chunks}
-    assert kinds == {0, 1}                            # data reports and the set-up replies
-    assert [c.data[14] for c in chunks if c.kind == 1] == [0x10, 0x10, 0x40, 0x41, 0x03]  # the replies, in order
+    assert {c.kind for c in chunks} == {0}            # reads only: a Joy-Con has no feature reports
+    replies = [c.data[14] for c in chunks if c.data[0] == 0x21]
+    assert replies == [0x10, 0x10, 0x40, 0x41, 0x03]  # the set-up's replies, in order, before the data
+    assert all(c.data[0] == 0x30 for c in chunks[len(replies):])
     assert len(kicks) == 1
 
 

@@ -194,20 +194,25 @@ def check_skeleton_kick(match, kick):
     assert angle_gap(k["direction"], kick_direction(kick)) <= 45.0
 
 
-@pytest.mark.parametrize("clip, frames, mirrored", SKELETON_KICKS)
-def test_kinect_skeleton_over_serial_end_to_end(pty_pair, clip, frames, mirrored):
+@pytest.mark.parametrize("clip, frames, mirrored, layout, text", [
+    *[(c, f, m, skeleton.KINECT_V2, False) for c, f, m in SKELETON_KICKS],
+    ("10_01", (1, 801), True, skeleton.MEDIAPIPE_WORLD, True),
+])
+def test_skeleton_over_serial_end_to_end(pty_pair, clip, frames, mirrored, layout, text):
+    """Kinect v2 frames as COBS binary, MediaPipe world landmarks as the text twin; noise
+    between frames and damaged frames among them."""
     master, port = pty_pair
     kick = real_kick(clip, frames, mirrored)
-    sent = body_tracker_frames(kick, skeleton.KINECT_V2, seed=len(clip))
+    sent = body_tracker_frames(kick, layout, seed=len(clip))
     rng = np.random.default_rng(1)
-    wire = bytearray(b"\x00")
+    wire = bytearray(b"" if text else b"\x00")      # a COBS stream opens with a delimiter
     for k, f in enumerate(sent):
-        payload = bytearray(skeleton.encode(f))
+        payload = bytearray(skeleton.encode_text(f) if text else skeleton.encode(f))
         if k % 17 == 5:
-            payload[30] ^= 0x01                       # a frame the CRC rejects
-        wire += cobs_encode(bytes(payload)) + b"\x00"
+            payload[30] ^= 0x01                       # a frame the checksum rejects
+        wire += payload if text else cobs_encode(bytes(payload)) + b"\x00"
         if k % 23 == 7:
-            wire += bytes(rng.integers(1, 256, 30))   # line noise
+            wire += bytes(rng.integers(1, 256, 30)) + (b"\r\n" if text else b"")   # line noise
     firmware = Firmware(master, pieces(bytes(wire), 97))
 
     def power_on(now):

@@ -189,13 +189,23 @@ def joycon_source(device, side="R", enumerate_fn=None):
                        enumerate_fn=enumerate_fn or (lambda: [hid_info(joycon.VENDOR, pid, True)]))
 
 
+def poll_count(source, done, step=1 / 120, limit=1000) -> int:
+    """Polls (a tick apart) until done(); how many it took."""
+    for k in range(limit):
+        source.poll(k * step)
+        if done():
+            return k + 1
+    raise AssertionError("never done")
+
+
 def test_joycon_set_up_reads_calibration_then_enables_imu_and_full_mode():
     clock = FakeClock()
     user = joycon.Calibration(JOYCON_CAL.acc_origin, JOYCON_CAL.acc_coeff / 2, JOYCON_CAL.gyro_offset,
                               JOYCON_CAL.gyro_coeff)
     device = FakeJoyCon(clock, user_calibration=user)
     source = joycon_source(device)
-    source.poll(0.0)
+    polls = poll_count(source, lambda: source.ready)
+    assert polls == 6                                                   # a reply per poll
     assert source.status.connected
     assert device.commands == [0x10, 0x10, 0x10, 0x40, 0x41, 0x03]      # factory, user magic, user; never 0x11/0x12
     assert np.allclose(source.calibration.acc_coeff, user.acc_coeff)     # the user calibration wins
@@ -227,7 +237,9 @@ def test_unplugged_joycon_shows_disconnected_and_returns():
     present = [True]
     source = joycon_source(device, enumerate_fn=lambda: [hid_info(joycon.VENDOR, 0x2007, True)] if present[0] else [])
     clock.now = 0.1
-    assert source.poll(0.1)
+    got = []
+    while not got:
+        got = source.poll(clock.now)
     device.unplugged, present[0] = True, False
     assert source.poll(0.2) == [] and not source.status.connected
     assert "lost" in source.status.message
@@ -236,7 +248,10 @@ def test_unplugged_joycon_shows_disconnected_and_returns():
     device.unplugged, present[0] = False, True
     device.mode = None
     clock.now = 0.3 + 2 * SETTINGS.reconnect_seconds
-    assert source.poll(clock.now) and source.status.connected and source.status.reconnects == 1
+    got = []
+    for _ in range(10):                                 # the set-up again, then samples
+        got += source.poll(clock.now)
+    assert got and source.ready and source.status.reconnects == 1
 
 
 def test_dualshock_bluetooth_switches_to_full_reports_and_drops_bad_crc():
@@ -292,3 +307,38 @@ def test_spec_defaults():
     assert (u.host, u.udp_port) == ("127.0.0.1", 5005)
     assert parse_spec("skf1-udp:", {}, 39600).udp_port == 39600
     assert parse_spec("joycon:L", {}, 0).foot == "left"
+
+
+def test_joycon_set_up_never_blocks_and_gives_up_on_a_silent_device():
+    clock = FakeClock()
+    device = FakeJoyCon(clock)
+    device.answer = lambda data: None               # it takes subcommands and never replies
+    source = joycon_source(device)
+    now = 0.0
+    timeout = SETTINGS.setup_timeout_ms / 1000
+    for attempt in range(SETTINGS.setup_attempts):
+        assert source.poll(now) == [] and source.status.connected
+        now += timeout * 1.01
+    assert source.poll(now) == [] and not source.status.connected
+    assert "no reply to subcommand 0x10" in source.status.message
+    spi_reads = [w for w in device.written if w[10] == joycon.SPI_READ]
+    assert len(spi_reads) == SETTINGS.setup_attempts  # sent again after each silence, then lost
+
+
+def test_joycon_set_up_replies_may_come_over_several_polls():
+    clock = FakeClock()
+    device = FakeJoyCon(clock)
+    held = []
+    real_answer = device.answer
+    device.answer = lambda data: (real_answer(data), held.append(device.replies.pop()))
+    source = joycon_source(device)
+    now, polls = 0.0, 0
+    source.poll(now)
+    while not source.ready and polls < 100:
+        now += 1 / 240                              # a reply every other poll
+        if polls % 2 and held:
+            device.replies.append(held.pop(0))
+        source.poll(now)
+        polls += 1
+    assert source.ready and device.mode == joycon.FULL_MODE and source.calibration is not None
+    assert device.commands == [0x10, 0x10, 0x40, 0x41, 0x03]  # nothing sent twice: no reply was late

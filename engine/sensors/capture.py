@@ -2,8 +2,8 @@
 
     b"FVCAP1\\n", one JSON line {"sensor": spec, "transport": kind, ...},
     then records: f64 seconds since the capture began, u8 kind, u32 byte count, bytes.
-Kinds: 0 data read while running, 1 a read during the device's set-up, 2 a feature
-report (its id is the first byte). Written and flushed as it goes, so a capture cut off
+Kinds: 0 data read (a device's set-up replies among them), 2 a feature report (its id is
+the first byte). Written and flushed as it goes, so a capture cut off
 by a crash keeps everything before the cut.
 """
 
@@ -19,7 +19,7 @@ from ..inputs import read_headed
 
 MAGIC = b"FVCAP1\n"
 RECORD = struct.Struct("<dBI")
-DATA, SETUP, FEATURE = 0, 1, 2
+DATA, FEATURE = 0, 2
 
 
 @dataclass(frozen=True)
@@ -66,7 +66,7 @@ def read_capture(path) -> tuple[dict, list[Chunk]]:
         if pos + RECORD.size > len(data):
             raise RecordingError(f"{where}: truncated record at byte {pos}")
         t, kind, n = RECORD.unpack_from(data, pos)
-        if kind not in (DATA, SETUP, FEATURE) or not t >= last:
+        if kind not in (DATA, FEATURE) or not t >= last:
             raise RecordingError(f"{where}: bad record at byte {pos} (kind {kind}, time {t})")
         if pos + RECORD.size + n > len(data):
             raise RecordingError(f"{where}: truncated record at byte {pos}: the capture is cut off")

@@ -10,13 +10,14 @@ recorded time when a capture is replayed, so a replay decodes exactly as it was 
 from __future__ import annotations
 
 import logging
+import struct
 from collections import Counter, deque
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import dualshock, joycon, skeleton
-from .capture import DATA, FEATURE, SETUP, CaptureWriter, Chunk
+from .capture import DATA, FEATURE, CaptureWriter, Chunk
 from .framing import FrameError, Splitter, cobs_decode
 from .imu import ImuSamples, decode_imf1, from_raw, parse_mpu6050_line
 from .transports import HidTransport, SerialTransport, TransportError, UdpTransport
@@ -44,8 +45,8 @@ class SourceSettings:
     mpu_rate_hz: float         # ... and its line rate (the lines carry no time)
     joycon_acc_range_g: int
     joycon_gyro_range_dps: int
-    setup_reads: int           # reads to wait for one set-up reply
-    setup_timeout_ms: int
+    setup_timeout_ms: int      # a set-up reply later than this: the subcommand is sent again ...
+    setup_attempts: int        # ... this many times, then the device counts as lost
 
 
 @dataclass
@@ -113,15 +114,17 @@ class Source:
             log.info("%s: connected", st.name)
         try:
             chunks = self.transport.read(now)
-        except TransportError as exc:
+            out = []
+            for chunk in chunks:
+                self._record(DATA, chunk)
+                out.extend(self.decode(chunk))
+            self.check()
+        except (TransportError, FrameError) as exc:
             st.connected, st.message = False, f"lost: {exc}"
             self._retry_at = now + self.settings.reconnect_seconds
             log.warning("%s: %s", st.name, st.message)
+            self.transport.close()
             return []
-        out = []
-        for chunk in chunks:
-            self._record(DATA, chunk)
-            out.extend(self.decode(chunk))
         st.clipped += sum(int(s.clipped.sum()) for s in out if isinstance(s, ImuSamples))
         if chunks:
             self._last_data = now
@@ -141,6 +144,10 @@ class Source:
 
     def decode(self, chunk: bytes) -> list:
         raise NotImplementedError
+
+    def check(self) -> None:
+        """After each poll's reads: raise TransportError if the device has gone quiet in a
+        way that means it is lost (a set-up reply that never comes)."""
 
     def drop(self, reason: str) -> None:
         self.status.drops[reason] += 1
@@ -283,41 +290,75 @@ class ImuSerialSource(Source):
 
 class JoyConSource(Source):
     """A Joy-Con: calibration from SPI, IMU on, full mode 0x30; three samples per report,
-    5 ms apart, on a report clock that follows the host's only across gaps."""
+    5 ms apart, on a report clock that follows the host's only across gaps.
+
+    The set-up is a sequence of subcommands, each sent and its 0x21 reply awaited without
+    blocking: polls go on reading, a reply moves to the next step, a silence longer than
+    setup_timeout_ms resends, and setup_attempts silences lose the connection."""
 
     def __init__(self, name, transport, settings):
         super().__init__(name, transport, settings)
         self.calibration: joycon.Calibration | None = None
         self._counter = 0
         self._clock = ReportClock(3 * joycon.SAMPLE_SECONDS)
+        self._steps: list[tuple[int, bytes]] = []
+        self._spi: dict[int, bytes] = {}
+        self._sent_at = 0.0
+        self._attempts = 0
 
-    def _command(self, command: int, args: bytes = b"") -> bytes:
-        self.transport.write(joycon.subcommand(self._counter, command, args))
-        self._counter += 1
-        for _ in range(self.settings.setup_reads):
-            report = self.transport.read_report(joycon.REPORT_BYTES + 16, self.settings.setup_timeout_ms)
-            if report:
-                self._record(SETUP, report)
-            data = joycon.reply_data(report, command) if report else None
-            if data is not None:
-                return data
-        raise TransportError(f"Joy-Con: no reply to subcommand {command:#04x}")
-
-    def _spi(self, address: int, size: int) -> bytes:
-        data = self._command(joycon.SPI_READ, joycon.spi_read_args(address, size))
-        return data[5:5 + size]
+    @property
+    def ready(self) -> bool:
+        """The set-up is done: reports now are IMU samples."""
+        return self.status.connected and not self._steps
 
     def setup(self) -> None:
-        cal = self._spi(joycon.FACTORY_CALIBRATION, 0x18)
-        if self._spi(joycon.USER_CALIBRATION_MAGIC, 2) == b"\xb2\xa1":
-            cal = self._spi(joycon.USER_CALIBRATION, 0x18)
-        self.calibration = joycon.Calibration.parse(cal)
-        for command, args in joycon.init_sequence(self.settings.joycon_acc_range_g,
-                                                  self.settings.joycon_gyro_range_dps):
-            self._command(command, args)
+        self.calibration = None
+        self._spi = {}
+        self._steps = [(joycon.SPI_READ, joycon.spi_read_args(joycon.FACTORY_CALIBRATION, 0x18)),
+                       (joycon.SPI_READ, joycon.spi_read_args(joycon.USER_CALIBRATION_MAGIC, 2))]
+        self._steps += joycon.init_sequence(self.settings.joycon_acc_range_g, self.settings.joycon_gyro_range_dps)
+        self._attempts = 0
+        self._send()
         self._clock.reset()
 
+    def _send(self) -> None:
+        command, args = self._steps[0]
+        self.transport.write(joycon.subcommand(self._counter, command, args))
+        self._counter += 1
+        self._sent_at = self._now
+
+    def check(self) -> None:
+        if self._steps and self._now - self._sent_at > self.settings.setup_timeout_ms / 1000.0:
+            self._attempts += 1
+            if self._attempts >= self.settings.setup_attempts:
+                raise TransportError(f"Joy-Con: no reply to subcommand {self._steps[0][0]:#04x}")
+            self._send()
+
+    def _reply(self, report: bytes) -> None:
+        command, args = self._steps[0]
+        data = joycon.reply_data(report, command)
+        if data is None:
+            return  # a reply to something else, or a report from before the set-up
+        if command == joycon.SPI_READ:
+            address, size = struct.unpack_from("<IB", args)
+            if data[:5] != args[:5]:
+                return  # a late reply to an earlier read
+            self._spi[address] = data[5:5 + size]
+            if address == joycon.USER_CALIBRATION_MAGIC and self._spi[address] == b"\xb2\xa1":
+                self._steps.insert(1, (joycon.SPI_READ, joycon.spi_read_args(joycon.USER_CALIBRATION, 0x18)))
+        self._steps.pop(0)
+        self._attempts = 0
+        if self._steps and self._steps[0][0] == joycon.ENABLE_IMU:  # the reads are done
+            self.calibration = joycon.Calibration.parse(
+                self._spi.get(joycon.USER_CALIBRATION, self._spi[joycon.FACTORY_CALIBRATION]))
+        if self._steps:
+            self._send()
+
     def decode(self, report: bytes) -> list:
+        if self._steps:
+            if report and report[0] == 0x21:
+                self._reply(report)
+            return []
         if not report or report[0] == 0x21:
             return []  # a late subcommand reply
         try:
@@ -369,18 +410,17 @@ class DualShockSource(Source):
 # -- replay ------------------------------------------------------------------------
 class ReplayTransport:
     """A capture played back as the transport it was recorded from: data chunks come out
-    when `now` (seconds since the replay began) reaches their time; set-up reads and
-    feature reports are answered from the capture in order."""
+    when `now` (seconds since the replay began) reaches their time (a device's replies to
+    the set-up among them); feature reports are answered from the capture; writes go
+    nowhere."""
 
     def __init__(self, header: dict, chunks: list[Chunk]):
         self.kind = header["transport"]
         self.product_id = header.get("product_id")
         self.bluetooth = bool(header.get("bluetooth", False))
         self._data = [c for c in chunks if c.kind == DATA]
-        self._setup = [c for c in chunks if c.kind == SETUP]
         self._features = {c.data[0]: c.data for c in chunks if c.kind == FEATURE and c.data}
         self._next = 0
-        self._setup_next = 0
         self._start: float | None = None
 
     @property
@@ -398,12 +438,6 @@ class ReplayTransport:
             out.append(self._data[self._next].data)
             self._next += 1
         return out
-
-    def read_report(self, size: int, timeout_ms: int = 0) -> bytes:
-        if self._setup_next >= len(self._setup):
-            return b""
-        self._setup_next += 1
-        return self._setup[self._setup_next - 1].data
 
     def write(self, data: bytes) -> None:
         pass

@@ -164,18 +164,15 @@ class HidTransport:
         self.device, self.product_id = dev, info["product_id"]
         self.bluetooth = info.get("bus_type", 0) == 2 or info.get("interface_number", 0) == -1
 
-    def read_report(self, size: int, timeout_ms: int = 0) -> bytes:
-        try:
-            data = self.device.read(size, timeout_ms)
-        except (OSError, ValueError, IOError) as exc:
-            self.close()
-            raise TransportError(f"HID {self.vendor:04x}:{self.product_id or 0:04x}: {exc}") from None
-        return bytes(data or b"")
-
     def read(self, now: float = 0.0) -> list[bytes]:
+        """Every report waiting now (hidapi's read with a zero timeout never blocks)."""
         out = []
         while self.device is not None:
-            report = self.read_report(self.REPORT_BYTES)
+            try:
+                report = bytes(self.device.read(self.REPORT_BYTES, 0) or b"")
+            except (OSError, ValueError, IOError) as exc:
+                self.close()
+                raise TransportError(f"HID {self.vendor:04x}:{self.product_id or 0:04x}: {exc}") from None
             if not report:
                 break
             out.append(report)
