@@ -66,12 +66,15 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--ticks", type=_nonnegative, required=True, help="fixed steps to run")
     sim.add_argument("--seed", type=_nonnegative, default=0, help="seed of the world's generator (default 0)")
     sim.add_argument("--sport", metavar="FILE", help="sport file (default data/sports/footvolley.toml)")
+    sim.add_argument("--teams", metavar="FILE", help="teams file: names, colours, the user's player "
+                                                     "(default data/teams/default.toml; the sport's user player)")
     sim.add_argument("--user-motion", metavar="FILE",
                      help="the user's kicks: a BVH, or an input recording (default: the shipped recording)")
     sim.add_argument("--no-user", action="store_true", help="no user: every player follows the tactics")
     sim.add_argument("--sensor", metavar="SPEC", help=SENSOR_HELP + " (instead of --user-motion)")
     sim.add_argument("--json", action="store_true", help="print one JSON object")
     sim.add_argument("--trace", action="store_true", help="include the state hash after every tick")
+    sim.add_argument("--export", metavar="DIR", help="write the scene: a BVH per player, the ball's track (CSV, JSON)")
     sim.add_argument("--record", metavar="FILE", help="write every input record to FILE")
     sim.add_argument("--replay", metavar="FILE", help="feed the input records of FILE (instead of --user-motion)")
     sim.add_argument("--restore", metavar="FILE", help="start from a snapshot instead of tick 0")
@@ -84,6 +87,8 @@ def build_parser() -> argparse.ArgumentParser:
     play.add_argument("--headless", action="store_true", help="render offscreen (EGL), no window")
     play.add_argument("--ticks", type=_nonnegative, help="stop after this many ticks")
     play.add_argument("--screenshot", metavar="OUT.png", help="with --headless: save the last frame")
+    play.add_argument("--sport", metavar="FILE", help="sport file (default data/sports/footvolley.toml)")
+    play.add_argument("--teams", metavar="FILE", help="teams file (default data/teams/default.toml)")
     play.add_argument("--sensor", metavar="SPEC", help=SENSOR_HELP + " (default: the shipped recording)")
 
     rec = sub.add_parser("record", help="capture a sensor's raw input to a file, for replay:FILE and for tests")
@@ -95,6 +100,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     sen = sub.add_parser("sensors", help="list connected serial ports and HID devices (opens nothing)")
     sen.add_argument("--json", action="store_true", help="print one JSON object")
+
+    chk = sub.add_parser("check", help="validate data files (sports, teams, motions, engine, sensors, BVH clips)")
+    chk.add_argument("files", nargs="+", metavar="FILE")
 
     sub.add_parser("schedule", help="print the phases and systems of a tick with the data they touch")
     sub.add_parser("credits", help="who made the data and the method this game stands on")
@@ -131,12 +139,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 def cmd_simulate(args) -> int:
     from game.match import Match
+    from game.export import SceneRecorder
     from game.user_input import RealTime, UserInput
 
     if sum(x is not None for x in (args.replay, args.user_motion, args.sensor)) > 1 or (
             args.no_user and (args.user_motion or args.sensor)):
         raise UsageError("give at most one of --replay, --user-motion, --sensor, --no-user")
-    match = Match(seed=args.seed, sport_file=args.sport)
+    match = Match(seed=args.seed, sport_file=args.sport, teams_file=args.teams)
     if args.restore:
         match.restore(args.restore)
     user = None
@@ -153,6 +162,7 @@ def cmd_simulate(args) -> int:
         raise UsageError(f"--snapshot-at {snap_at}: outside the run's ticks {start}..{end}")
     trace = [] if args.trace else None
     pace = RealTime(match.world.dt) if user is not None and user.live else None
+    scene = SceneRecorder(match) if args.export else None
     try:
         while match.world.tick < end:
             if args.snapshot and match.world.tick == snap_at:
@@ -160,6 +170,8 @@ def cmd_simulate(args) -> int:
             if user is not None:
                 user.pump(pace.wait(match.world.tick - start) if pace else None)
             match.run(1, trace)
+            if scene is not None:
+                scene.capture()
         if args.snapshot and snap_at == end:
             match.world.snapshot(args.snapshot)
     finally:
@@ -171,6 +183,8 @@ def cmd_simulate(args) -> int:
               "passes": match.passes, "user_kicks": match.user_kicks}
     if user is not None and user.status is not None:
         report["sensor"] = user.status.as_dict()
+    if scene is not None:
+        report["exported"] = scene.write(args.export)
     if trace is not None:
         report["hashes"] = trace
     if args.json:
@@ -294,6 +308,19 @@ def cmd_sensors(args) -> int:
     return 0
 
 
+def cmd_check(args) -> int:
+    from game.config import check_file
+
+    failed = 0
+    for path in args.files:
+        try:
+            print(f"ok {path}: {check_file(path)}")
+        except (DataError, EngineError) as exc:
+            print(f"footvolley: error: {exc}", file=sys.stderr)
+            failed += 1
+    return 2 if failed else 0
+
+
 def cmd_credits(args) -> int:
     from game.credits import CREDITS
 
@@ -302,7 +329,8 @@ def cmd_credits(args) -> int:
 
 
 COMMANDS = {"credits": cmd_credits, "simulate": cmd_simulate, "play": cmd_play, "schedule": cmd_schedule, "analyze": cmd_analyze,
-            "db": cmd_db, "pass": cmd_pass, "record": cmd_record, "sensors": cmd_sensors}
+            "db": cmd_db, "pass": cmd_pass, "record": cmd_record, "sensors": cmd_sensors,
+            "check": cmd_check}
 
 
 _POINT_OPTIONS = ("--from", "--to")

@@ -287,6 +287,20 @@ class RallyConfig:
 
 
 @dataclass(frozen=True)
+class CourtConfig:
+    length: float                   # m along x, centred on the net
+    width: float                    # m along z, centred on z = 0
+    surface: tuple[int, int, int]   # RGB, as drawn
+    lines: tuple[int, int, int]
+
+
+@dataclass(frozen=True)
+class RulesConfig:
+    touches_per_side: int           # kicks a side makes before the ball crosses (0: no limit)
+    bounces_allowed: int            # ground bounces a pass may take
+
+
+@dataclass(frozen=True)
 class SportConfig:
     path: Path
     name: str
@@ -298,6 +312,8 @@ class SportConfig:
     trajectory: TrajectoryConfig
     players: tuple[PlayerSpec, ...]
     rally: RallyConfig
+    court: CourtConfig
+    rules: RulesConfig
 
 
 def load_sport(path: str | Path = SPORT_FILE) -> SportConfig:
@@ -316,6 +332,8 @@ def load_sport(path: str | Path = SPORT_FILE) -> SportConfig:
     net_x = c.number("net_x", -1000, 1000)
     net_height = c.number("net_height", 0, 100)
     net_restitution = c.number("net_restitution", 0, 1)
+    court = CourtConfig(c.number("length", 0, 1000, low_open=True), c.number("width", 0, 1000, low_open=True),
+                        _colour(c, "surface"), _colour(c, "lines"))
     c.done()
     physics = BallPhysics(gravity, drag, restitution, 1.0 - friction, radius, net_x, net_height, net_restitution)
     t = root.table("contact")
@@ -340,13 +358,23 @@ def load_sport(path: str | Path = SPORT_FILE) -> SportConfig:
     players = []
     for t in root.tables("players"):
         x, z = t.numbers("spot", 2)
+        if abs(x - net_x) > court.length / 2 or abs(z) > court.width / 2:
+            raise t.error("spot", f"expected a point on the {court.length:g} x {court.width:g} m court, got {[x, z]}")
         players.append(PlayerSpec(t.number("team", 0, 16, integer=True), (float(x), float(z)),
                                   t.number("home_yaw", -360, 360)))
         t.done()
+    t = root.table("rules")
+    rules = RulesConfig(t.number("touches_per_side", 0, 100, integer=True), t.number("bounces_allowed", 0, 8, integer=True))
+    if trajectory.bounces > rules.bounces_allowed:
+        raise t.error("bounces_allowed", f"trajectory.bounces ({trajectory.bounces}) is more than the rules allow")
+    t.done()
     t = root.table("rally")
     order = tuple(t.numbers("order", integer=True))
     if len(order) < 2 or any(not 0 <= i < len(players) for i in order):
         raise t.error("order", f"expected two or more player numbers from 0 to {len(players) - 1}, got {list(order)}")
+    run = _longest_side_run([players[i].team for i in order])
+    if rules.touches_per_side and run > rules.touches_per_side:
+        raise t.error("order", f"a side kicks {run} times in a row; the rules allow {rules.touches_per_side}")
     user = t.number("user_player", -1, len(players) - 1, integer=True)
     rally = RallyConfig(order, user, t.number("serve_delay_seconds", 0, 60), t.number("restart_delay_seconds", 0, 60),
                         t.number("near_distance", 0, 1000))
@@ -355,7 +383,28 @@ def load_sport(path: str | Path = SPORT_FILE) -> SportConfig:
         if needed not in limits:
             raise DataError(f"{root.path}: kicks.{needed}: missing (the tactics use toss, pass and attack)")
     root.done()
-    return SportConfig(Path(path), name, motions, physics, mass, contact, limits, trajectory, tuple(players), rally)
+    return SportConfig(Path(path), name, motions, physics, mass, contact, limits, trajectory, tuple(players), rally,
+                       court, rules)
+
+
+def _colour(t: Table, key: str) -> tuple[int, int, int]:
+    values = t.numbers(key, 3, integer=True)
+    if not all(0 <= v <= 255 for v in values):
+        raise t.error(key, f"expected three integers from 0 to 255, got {values}")
+    return tuple(values)
+
+
+def _longest_side_run(teams: list[int]) -> int:
+    """The most kicks one team makes in a row, going round the order (0 if it never changes)."""
+    if len(set(teams)) == 1:
+        return 0
+    start = next(i for i in range(len(teams)) if teams[i] != teams[i - 1])
+    rotated = teams[start:] + teams[:start]
+    best = run = 1
+    for a, b in zip(rotated, rotated[1:]):
+        run = run + 1 if a == b else 1
+        best = max(best, run)
+    return best
 
 
 SENSORS_FILE = DATA_DIR / "sensors.toml"
@@ -431,3 +480,84 @@ def load_sensors(path: str | Path = SENSORS_FILE) -> SensorConfig:
     for t in (conn, serial, udp, sk, imu, jc, est, body, root):
         t.done()
     return config
+
+
+TEAMS_FILE = DATA_DIR / "teams" / "default.toml"
+
+
+@dataclass(frozen=True)
+class TeamSpec:
+    name: str
+    colour: tuple[int, int, int]
+    players: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class TeamsConfig:
+    path: Path
+    teams: tuple[TeamSpec, ...]
+    user: str                       # the name of the player the user drives
+
+    def names_for(self, sport: "SportConfig") -> list[str]:
+        """Each of the sport's players' name: the k-th player of team t is teams[t].players[k]."""
+        seen: dict[int, int] = {}
+        out = []
+        for p in sport.players:
+            k = seen.get(p.team, 0)
+            seen[p.team] = k + 1
+            out.append(self.teams[p.team].players[k])
+        return out
+
+
+def load_teams(path: str | Path = TEAMS_FILE, sport: "SportConfig | None" = None) -> TeamsConfig:
+    """Team names, colours and player names; with `sport`, also checked against its players."""
+    root = read_toml(path)
+    teams = []
+    for t in root.tables("teams"):
+        teams.append(TeamSpec(t.string("name"), _colour(t, "colour"), tuple(t.strings("players"))))
+        t.done()
+    names = [n for team in teams for n in team.players]
+    if len(set(names)) != len(names):
+        raise DataError(f"{root.path}: teams: player names must be unique")
+    user = root.string("user")
+    if user not in names:
+        raise root.error("user", f"expected one of the players ({', '.join(names)}), got {user!r}")
+    root.done()
+    config = TeamsConfig(Path(path), tuple(teams), user)
+    if sport is not None:
+        for team in sorted({p.team for p in sport.players}):
+            need = sum(1 for p in sport.players if p.team == team)
+            if team >= len(teams):
+                raise DataError(f"{root.path}: teams: {sport.name} has a team {team}; this file has {len(teams)} teams")
+            if len(teams[team].players) < need:
+                raise DataError(f"{root.path}: teams[{team}].players: {sport.name} needs {need}, "
+                                f"got {len(teams[team].players)}")
+    return config
+
+
+def check_file(path: str | Path) -> str:
+    """Validate one data file by what it is (its folder or name); returns what it was."""
+    p = Path(path)
+    if p.suffix == ".bvh":
+        from engine.bvh import read_bvh
+
+        read_bvh(p)
+        return "BVH clip"
+    if p.parent.name == "sports":
+        sport = load_sport(p)
+        load_motions(sport.motions)
+        return f"sport {sport.name}"
+    if p.parent.name == "teams":
+        load_teams(p)
+        return "teams"
+    if p.parent.name == "motions":
+        load_motions(p)
+        return "motion data"
+    if p.name == "sensors.toml":
+        load_sensors(p)
+        return "sensors"
+    if p.name == "engine.toml":
+        load_engine(p)
+        return "engine"
+    raise DataError(f"{p}: not a data file this game knows (sports/, teams/, motions/, engine.toml, "
+                    f"sensors.toml or a .bvh)")

@@ -13,7 +13,7 @@ from components.rally import SERVE, PassPlanned, PlayerNumber, Rally
 from components.user import KickChoice, UserKickDetected, UserStream
 from engine import NULL, World, motion_db
 from engine.motion_db import side_of
-from game.config import DATA_DIR, load_engine, load_motions, load_sport
+from game.config import DATA_DIR, TEAMS_FILE, load_engine, load_motions, load_sport, load_teams
 from game.errors import DataError
 from game.players import player_components
 from game.schedule import input_queue, match_schedule
@@ -27,9 +27,19 @@ MATCH_SPACING = 12.0  # m along the net between the courts when one world holds 
 
 
 class Match:
-    def __init__(self, seed: int = 0, sport_file: str | Path | None = None, matches: int = 1):
+    def __init__(self, seed: int = 0, sport_file: str | Path | None = None, matches: int = 1,
+                 teams_file: str | Path | None = None):
         self.engine = load_engine()
         self.sport = load_sport(sport_file) if sport_file else load_sport()
+        self.teams = load_teams(teams_file or TEAMS_FILE, self.sport)
+        self.names = self.teams.names_for(self.sport)
+        if teams_file is None:
+            self.user_player = self.sport.rally.user_player   # the sport's own choice
+        elif self.teams.user in self.names:
+            self.user_player = self.names.index(self.teams.user)
+        else:
+            raise DataError(f"{self.teams.path}: user: {self.teams.user} does not play in {self.sport.name} "
+                            f"(its players: {', '.join(self.names)})")
         self.spec = load_motions(self.sport.motions)
         self.db, _, _ = motion_db.cached(self.spec)
         missing = {"toss", "pass", "attack"} - set(self.db.class_names)
@@ -63,7 +73,7 @@ class Match:
             comps = player_components(tables, p.team, np.array(p.spot) + shift, p.home_yaw)
             comps[PlayerNumber] = {"match": match, "number": i}
             comps[KickChoice] = {"hit": -1, "d_m": float("nan")}
-            if k == 0 and i == self.sport.rally.user_player:
+            if k == 0 and i == self.user_player:
                 comps[UserStream] = {"reported_left": -1, "reported_right": -1}
             players.append(w.spawn(comps))
         w.insert(match, Rally, ball=ball, state=SERVE, pending=NULL, next_hit=-1, next_dm=float("nan"),

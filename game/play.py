@@ -138,7 +138,7 @@ def play(args) -> int:
 
     if args.screenshot and not args.headless:
         raise UsageError("--screenshot needs --headless")
-    match = Match(seed=args.seed)
+    match = Match(seed=args.seed, sport_file=args.sport, teams_file=args.teams)
     user = UserInput(match, args.sensor)
     pyglet, window = _open_window(args.headless)
     pyglet.gl.glClearColor(0.06, 0.08, 0.12, 1.0)  # opaque, so screenshots are not transparent

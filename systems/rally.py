@@ -160,8 +160,29 @@ def _kicker(ctx, m: _Match, kicker: int, target: int):
     hit, kick_class, d_m = _choose_hit(ctx, m, kicker, target)
     here = m.ground(kicker)
     facing = _facing(tables.db, hit, here, m.ground(target))
-    stand = _stand(tables, hit, facing, here)
+    stand = _keep_home(ctx, m, kicker, hit, facing, _stand(tables, hit, facing, here))
     return hit, kick_class, d_m, facing, stand, tables.db.hit_window(hit, facing, (stand[0], stand[2]))
+
+
+def _keep_home(ctx, m: _Match, number: int, hit: int, facing: float, stand: np.ndarray) -> np.ndarray:
+    """The stand moved, where a hit's run-up would carry the player too far: within
+    spot_radius of its home spot, and with the hit bone's whole S_B on its own side of the
+    net (a ball's width from it). The player then starts its run-up from farther back."""
+    tables, physics = ctx.resource("motion_tables"), ctx.resource("ball_physics")
+    row = ctx.rows_of(Player, np.array([m.entity[number]]))[0]
+    spot = ctx.column(Player, "spot")[row]
+    home = np.array([spot[0], 0.0, spot[1]])
+    away = stand - home
+    reach = float(np.hypot(away[0], away[2]))
+    if reach > tables.playback.spot_radius:
+        stand = home + away * (tables.playback.spot_radius / reach)
+    if physics.net_height > 0:
+        side = 1.0 if spot[0] > physics.net_x else -1.0
+        foot = tables.db.hit_window(hit, facing, (stand[0], stand[2])).positions[:, 0]
+        over = float(np.max(side * (physics.net_x - foot))) + physics.radius  # > 0: past the net
+        if over > 0:
+            stand = stand + np.array([side * over, 0.0, 0.0])
+    return stand
 
 
 def _receiver_side(ctx, m: _Match, r, receiver: int):

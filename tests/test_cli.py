@@ -3,7 +3,7 @@ import json
 from conftest import ROOT, run_cli
 
 
-SUBCOMMANDS = ("simulate", "play", "record", "sensors", "schedule", "analyze", "pass", "db", "credits")
+SUBCOMMANDS = ("simulate", "play", "record", "sensors", "check", "schedule", "analyze", "pass", "db", "credits")
 
 
 def test_help_lists_the_subcommands():

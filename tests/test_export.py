@@ -1,0 +1,78 @@
+"""`simulate --export DIR`: a BVH per player that standard readers take and whose forward
+kinematics gives back the drawn poses, and the ball's track."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from components.body import Position
+from engine.bvh import read_bvh
+from engine.kinematics import motion_positions
+from game.export import SceneRecorder
+from game.match import DEFAULT_USER_MOTION, Match
+from game.user_motion import load_user_motion
+from tests.conftest import run_cli
+
+TICKS = 480
+
+
+@pytest.fixture(scope="module")
+def scene(tmp_path_factory):
+    match = Match(seed=2)
+    load_user_motion(match.inputs, DEFAULT_USER_MOTION, match.spec, 1.0 / match.world.dt)
+    recorder = SceneRecorder(match)
+    for _ in range(TICKS):
+        match.step()
+        recorder.capture()
+    folder = tmp_path_factory.mktemp("export")
+    return match, recorder, recorder.write(folder)
+
+
+def test_each_player_bvh_gives_back_the_drawn_poses(scene):
+    match, recorder, files = scene
+    poses = np.stack(recorder.joints)
+    sk = match.db.skeleton()
+    unit = match.spec.metres_per_unit
+    root = int(np.flatnonzero(sk.parents < 0)[0])
+    for k, name in enumerate(match.names):
+        motion = read_bvh(files[k])
+        assert files[k].endswith(f"player_{k}_{name}.bvh")
+        assert motion.frames == TICKS and motion.frame_time == pytest.approx(match.world.dt)
+        assert motion.skeleton.names == sk.names
+        got, _ = motion_positions(motion, unit)
+        drawn = poses[:, k]
+        err = np.linalg.norm(got - drawn, axis=2)
+        assert err[:, root].max() < 1e-6
+        assert np.median(err) < 1e-3
+        # A rigid skeleton cannot stretch: where the drawn (blended) pose stretched a bone,
+        # the joints below it may miss by as much as the bones above them stretched.
+        stretch = np.zeros_like(err)
+        for j in range(1, len(sk.names)):
+            p = int(sk.parents[j])
+            length = np.linalg.norm(drawn[:, j] - drawn[:, p], axis=1)
+            stretch[:, j] = stretch[:, p] + np.abs(length - np.linalg.norm(sk.offsets[j]) * unit)
+        assert np.all(err <= 2.0 * stretch + 1e-3)
+
+
+def test_ball_track_csv_and_json_agree_with_the_simulation(scene):
+    match, recorder, files = scene
+    with open(files[-2], newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == TICKS and rows[0]["tick"] == "1" and rows[-1]["tick"] == str(TICKS)
+    last = match.world.get(match.ball, Position, "value")
+    assert [float(rows[-1][c]) for c in "xyz"] == pytest.approx(list(last))
+    data = json.load(open(files[-1]))
+    assert data["columns"] == list(rows[0]) and len(data["rows"]) == TICKS
+    assert any(r[-1] == 1 for r in data["rows"])            # the ball flew
+
+
+def test_simulate_export_writes_the_folder(tmp_path):
+    out = run_cli("simulate", "--ticks", 120, "--export", tmp_path / "scene", "--json")
+    assert out.returncode == 0, out.stderr
+    report = json.loads(out.stdout)
+    assert len(report["exported"]) == 4 + 2
+    assert all((tmp_path / "scene").joinpath(p.split("/")[-1]).exists() for p in report["exported"])
+    bad = run_cli("simulate", "--ticks", 5, "--export", tmp_path / "scene" / "ball.csv")
+    assert bad.returncode == 2 and "not a folder" in bad.stderr
