@@ -1,7 +1,6 @@
 """Sports and teams are data: every shipped file validates, every sport plays 2,000 ticks,
 and a bad file is one error naming the file and the key."""
 
-from pathlib import Path
 
 import numpy as np
 import pytest
