@@ -110,8 +110,9 @@ class InputQueue:
             saved = {n: (np.dtype(dt), tuple(shape)) for n, (dt, shape) in header["channels"].items()}
         except (ValueError, KeyError, TypeError, AttributeError) as exc:
             raise RecordingError(f"{where}: bad header ({exc})") from None
-        if saved != self.channels:
-            raise RecordingError(f"{where}: recorded channels {sorted(saved)} do not match {self._names}")
+        for name, layout in saved.items():  # older recordings may hold fewer channels
+            if self.channels.get(name) != layout:
+                raise RecordingError(f"{where}: recorded channel {name!r} {layout} is not one of {self._names}")
         names = sorted(saved)
         pos, count = body, 0
         while pos < len(data):
@@ -126,7 +127,7 @@ class InputQueue:
                 raise RecordingError(f"{where}: record at byte {pos - _RECORD.size} has a bad length {nbytes}")
             if tick >= from_tick:
                 arr = np.frombuffer(data, dtype, int(np.prod(shape)), pos).reshape(shape).copy()
-                self._pending.setdefault(tick, []).append((number, arr))
+                self._pending.setdefault(tick, []).append((self._names.index(names[number]), arr))
                 count += 1
             pos += nbytes
         return count

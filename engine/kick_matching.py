@@ -42,7 +42,9 @@ def kick_features(foot: str, foot_pos: np.ndarray, root_pos: np.ndarray, facing:
                   samples: int, scale: float, forward_yaw: float) -> KickFeatures:
     """Features of one S_H of a stream at `fps`: positions (frames, 3) in metres; facing the
     unit (x, z) forward at the section's first frame; scale = database leg / user leg."""
-    v_max = float(np.linalg.norm(central_velocity(foot_pos, fps), axis=1).max())  # as the database's
+    # Contiguous, so the kernel is the one the detector already uses (no new signature to
+    # compile, or load, at the user's first kick).
+    v_max = float(np.linalg.norm(central_velocity(np.ascontiguousarray(foot_pos), fps), axis=1).max())
     motion = motion_vector(foot_pos, root_pos, facing, samples) * scale
     timing = arc_timing(foot_pos, fps, samples)
     rel = (float(yaw_degrees(facing)) - forward_yaw + 180.0) % 360.0 - 180.0
@@ -66,6 +68,4 @@ def match_kick(db: MotionDatabase, kick: KickFeatures, w: MatchWeights, prefixes
     best = int(np.argmin(d))  # ties: the first row, so the answer never depends on anything else
     hit = int(rows[best])
     clip = int(db.hit_clip[hit])
-    variants = np.flatnonzero(db.variant_clip == clip)
-    gap = np.abs((db.variant_direction[variants] - kick.facing_yaw + 180.0) % 360.0 - 180.0)
-    return KickMatch(hit, int(variants[np.argmin(gap)]), clip, float(d[best]))
+    return KickMatch(hit, db.nearest_variant(clip, kick.facing_yaw), clip, float(d[best]))

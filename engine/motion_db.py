@@ -197,6 +197,12 @@ class MotionDatabase:
         placed = rel @ turn_y.T + np.array([stand_xz[0], 0.0, stand_xz[1]])
         return placed, vel @ turn_y.T
 
+    def nearest_variant(self, clip: int, direction: float) -> int:
+        """The clip's directional variant whose direction is nearest `direction` (degrees)."""
+        rows = np.flatnonzero(self.variant_clip == clip)
+        gap = np.abs((self.variant_direction[rows] - direction + 180.0) % 360.0 - 180.0)
+        return int(rows[np.argmin(gap)])
+
     def hit_window(self, hit: int, facing_yaw: float, stand_xz):
         """The hit bone over a hit's S_B, placed in the world (see `placed`)."""
         from .pass_planning import HitWindow

@@ -87,6 +87,8 @@ def build_parser() -> argparse.ArgumentParser:
     play.add_argument("--headless", action="store_true", help="render offscreen (EGL), no window")
     play.add_argument("--ticks", type=_nonnegative, help="stop after this many ticks")
     play.add_argument("--screenshot", metavar="OUT.png", help="with --headless: save the last frame")
+    play.add_argument("--frames", metavar="DIR", help="with --headless: save frames into DIR (see --every)")
+    play.add_argument("--every", type=_nonnegative, metavar="K", help="with --frames: every K-th tick (default 1)")
     play.add_argument("--sport", metavar="FILE", help="sport file (default data/sports/footvolley.toml)")
     play.add_argument("--teams", metavar="FILE", help="teams file (default data/teams/default.toml)")
     play.add_argument("--sensor", metavar="SPEC", help=SENSOR_HELP + " (default: the shipped recording)")

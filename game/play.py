@@ -1,47 +1,75 @@
-"""`footvolley play`: the match in a window (or offscreen with --headless).
+"""`footvolley play`: the match in a 3D window (or offscreen with --headless).
 
 The loop is the fixed-step pattern: each frame measures its duration (the only wall
 clock in the program), the clock turns it into whole ticks, and the frame is drawn
-between the last two states by the clock's fraction. The view is a fixed three-quarter
-projection of the court; skeletons are drawn bone by bone in team colours.
+between the last two states by the clock's fraction. The scene (engine/render3d) is the
+court, the net, the players' limbs as boxes in team colours, the ball and its shadow and,
+on request, the planned flight; the HUD is pyglet text over it, with a live plot of the
+user's hit bone (the paper's Fig. 2: height with its threshold and F_H, speed with F_S,
+the S_B and S_H bars).
+
+Everything the user does reaches the simulation through the input queue (typed kicks,
+the controlled player) or stays outside it (camera, pause, overlays, restart).
 """
 
 from __future__ import annotations
 
 import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
+from components.ball import Ball
 from components.body import Position
+from components.passes import PendingPass
 from components.players import DrawnPose, Player
+from components.rally import Rally
+from components.user import UserStream
 from engine import FixedStepClock
+from engine import render3d as r3d
+from engine.ballistics import sample_path
+from engine.hit_analysis import find_hits
+from engine.kinematics import central_velocity
+from engine.online_hits import FEET
+from game.credits import CREDITS
 from game.errors import UsageError
 from game.match import Match
 from game.user_input import UserInput
 
 WIDTH, HEIGHT = 1280, 720
-PIXELS_PER_METRE = 52.0
-TEAM_COLOURS = ((230, 90, 70), (70, 140, 240), (240, 200, 60), (120, 220, 120))
 BALL_COLOUR = (250, 250, 250)
+SKY = (0.06, 0.08, 0.12)
+PLOT_FRAMES = 240          # the live plot's window: 2 s of the user's stream at 120 Hz
+PLOT_BOX = (WIDTH - 430, 20, 410, 190)   # x, y, width, height in pixels
+HELP = """keys
+  space / P    pause
+  R            restart the match
+  T            show the planned flight
+  O            overlays: HUD and plot
+  Tab          drive the next player
+  J / L        kick with the left / right foot
+  1 2 3        kick class: toss, pass, attack
+  [ ]          kick direction -45 / +45 degrees
+  arrows       orbit the camera; + - zoom; drag and scroll too
+  H            this help
+  C            credits
+  Esc / Q      quit"""
 
 
-def to_screen(points: np.ndarray) -> np.ndarray:
-    """World (x, y, z) to pixels: x across, height up, depth z drawn up and to the right."""
-    p = np.asarray(points, np.float64).reshape(-1, 3)
-    sx = WIDTH / 2 + (p[:, 0] + 0.35 * p[:, 2]) * PIXELS_PER_METRE
-    sy = 200 + (p[:, 1] + 0.3 * p[:, 2]) * PIXELS_PER_METRE
-    return np.column_stack([sx, sy])
+def rgba(colour, alpha: float = 1.0) -> np.ndarray:
+    return np.array([colour[0] / 255, colour[1] / 255, colour[2] / 255, alpha])
 
 
 def snapshot_of(match: Match) -> dict:
-    """What is drawn: every player's joints and the ball, by entity."""
+    """What is drawn: every player's joints, team and the ball, by entity."""
     w = match.world
     q = w.query(Player, DrawnPose)
     joints = len(match.db.joint_names)
-    ball_row = w.store(Position).row(match.ball & 0xFFFFFFFF)
     return {"players": q.entities.copy(), "teams": w.column(Player, "team")[q.rows[Player]].copy(),
             "joints": w.column(DrawnPose, "joints")[q.rows[DrawnPose], :joints].copy(),
-            "ball": w.column(Position, "value")[ball_row].copy()}
+            "ball": np.array(w.get(match.ball, Position, "value"), np.float64)}
 
 
 def blend(before: dict, after: dict, fraction: float) -> dict:
@@ -49,6 +77,154 @@ def blend(before: dict, after: dict, fraction: float) -> dict:
         return after
     return {**after, "joints": before["joints"] + (after["joints"] - before["joints"]) * fraction,
             "ball": before["ball"] + (after["ball"] - before["ball"]) * fraction}
+
+
+def default_camera(match: Match) -> r3d.OrbitCamera:
+    court = match.sport.court
+    return r3d.OrbitCamera((match.sport.physics.net_x, 0.6, 0.0), max(court.length, court.width) + 5.0,
+                           yaw=28.0, pitch=30.0)
+
+
+def court_geometry(match: Match) -> np.ndarray:
+    """The static scene: surround, court, lines, net and posts."""
+    sport = match.sport
+    c, nx = sport.court, sport.physics.net_x
+    half_l, half_w = c.length / 2, c.width / 2
+
+    def rect(x0, x1, z0, z1, y=0.0):
+        return np.array([[[x0, y, z0], [x1, y, z0], [x1, y, z1], [x0, y, z1]]])
+
+    rows = [r3d.quads(rect(nx - half_l - 6, nx + half_l + 6, -half_w - 6, half_w + 6, -0.002),
+                      rgba(c.surface) * [0.8, 0.8, 0.8, 1.0]),
+            r3d.quads(rect(nx - half_l, nx + half_l, -half_w, half_w), rgba(c.surface))]
+    line = 0.05
+    edges = [rect(nx - half_l, nx + half_l, -half_w, -half_w + line, 0.001),
+             rect(nx - half_l, nx + half_l, half_w - line, half_w, 0.001),
+             rect(nx - half_l, nx - half_l + line, -half_w, half_w, 0.001),
+             rect(nx + half_l - line, nx + half_l, -half_w, half_w, 0.001),
+             rect(nx - line / 2, nx + line / 2, -half_w, half_w, 0.001)]
+    rows.append(r3d.quads(np.concatenate(edges), rgba(c.lines)))
+    h = sport.physics.net_height
+    if h > 0:
+        posts = np.array([[nx, 0.0, -half_w - 0.3], [nx, 0.0, half_w + 0.3]])
+        rows.append(r3d.boxes(posts, posts + [0.0, h + 0.05, 0.0], 0.08, rgba((60, 60, 60))))
+        mesh = np.array([[[nx, h - 0.9 if h > 1.2 else 0.05, -half_w - 0.3], [nx, h, -half_w - 0.3],
+                          [nx, h, half_w + 0.3], [nx, h - 0.9 if h > 1.2 else 0.05, half_w + 0.3]]])
+        rows.append(r3d.quads(mesh, rgba((230, 230, 230), 0.35)))
+        rows.append(r3d.boxes(mesh[0, 1:2], mesh[0, 2:3], 0.06, rgba((245, 245, 245))))
+    return np.concatenate(rows)
+
+
+def body_geometry(state: dict, parents: np.ndarray, colours: list, head: int) -> np.ndarray:
+    """Limbs as boxes along every bone, a sphere for each head, in team colours."""
+    joints = state["joints"]
+    n_players, n_joints = joints.shape[:2]
+    child = np.flatnonzero(parents >= 0)
+    a = joints[:, parents[child]].reshape(-1, 3)
+    b = joints[:, child].reshape(-1, 3)
+    length = np.linalg.norm(b - a, axis=1)
+    width = np.clip(0.45 * length, 0.025, 0.11)
+    team_colour = np.array([rgba(colours[int(t) % len(colours)]) for t in state["teams"]])
+    cols = np.repeat(team_colour, child.shape[0], axis=0)
+    heads = r3d.spheres(joints[:, head] + [0.0, 0.06, 0.0], 0.11, rgba((235, 200, 170)))
+    return np.concatenate([r3d.boxes(a, b, width, cols), heads])
+
+
+def ball_geometry(match: Match, ball: np.ndarray) -> np.ndarray:
+    r = match.sport.physics.radius
+    ground = ball * [1.0, 0.0, 1.0] + [0.0, 0.003, 0.0]
+    shade = min(0.6, 0.6 / (1.0 + 0.5 * max(ball[1] - r, 0.0)))
+    return np.concatenate([r3d.discs(ground, r * 1.1, np.array([0.0, 0.0, 0.0, shade])),
+                           r3d.spheres(ball, r, rgba(BALL_COLOUR))])
+
+
+def planned_flight(match: Match) -> np.ndarray:
+    """The flight of every pass waiting or in the air, as line segments."""
+    w = match.world
+    q = w.query(PendingPass)
+    rows = q.rows[PendingPass]
+    out = []
+    for k in range(rows.shape[0]):
+        p0, v0 = w.column(PendingPass, "p0")[rows[k]], w.column(PendingPass, "v0")[rows[k]]
+        ticks = int(w.column(PendingPass, "arrival_tick")[rows[k]] - w.column(PendingPass, "launch_tick")[rows[k]])
+        path, _ = sample_path(p0, v0, match.sport.physics, w.dt, max(ticks, 1))
+        out.append(r3d.polyline(path, np.array([1.0, 0.85, 0.2, 0.9])))
+    return np.concatenate(out) if out else np.zeros((0, r3d.STRIDE), np.float32)
+
+
+@dataclass
+class PlotCurves:
+    """The user's hit bone over the last PLOT_FRAMES of its stream, with the analysis marks."""
+    foot: str
+    height: np.ndarray
+    speed: np.ndarray
+    F_H: list = field(default_factory=list)
+    F_S: list = field(default_factory=list)
+    S_B: list = field(default_factory=list)
+    S_H: list = field(default_factory=list)
+
+
+def user_curves(match: Match) -> PlotCurves | None:
+    w = match.world
+    q = w.query(UserStream)
+    if not len(q):
+        return None
+    row = q.rows[UserStream][0]
+    count = int(w.column(UserStream, "count")[row])
+    if count < 3:
+        return None
+    frames = w.column(UserStream, "frames")[row, max(0, count - PLOT_FRAMES):count]
+    fps = 1.0 / w.dt
+    best = None
+    for foot, joint in FEET:  # the livelier foot is the one kicking
+        pos = np.ascontiguousarray(frames[:, joint])
+        speed = np.linalg.norm(central_velocity(pos, fps), axis=1)
+        if best is None or speed.max() > best[2].max():
+            best = (foot, pos[:, 1].copy(), speed)
+    foot, height, speed = best
+    f_h, f_s, hits = find_hits(height, speed, match.spec.hit)
+    return PlotCurves(foot, height, speed, f_h.tolist(), f_s.tolist(), [h.S_B for h in hits], [h.S_H for h in hits])
+
+
+def plot_geometry(curves: PlotCurves, threshold: float) -> tuple[np.ndarray, np.ndarray]:
+    """Two graphs in PLOT_BOX (pixels): height (top) and speed (bottom); the S_B and S_H
+    bars under them. Returns (triangles, line segments)."""
+    x0, y0, width, height = PLOT_BOX
+    half = height / 2 - 12
+    n = curves.height.shape[0]
+    xs = x0 + np.arange(n) * width / (PLOT_FRAMES - 1)
+    h_top = max(1.0, float(curves.height.max()), threshold * 1.5)
+    s_top = max(10.0, float(curves.speed.max()))
+    hy = y0 + height / 2 + 6 + np.clip(curves.height / h_top, 0, 1) * half
+    sy = y0 + 14 + np.clip(curves.speed / s_top, 0, 1) * half
+
+    def box(xa, xb, ya, yb):
+        return np.array([[[xa, ya, 0], [xb, ya, 0], [xb, yb, 0], [xa, yb, 0]]])
+
+    tris = [r3d.quads(box(x0 - 6, x0 + width + 6, y0 - 6, y0 + height + 6), np.array([0.0, 0.0, 0.0, 0.55]))]
+    tris += [r3d.quads(box(xs[lo], xs[hi], y0, y0 + 4), np.array([0.5, 0.8, 1.0, 0.9])) for lo, hi in curves.S_H]
+    tris += [r3d.quads(box(xs[lo], xs[hi], y0 + 5, y0 + 9), np.array([1.0, 0.5, 0.3, 0.9])) for lo, hi in curves.S_B]
+    z = np.zeros(n)
+    white = np.array([1.0, 1.0, 1.0, 1.0])
+    ty = y0 + height / 2 + 6 + min(threshold / h_top, 1.0) * half
+    lines = [r3d.polyline(np.column_stack([xs, hy, z]), np.array([0.4, 1.0, 0.5, 1.0])),
+             r3d.polyline(np.column_stack([xs, sy, z]), np.array([1.0, 0.8, 0.3, 1.0])),
+             r3d.polyline(np.array([[x0, ty, 0], [x0 + width, ty, 0]]), np.array([0.4, 1.0, 0.5, 0.4]))]
+    lines += [r3d.polyline(np.array([[xs[f], hy[f] - 8, 0], [xs[f], hy[f] + 8, 0]]), white) for f in curves.F_H]
+    lines += [r3d.polyline(np.array([[xs[f], sy[f] - 8, 0], [xs[f], sy[f] + 8, 0]]), white) for f in curves.F_S]
+    return np.concatenate(tris), np.concatenate(lines)
+
+
+def sensor_line(user: UserInput) -> str:
+    """The HUD's sensor status: where the user's motion comes from and how it is doing."""
+    st = user.status
+    if st is None:
+        return f"user: {user.description}"
+    state = "connected" if st.connected else "disconnected"
+    if st.connected and st.stalled:
+        state = "stalled"
+    text = f"sensor {st.name}: {state}, {st.fps:.0f} frames/s, {st.dropped} dropped, {st.clipped} clipped"
+    return text if st.connected else f"{text} ({st.message})"
 
 
 def _open_window(headless: bool):
@@ -65,120 +241,198 @@ def _open_window(headless: bool):
     return pyglet, pyglet.window.Window(WIDTH, HEIGHT, caption="footvolley", config=config, vsync=False)
 
 
-class Scene:
-    """The shapes of one frame, made once and moved every frame."""
+class Game:
+    """The match, its user input, the view and the HUD; what the keys do."""
 
-    def __init__(self, pyglet, match: Match, user: UserInput):
-        self.pyglet = pyglet
-        self.match = match
-        self.user = user
+    def __init__(self, pyglet, args, matches: int = 1):
+        self.pyglet, self.args, self.matches = pyglet, args, matches
+        self.renderer = r3d.Renderer()
         self.batch = pyglet.graphics.Batch()
-        self.parents = match.db.skeleton_parents
-        sport = match.sport
-        xs = [p.spot[0] for p in sport.players]
-        half = max(abs(x) for x in xs) + 3.0
-        corners = np.array([[-half, 0, -4], [half, 0, -4], [half, 0, 4], [-half, 0, 4]], float)
-        c = to_screen(corners)
-        self.static = [pyglet.shapes.Line(*c[i], *c[(i + 1) % 4], thickness=2, color=(200, 190, 150),
-                                          batch=self.batch) for i in range(4)]
-        net_h = sport.physics.net_height
-        if net_h > 0:
-            nx = sport.physics.net_x
-            n = to_screen(np.array([[nx, 0, -4], [nx, net_h, -4], [nx, net_h, 4], [nx, 0, 4]], float))
-            self.static += [pyglet.shapes.Line(*n[i], *n[i + 1], thickness=2, color=(230, 230, 230),
-                                               batch=self.batch) for i in range(3)]
-        self.shadow = pyglet.shapes.Ellipse(0, 0, 9, 4, color=(40, 40, 40), batch=self.batch)
-        self.ball = pyglet.shapes.Circle(0, 0, max(4.0, sport.physics.radius * PIXELS_PER_METRE), color=BALL_COLOUR,
-                                         batch=self.batch)
-        self.bones: list = []
-        self.label = pyglet.text.Label("", x=10, y=HEIGHT - 24, color=(255, 255, 255, 255), batch=self.batch)
-        self.sensor_label = pyglet.text.Label("", x=10, y=HEIGHT - 44, color=(200, 220, 255, 255), batch=self.batch)
+        label = lambda y, colour=(255, 255, 255, 255): pyglet.text.Label(  # noqa: E731
+            "", x=12, y=HEIGHT - y, color=colour, batch=self.batch, font_size=12)
+        self.lines = [label(24), label(46), label(68, (200, 220, 255, 255)), label(90, (255, 230, 160, 255))]
+        self.plot_label = pyglet.text.Label("", x=PLOT_BOX[0], y=PLOT_BOX[1] + PLOT_BOX[3] + 10, font_size=10,
+                                            batch=self.batch)
+        self.overlay = pyglet.text.Label("", x=WIDTH // 2, y=HEIGHT - 130, width=760, multiline=True,
+                                         anchor_x="center", anchor_y="top", font_size=12,
+                                         color=(255, 255, 255, 255))
+        self.paused = self.show_flight = False
+        self.show_overlays = True
+        self.panel = ""            # "help", "credits" or ""
+        self.kick_class, self.kick_direction = 1, 0.0
+        self.restart()
 
-    def update(self, state: dict) -> None:
-        joints = state["joints"]
-        n_players, n_joints = joints.shape[0], joints.shape[1]
-        bones = [(p, j, int(self.parents[j])) for p in range(n_players) for j in range(n_joints) if self.parents[j] >= 0]
-        while len(self.bones) < len(bones):
-            self.bones.append(self.pyglet.shapes.Line(0, 0, 0, 0, thickness=3, batch=self.batch))
-        screen = to_screen(joints.reshape(-1, 3)).reshape(n_players, n_joints, 2)
-        for line, (p, j, parent) in zip(self.bones, bones):
-            line.x, line.y = screen[p, parent]
-            line.x2, line.y2 = screen[p, j]
-            line.color = TEAM_COLOURS[int(state["teams"][p]) % len(TEAM_COLOURS)]
-        bx, by = to_screen(state["ball"])[0]
-        gx, gy = to_screen(state["ball"] * np.array([1.0, 0.0, 1.0]))[0]
-        self.ball.x, self.ball.y = bx, by
-        self.shadow.x, self.shadow.y = gx, gy
+    def restart(self) -> None:
+        args = self.args
+        if getattr(self, "user", None) is not None:
+            self.user.close()
+        self.match = Match(seed=args.seed, sport_file=args.sport, teams_file=args.teams, matches=self.matches)
+        self.user = UserInput(self.match, args.sensor)
+        self.camera = getattr(self, "camera", None) or default_camera(self.match)
+        self.court = court_geometry(self.match)
+        self.colours = [t.colour for t in self.match.teams.teams]
+        self.head = self.match.db.joint_names.index("Head")
+        self.controlled = self.match.user_player
+        self.clock = FixedStepClock(self.match.engine.clock.tick_hz, self.match.engine.clock.max_frame_seconds,
+                                    self.match.engine.clock.max_steps_per_frame)
+        self.before = self.after = snapshot_of(self.match)
+        self.started = time.monotonic()
+        self.shown = False
+
+    # -- simulation -----------------------------------------------------------------
+    def advance(self, steps: int) -> None:
+        """Run `steps` ticks, unless paused or before the first frame is shown (the first
+        tick may compile kernels: the player sees the court meanwhile)."""
+        for _ in range(0 if self.paused or not self.shown else steps):
+            self.before = self.after
+            self.user.pump(time.monotonic() - self.started)
+            self.match.step()
+            self.after = snapshot_of(self.match)
+
+    def push(self, channel: str, record) -> None:
+        self.match.inputs.push(channel, record, tick=self.match.world.tick)
+
+    # -- drawing --------------------------------------------------------------------
+    def draw(self, fraction: float) -> None:
+        self.shown = True
+        gl = self.pyglet.gl
+        gl.glClearColor(*SKY, 1.0)  # opaque, so screenshots are not transparent
+        gl.glClear(gl.GL_COLOR_BUFFER_BIT | gl.GL_DEPTH_BUFFER_BIT)
+        state = blend(self.before, self.after, fraction)
+        view = self.camera.matrix(WIDTH / HEIGHT)
+        scene = [self.court, body_geometry(state, self.match.db.skeleton_parents, self.colours, self.head),
+                 ball_geometry(self.match, state["ball"])]
+        self.renderer.draw(np.concatenate(scene), view)
+        if self.show_flight:
+            self.renderer.draw(planned_flight(self.match), view, lines=True, lit=False)
+        if self.show_overlays:
+            curves = user_curves(self.match)
+            if curves is not None:
+                tris, lines = plot_geometry(curves, self.match.spec.hit.height_threshold)
+                pixels = r3d.orthographic(WIDTH, HEIGHT)
+                self.renderer.draw(tris, pixels, lit=False, depth=False)
+                self.renderer.draw(lines, pixels, lines=True, lit=False, depth=False)
+            self.update_hud(curves)
+            self.batch.draw()
+        if self.panel:
+            self.overlay.text = HELP if self.panel == "help" else CREDITS
+            self.overlay.draw()
+
+    def update_hud(self, curves: PlotCurves | None) -> None:
         m = self.match
+        w = m.world
+        passes = int(w.get(m.match, Rally, "passes"))
+        teams = m.teams.teams
+        head = f"{m.sport.name}: {teams[0].name} v {teams[1].name if len(teams) > 1 else ''}   " \
+               f"pass {passes}   tick {w.tick}" + ("   PAUSED" if self.paused else "")
+        last = m.passes[-1] if m.passes else None
+        in_flight = bool(w.get(m.ball, Ball, "in_flight"))
+        if last is None:
+            ball = "ball: waiting for the serve"
+        else:
+            passer, receiver = m.names[last["passer"]], m.names[last["receiver"]]
+            ball = (f"ball: {passer} -> {receiver} ({last['class']})" if in_flight or last["contact_error"] is None
+                    else f"ball: with {receiver}")
+        you = f"you drive {m.names[self.controlled]}   keyboard kick: {m.db.class_names[self.kick_class]} " \
+              f"at {self.kick_direction:+.0f} deg (J/L)   H: help"
         kick = m.user_kicks[-1] if m.user_kicks else None
-        text = f"tick {m.world.tick}   passes {len(m.passes)}"
+        said = "last user kick: none yet"
         if kick:
-            text += f"   last user kick: {kick['foot']} {kick['v_max']:.1f} m/s -> {kick['clip']}, D_m {kick['D_m']:.2f}"
-        self.label.text = text + "   esc: quit"
-        self.sensor_label.text = sensor_line(self.user)
+            klass = m.db.class_names[int(m.db.hit_class[kick["hit"]])]
+            said = (f"last user kick: {kick['foot']} foot, {klass}, {kick['v_max']:.1f} m/s -> "
+                    f"{kick['clip']} at {kick['direction']:+.0f} deg, D_m {kick['D_m']:.2f}")
+        for label, text in zip(self.lines, (head + "   " + ball, you, sensor_line(self.user), said)):
+            label.text = text
+        self.plot_label.text = (f"user's {curves.foot} foot: height, speed; F_H, F_S; S_B, S_H" if curves else "")
 
-    def draw(self) -> None:
-        self.batch.draw()
+    # -- keys -----------------------------------------------------------------------
+    def key(self, symbol: int) -> bool:
+        """Act on a key; False means quit."""
+        k = self.pyglet.window.key
+        if symbol in (k.ESCAPE, k.Q):
+            return False
+        actions = {
+            k.SPACE: lambda: setattr(self, "paused", not self.paused), k.P: lambda: setattr(self, "paused", not self.paused),
+            k.R: self.restart, k.T: lambda: setattr(self, "show_flight", not self.show_flight),
+            k.O: lambda: setattr(self, "show_overlays", not self.show_overlays),
+            k.H: lambda: setattr(self, "panel", "" if self.panel == "help" else "help"),
+            k.C: lambda: setattr(self, "panel", "" if self.panel == "credits" else "credits"),
+            k.TAB: self.next_player, k.J: lambda: self.kick(0), k.L: lambda: self.kick(1),
+            k._1: lambda: setattr(self, "kick_class", 0), k._2: lambda: setattr(self, "kick_class", 1),
+            k._3: lambda: setattr(self, "kick_class", 2),
+            k.BRACKETLEFT: lambda: self.turn_kick(-45.0), k.BRACKETRIGHT: lambda: self.turn_kick(45.0),
+            k.LEFT: lambda: self.camera.orbit(-10, 0), k.RIGHT: lambda: self.camera.orbit(10, 0),
+            k.UP: lambda: self.camera.orbit(0, 5), k.DOWN: lambda: self.camera.orbit(0, -5),
+            k.PLUS: lambda: self.camera.zoom(0.9), k.EQUAL: lambda: self.camera.zoom(0.9),
+            k.MINUS: lambda: self.camera.zoom(1.1),
+        }
+        if symbol in actions:
+            actions[symbol]()
+        return True
 
+    def kick(self, foot: int) -> None:
+        self.push("key_kick", [float(foot), self.kick_direction, float(self.kick_class)])
 
-def sensor_line(user: UserInput) -> str:
-    """The HUD's sensor status: where the user's motion comes from and how it is doing."""
-    st = user.status
-    if st is None:
-        return f"user: {user.description}"
-    state = "connected" if st.connected else "disconnected"
-    if st.connected and st.stalled:
-        state = "stalled"
-    text = f"sensor {st.name}: {state}, {st.fps:.0f} frames/s, {st.dropped} dropped"
-    return text if st.connected else f"{text} ({st.message})"
+    def turn_kick(self, degrees: float) -> None:
+        self.kick_direction = (self.kick_direction + degrees + 180.0) % 360.0 - 180.0
+
+    def next_player(self) -> None:
+        self.controlled = (self.controlled + 1) % len(self.match.players)
+        self.push("control", [float(self.controlled)])
 
 
 def play(args) -> int:
-    import time
-
-    if args.screenshot and not args.headless:
-        raise UsageError("--screenshot needs --headless")
-    match = Match(seed=args.seed, sport_file=args.sport, teams_file=args.teams)
-    user = UserInput(match, args.sensor)
+    if (args.screenshot or args.frames) and not args.headless:
+        raise UsageError("--screenshot and --frames need --headless")
+    if args.frames and not Path(args.frames).is_dir():
+        raise UsageError(f"--frames {args.frames}: no such folder")
     pyglet, window = _open_window(args.headless)
-    pyglet.gl.glClearColor(0.06, 0.08, 0.12, 1.0)  # opaque, so screenshots are not transparent
-    clock = FixedStepClock(match.engine.clock.tick_hz, match.engine.clock.max_frame_seconds,
-                           match.engine.clock.max_steps_per_frame)
-    scene = Scene(pyglet, match, user)
-    state = {"before": snapshot_of(match), "after": snapshot_of(match)}
-
-    def draw(fraction: float):
-        window.clear()
-        scene.update(blend(state["before"], state["after"], fraction))
-        scene.draw()
-
-    started = time.monotonic()
-
-    def advance(steps: int):
-        for _ in range(steps):
-            state["before"] = state["after"]
-            user.pump(time.monotonic() - started)
-            match.step()
-            state["after"] = snapshot_of(match)
-
+    game = Game(pyglet, args)
     if args.headless:
-        advance(args.ticks or 1)
-        draw(1.0)  # the state after the last tick
-        if args.screenshot:
-            pyglet.image.get_buffer_manager().get_color_buffer().save(args.screenshot)
-        window.close()
-        user.close()
-        return 0
+        return _headless(pyglet, window, game, args)
 
     @window.event
     def on_key_press(symbol, modifiers):
-        if symbol == pyglet.window.key.ESCAPE:
+        if not game.key(symbol):
             window.close()
 
-    window.on_draw = lambda: draw(clock.fraction)
-    pyglet.clock.schedule(lambda dt: advance(clock.advance(dt)))
+    @window.event
+    def on_mouse_drag(x, y, dx, dy, buttons, modifiers):
+        game.camera.orbit(-dx * 0.3, -dy * 0.3)
+
+    @window.event
+    def on_mouse_scroll(x, y, scroll_x, scroll_y):
+        game.camera.zoom(0.9 ** scroll_y)
+
+    window.on_draw = lambda: game.draw(game.clock.fraction)
+    pyglet.clock.schedule(lambda dt: game.advance(game.clock.advance(dt)))
     try:
         pyglet.app.run(1 / 60)
     finally:
-        user.close()
+        game.user.close()
+    return 0
+
+
+def _save(pyglet, path) -> None:
+    pyglet.image.get_buffer_manager().get_color_buffer().save(str(path))
+
+
+def _headless(pyglet, window, game: Game, args) -> int:
+    """Step the match `--ticks` times, drawing every `--every` ticks into --frames and the
+    last one into --screenshot."""
+    ticks = 1 if args.ticks is None else args.ticks
+    every = args.every or 1
+    game.shown = True  # headless: ticks run before the frame that is saved
+    try:
+        for tick in range(1, ticks + 1):
+            game.advance(1)
+            if args.frames and tick % every == 0:
+                game.draw(1.0)
+                _save(pyglet, Path(args.frames) / f"frame_{tick:06d}.png")
+        game.draw(1.0)  # the state after the last tick
+        if args.screenshot:
+            _save(pyglet, args.screenshot)
+    finally:
+        window.close()
+        game.user.close()
     return 0

@@ -17,19 +17,24 @@ from systems.launch_passes import launch_passes
 from systems.pass_arrival import pass_arrival
 from systems.player_motion import player_motion
 from systems.rally import rally
+from systems.keyboard_kicks import KEY_KICK_RECORD, keyboard_kicks
+from systems.user_control import CONTROL_RECORD, user_control
 from systems.user_ingest import USER_RECORD, user_ingest
 
 PHASES = ("input", "sensor", "hit", "plan", "motion", "ball", "rules", "extract")
 
 INPUT_CHANNELS = {
     "user_joints": ("<f8", (USER_RECORD,)),  # a user sensor sample: time, then 5 joints (systems/user_ingest)
+    "key_kick": ("<f8", (KEY_KICK_RECORD,)),  # a typed kick: foot, direction, class (systems/keyboard_kicks)
+    "control": ("<f8", (CONTROL_RECORD,)),    # the player the user drives (systems/user_control)
 }
 
 
 def match_schedule() -> Schedule:
     """A match: the user's kicks, the rally's plans, players, the ball, passes ending."""
     return (Schedule(PHASES)
-            .add("sensor", user_ingest)
+            .add("input", user_control)
+            .add("sensor", user_ingest, keyboard_kicks)
             .add("plan", launch_passes, rally)   # launches first: the rally plans on a launch
             .add("motion", player_motion)
             .add("ball", ball_flight)

@@ -123,9 +123,7 @@ def _queue_hit(ctx, match: _Match, number: int, hit: int, facing: float, stand: 
 
 
 def _variant(db, hit: int, facing: float) -> int:
-    rows = np.flatnonzero(db.variant_clip == db.hit_clip[hit])
-    gap = np.abs((db.variant_direction[rows] - facing + 180.0) % 360.0 - 180.0)
-    return int(rows[np.argmin(gap)])
+    return db.nearest_variant(int(db.hit_clip[hit]), facing)
 
 
 @system(reads=(Player, PlayerNumber, DrawnPose), writes=(Rally, HitPlan, KickChoice, Ball, Position, Velocity),

@@ -6,12 +6,9 @@ Input channel `user_joints`: one record per sensor sample, [time in seconds, the
 left hip, right hip, left foot and right foot positions (x, y, z) in metres, Y up].
 """
 
-import numpy as np
-
 from components.user import KickChoice, UserKickDetected, UserStream
 from engine import system
 from engine.kick_matching import match_kick
-from engine.kinematics import central_velocity
 from engine.online_hits import JOINTS, OnlineHitDetector
 
 USER_RECORD = 1 + 3 * len(JOINTS)
@@ -51,5 +48,3 @@ class KickMatcher:
         joints = [db.joint_names.index(j) for j in spec.user_joints]
         frames = int(round(spec.matching.calibration_seconds * float(db.clip_fps[0])))
         self.leg_length = db.leg_length((joints[3], joints[4]), frames)
-        # Load the kick's kernel for a strided section now, not as a hitch at the first kick.
-        central_velocity(np.zeros((4, len(JOINTS), 3))[:, 0], 120.0)

@@ -49,8 +49,10 @@ def test_bad_recordings_are_named_errors(tmp_path):
     (tmp_path / "magic.rec").write_bytes(b"hello")
     with pytest.raises(RecordingError, match="bad magic"):
         InputQueue(CHANNELS).load(tmp_path / "magic.rec")
-    with pytest.raises(RecordingError, match="do not match"):
-        InputQueue({"key": ("<i4", (3,))}).load(path)
+    with pytest.raises(RecordingError, match="recorded channel 'key'"):
+        InputQueue(dict(CHANNELS, key=("<i4", (3,)))).load(path)
+    wider = InputQueue(dict(CHANNELS, extra=("<f8", (1,))))      # a newer game takes an older recording
+    assert wider.load(path) == 1 and wider.drain(0)["key"].tolist() == [[1, 1]]
     with pytest.raises(RecordingError, match="cannot read"):
         InputQueue(CHANNELS).load(tmp_path / "missing.rec")
 

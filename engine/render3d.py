@@ -1,0 +1,235 @@
+"""A small 3D renderer over pyglet's OpenGL 3.3 bindings: flat-shaded triangles and lines
+from numpy arrays, an orbit camera, and the geometry a ball game needs (boxes along
+bones, spheres, discs, ground quads). Knows nothing of any sport.
+
+Every frame's geometry is built with numpy (vectorised over all limbs at once) into one
+interleaved float32 array and uploaded in one buffer call, so the number of draw calls
+does not grow with the number of players.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+
+import numpy as np
+
+VERTEX_SHADER = """#version 330 core
+in vec3 position;
+in vec3 normal;
+in vec4 colour;
+uniform mat4 view_proj;
+uniform float lit;
+out vec4 v_colour;
+void main() {
+    gl_Position = view_proj * vec4(position, 1.0);
+    vec3 light = normalize(vec3(0.35, 0.85, 0.4));
+    float shade = mix(1.0, 0.45 + 0.55 * max(dot(normalize(normal), light), 0.0), lit);
+    v_colour = vec4(colour.rgb * shade, colour.a);
+}
+"""
+
+FRAGMENT_SHADER = """#version 330 core
+in vec4 v_colour;
+out vec4 out_colour;
+void main() { out_colour = v_colour; }
+"""
+
+STRIDE = 10  # floats per vertex: position 3, normal 3, colour 4
+
+
+def perspective(fov_y_degrees: float, aspect: float, near: float, far: float) -> np.ndarray:
+    f = 1.0 / math.tan(math.radians(fov_y_degrees) / 2)
+    m = np.zeros((4, 4))
+    m[0, 0], m[1, 1] = f / aspect, f
+    m[2, 2], m[2, 3] = (far + near) / (near - far), 2 * far * near / (near - far)
+    m[3, 2] = -1.0
+    return m
+
+
+def orthographic(width: float, height: float) -> np.ndarray:
+    """Pixels (0..width, 0..height, bottom-left origin) to clip space."""
+    m = np.eye(4)
+    m[0, 0], m[1, 1], m[2, 2] = 2 / width, 2 / height, -1.0
+    m[0, 3], m[1, 3] = -1.0, -1.0
+    return m
+
+
+def look_at(eye: np.ndarray, target: np.ndarray, up=(0.0, 1.0, 0.0)) -> np.ndarray:
+    f = target - eye
+    f = f / np.linalg.norm(f)
+    s = np.cross(f, up)
+    s = s / np.linalg.norm(s)
+    u = np.cross(s, f)
+    m = np.eye(4)
+    m[0, :3], m[1, :3], m[2, :3] = s, u, -f
+    m[:3, 3] = -m[:3, :3] @ eye
+    return m
+
+
+class OrbitCamera:
+    """Looks at `target` from `distance` away, `yaw` degrees round the vertical (0: from +Z)
+    and `pitch` degrees above the ground."""
+
+    def __init__(self, target, distance: float, yaw: float, pitch: float, fov: float = 45.0):
+        self.target = np.asarray(target, np.float64)
+        self.distance, self.yaw, self.pitch, self.fov = distance, yaw, pitch, fov
+
+    def eye(self) -> np.ndarray:
+        y, p = math.radians(self.yaw), math.radians(self.pitch)
+        return self.target + self.distance * np.array([math.cos(p) * math.sin(y), math.sin(p),
+                                                       math.cos(p) * math.cos(y)])
+
+    def orbit(self, d_yaw: float, d_pitch: float) -> None:
+        self.yaw = (self.yaw + d_yaw) % 360.0
+        self.pitch = min(85.0, max(5.0, self.pitch + d_pitch))
+
+    def zoom(self, factor: float) -> None:
+        self.distance = min(80.0, max(3.0, self.distance * factor))
+
+    def matrix(self, aspect: float) -> np.ndarray:
+        return perspective(self.fov, aspect, 0.1, 200.0) @ look_at(self.eye(), self.target)
+
+    def project(self, points: np.ndarray, width: int, height: int) -> np.ndarray:
+        """World points (N, 3) to pixels (N, 2), origin bottom-left (as the framebuffer)."""
+        p = np.asarray(points, np.float64).reshape(-1, 3)
+        clip = np.c_[p, np.ones(len(p))] @ self.matrix(width / height).T
+        ndc = clip[:, :2] / clip[:, 3:4]
+        return np.column_stack([(ndc[:, 0] + 1) * width / 2, (ndc[:, 1] + 1) * height / 2])
+
+
+# -- geometry: (N, STRIDE) float32 vertex rows ---------------------------------------
+def _rows(positions, normals, colours) -> np.ndarray:
+    n = positions.shape[0]
+    out = np.empty((n, STRIDE), np.float32)
+    out[:, 0:3], out[:, 3:6] = positions, normals
+    out[:, 6:10] = np.broadcast_to(colours, (n, 4)) if np.ndim(colours) == 1 else colours
+    return out
+
+
+# A unit box from z = 0 to 1, x and y in [-0.5, 0.5]: 12 triangles with their face normals.
+_CORNERS = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (0.0, 1.0)])
+_FACES = [((0, 1, 3, 2), (-1, 0, 0)), ((4, 6, 7, 5), (1, 0, 0)), ((0, 4, 5, 1), (0, -1, 0)),
+          ((2, 3, 7, 6), (0, 1, 0)), ((0, 2, 6, 4), (0, 0, -1)), ((1, 5, 7, 3), (0, 0, 1))]
+_BOX_INDEX = np.array([q[i] for q, _ in _FACES for i in (0, 1, 2, 0, 2, 3)])
+_BOX_NORMAL = np.repeat(np.array([n for _, n in _FACES], np.float64), 6, axis=0)
+_BOX = _CORNERS[_BOX_INDEX]                                 # (36, 3)
+
+
+def boxes(a: np.ndarray, b: np.ndarray, width, colours) -> np.ndarray:
+    """Boxes from points a (N, 3) to b (N, 3), `width` thick (scalar or (N,)); colours
+    (4,) or (N, 4). Degenerate (zero-length) segments give flat boxes, never NaN."""
+    a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
+    n = a.shape[0]
+    axis = b - a
+    length = np.linalg.norm(axis, axis=1)
+    z = np.where(length[:, None] > 1e-9, axis / np.maximum(length, 1e-9)[:, None], [0.0, 1.0, 0.0])
+    helper = np.where(np.abs(z[:, 1:2]) < 0.9, [[0.0, 1.0, 0.0]], [[1.0, 0.0, 0.0]])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x, axis=1, keepdims=True)
+    y = np.cross(z, x)
+    w = np.broadcast_to(np.asarray(width, np.float64), (n,))
+    frame = np.stack([x * w[:, None], y * w[:, None], z * length[:, None]], axis=1)   # (N, 3, 3)
+    pos = np.einsum("vk,nkj->nvj", _BOX, frame) + a[:, None, :]
+    nrm = np.einsum("vk,nkj->nvj", _BOX_NORMAL, np.stack([x, y, z], axis=1))
+    cols = np.repeat(np.broadcast_to(np.asarray(colours, np.float64), (n, 4))[:, None], 36, axis=1)
+    return _rows(pos.reshape(-1, 3), nrm.reshape(-1, 3), cols.reshape(-1, 4))
+
+
+def _icosphere(levels: int) -> np.ndarray:
+    t = (1 + 5 ** 0.5) / 2
+    v = [(-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t), (0, -1, -t), (0, 1, -t),
+         (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1)]
+    f = [(0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9), (5, 11, 4), (11, 10, 2),
+         (10, 7, 6), (7, 1, 8), (3, 9, 4), (3, 4, 2), (3, 2, 6), (3, 6, 8), (3, 8, 9), (4, 9, 5), (2, 4, 11),
+         (6, 2, 10), (8, 6, 7), (9, 8, 1)]
+    tris = np.array([[v[i] for i in face] for face in f], np.float64)
+    tris /= np.linalg.norm(tris, axis=2, keepdims=True)
+    for _ in range(levels):
+        a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
+        ab, bc, ca = [(p + q) / np.linalg.norm(p + q, axis=1, keepdims=True) for p, q in ((a, b), (b, c), (c, a))]
+        tris = np.concatenate([np.stack(t, 1) for t in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca))])
+    return tris.reshape(-1, 3)
+
+
+_SPHERE = _icosphere(2)
+
+
+def spheres(centres: np.ndarray, radius: float, colour) -> np.ndarray:
+    c = np.asarray(centres, np.float64).reshape(-1, 3)
+    pos = (_SPHERE[None] * radius + c[:, None]).reshape(-1, 3)
+    return _rows(pos, np.tile(_SPHERE, (c.shape[0], 1)), np.asarray(colour, np.float64))
+
+
+def discs(centres: np.ndarray, radius, colour, segments: int = 20) -> np.ndarray:
+    """Flat discs on the plane y = centre's y, facing up (shadows, spots)."""
+    c = np.asarray(centres, np.float64).reshape(-1, 3)
+    r = np.broadcast_to(np.asarray(radius, np.float64), (c.shape[0],))
+    a = np.linspace(0, 2 * np.pi, segments + 1)
+    ring = np.column_stack([np.cos(a), np.zeros_like(a), np.sin(a)])
+    tri = np.stack([np.zeros((segments, 3)), ring[1:], ring[:-1]], axis=1).reshape(-1, 3)   # (3s, 3)
+    pos = (tri[None] * r[:, None, None] + c[:, None]).reshape(-1, 3)
+    return _rows(pos, np.tile([0.0, 1.0, 0.0], (pos.shape[0], 1)), np.asarray(colour, np.float64))
+
+
+def quads(corners: np.ndarray, colour) -> np.ndarray:
+    """Quads from (N, 4, 3) corners in order round the edge, lit as facing +Y."""
+    q = np.asarray(corners, np.float64).reshape(-1, 4, 3)
+    tri = q[:, [0, 1, 2, 0, 2, 3]].reshape(-1, 3)
+    return _rows(tri, np.tile([0.0, 1.0, 0.0], (tri.shape[0], 1)), np.asarray(colour, np.float64))
+
+
+def polyline(points: np.ndarray, colour) -> np.ndarray:
+    """Line-segment vertex pairs of a polyline (for `Renderer.draw(..., lines=True)`)."""
+    p = np.asarray(points, np.float64).reshape(-1, 3)
+    pairs = np.stack([p[:-1], p[1:]], axis=1).reshape(-1, 3)
+    return _rows(pairs, np.zeros_like(pairs), np.asarray(colour, np.float64))
+
+
+class Renderer:
+    """One shader, one dynamic buffer. `draw(rows, matrix)` draws a frame's triangles (or
+    lines) with a view-projection matrix; depth-tested and lit unless asked otherwise."""
+
+    def __init__(self):
+        from pyglet import gl
+        from pyglet.graphics.shader import Shader, ShaderProgram
+
+        self.gl = gl
+        self.program = ShaderProgram(Shader(VERTEX_SHADER, "vertex"), Shader(FRAGMENT_SHADER, "fragment"))
+        self.vao, self.vbo = gl.GLuint(), gl.GLuint()
+        gl.glGenVertexArrays(1, self.vao)
+        gl.glGenBuffers(1, self.vbo)
+        gl.glBindVertexArray(self.vao)
+        gl.glBindBuffer(gl.GL_ARRAY_BUFFER, self.vbo)
+        for name, size, offset in (("position", 3, 0), ("normal", 3, 3), ("colour", 4, 6)):
+            loc = gl.glGetAttribLocation(self.program.id, name.encode())
+            gl.glEnableVertexAttribArray(loc)
+            gl.glVertexAttribPointer(loc, size, gl.GL_FLOAT, gl.GL_FALSE, STRIDE * 4, ctypes.c_void_p(offset * 4))
+        gl.glBindVertexArray(0)
+        self._capacity = 0
+
+    def draw(self, rows: np.ndarray, matrix: np.ndarray, lines: bool = False, lit: bool = True,
+             depth: bool = True) -> None:
+        gl = self.gl
+        if rows.shape[0] == 0:
+            return
+        data = np.ascontiguousarray(rows, np.float32)
+        gl.glBindBuffer(gl.GL_ARRAY_BUFFER, self.vbo)
+        if data.nbytes > self._capacity:
+            self._capacity = data.nbytes * 2
+            gl.glBufferData(gl.GL_ARRAY_BUFFER, self._capacity, None, gl.GL_DYNAMIC_DRAW)
+        gl.glBufferSubData(gl.GL_ARRAY_BUFFER, 0, data.nbytes, data.ctypes.data_as(ctypes.c_void_p))
+        if depth:
+            gl.glEnable(gl.GL_DEPTH_TEST)
+        else:
+            gl.glDisable(gl.GL_DEPTH_TEST)
+        gl.glEnable(gl.GL_BLEND)
+        gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
+        self.program.use()
+        self.program["view_proj"] = tuple(np.asarray(matrix, np.float64).T.ravel())  # column-major
+        self.program["lit"] = 1.0 if lit else 0.0
+        gl.glBindVertexArray(self.vao)
+        gl.glDrawArrays(gl.GL_LINES if lines else gl.GL_TRIANGLES, 0, data.shape[0])
+        gl.glBindVertexArray(0)
+        self.program.stop()
+        gl.glDisable(gl.GL_DEPTH_TEST)

@@ -1,0 +1,72 @@
+"""Rendering benchmark; prints numbers. Run: .venv/bin/python tests/bench/bench_render.py
+
+Frames per second of `play` at 1280x720 on this machine's software renderer (llvmpipe,
+headless EGL) with 12 players (two six-player matches in one world), simulation included
+(two 120 Hz ticks per frame); and the time from `footvolley play` to its first frame with
+a cold numba cache and a warm one (the motion database's own cache warm in both).
+"""
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+os.environ.setdefault("PYGLET_HEADLESS", "1")
+
+FRAMES = 240
+
+
+def frames_per_second() -> tuple[float, float, float]:
+    from game.play import Game, _open_window
+
+    pyglet, window = _open_window(True)
+    args = argparse.Namespace(seed=0, sport=str(ROOT / "data/sports/paper_six.toml"), teams=None, sensor=None)
+    game = Game(pyglet, args, matches=2)
+    assert len(game.after["players"]) == 12
+    gl = pyglet.gl
+    for _ in range(30):           # warm up
+        game.advance(2)
+        game.draw(0.5)
+    gl.glFinish()
+    times, sim = [], []
+    for _ in range(FRAMES):
+        t0 = time.perf_counter()
+        game.advance(2)
+        t1 = time.perf_counter()
+        game.draw(0.5)
+        gl.glFinish()
+        times.append(time.perf_counter() - t0)
+        sim.append(t1 - t0)
+    window.close()
+    return 1.0 / statistics.median(times), 1.0 / statistics.mean(times), statistics.median(sim) * 1e3
+
+
+def first_frame_seconds(numba_cache: str, ticks: int = 0) -> float:
+    """Seconds from starting `footvolley play --headless` to its frame after `ticks` ticks saved."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=numba_cache, PYTHONPATH=str(ROOT))
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "game", "play", "--headless", "--ticks", str(ticks), "--screenshot",
+                        os.path.join(tmp, "first.png")], check=True, env=env, cwd=ROOT, capture_output=True)
+        return time.perf_counter() - t0
+
+
+def main():
+    median_fps, mean_fps, sim_ms = frames_per_second()
+    print(f"1280x720, 12 players, llvmpipe: {median_fps:.0f} frames/s median, {mean_fps:.0f} mean "
+          f"(simulation {sim_ms:.2f} ms of each frame)")
+    with tempfile.TemporaryDirectory() as cold:
+        print(f"play to first frame, cold numba cache: {first_frame_seconds(cold):.2f} s")
+    with tempfile.TemporaryDirectory() as cold:
+        print(f"play to the first simulated tick, cold numba cache: {first_frame_seconds(cold, 1):.2f} s")
+        print(f"play to first frame, warm numba cache: {first_frame_seconds(cold):.2f} s")
+
+
+if __name__ == "__main__":
+    main()
