@@ -21,6 +21,8 @@ class Rally(Component):
     next_variant = Field(np.int64)          # ... its directional variant ...
     next_dm = Field(np.float64)             # ... and the D_m of the user's kick that chose it (NaN: tactics)
     passes = Field(np.int64)
+    score = Field(np.int64, (2,))           # points of teams 0 and 1
+    rallies = Field(np.int64)               # rallies played to a point
 
 
 class PlayerNumber(Component):
@@ -41,3 +43,4 @@ class PassPlanned(Event):
     launch_tick = Field(np.int64)
     arrival_tick = Field(np.int64)
     bounces = Field(np.int64)
+    point_to = Field(np.int64)              # a winner: the team it scores for (-1: the receiver plays it)

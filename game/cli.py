@@ -181,7 +181,8 @@ def cmd_simulate(args) -> int:
         if user is not None:
             user.close()
     report = {"ticks": args.ticks, "seed": match.world.seed, "sport": match.sport.name, "start_tick": start,
-              "tick": match.world.tick, "state_hash": match.world.state_hash(),
+              "tick": match.world.tick, "state_hash": match.world.state_hash(), "score": match.score()[0],
+              "rallies": match.score()[1],
               "passes": match.passes, "user_kicks": match.user_kicks}
     if user is not None and user.status is not None:
         report["sensor"] = user.status.as_dict()
@@ -193,9 +194,12 @@ def cmd_simulate(args) -> int:
         print(json.dumps(report))
     else:
         print(f"{report['sport']}: ticks {start}..{match.world.tick}, seed {report['seed']}, "
-              f"state {report['state_hash']}")
+              f"state {report['state_hash']}, score {report['score'][0]}:{report['score'][1]} "
+              f"after {report['rallies']} rallies")
         for p in match.passes:
-            err = "in flight" if p["contact_error"] is None else f"contact {p['contact_error'] * 100:+.2f} cm"
+            err = ("in flight" if p["contact_error"] is None else f"contact {p['contact_error'] * 100:+.2f} cm")
+            if p["point_to"] is not None:
+                err = f"a winner: point to team {p['point_to']}"
             who = "user" if p["D_m"] is not None else "tactics"
             print(f"  pass {p['passer']} -> {p['receiver']}: {p['clip']} ({p['foot']}, {p['class']}, {who}), "
                   f"ticks {p['launch_tick']}..{p['arrival_tick']}, {p['bounces']} bounce(s), {err}")

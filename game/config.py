@@ -298,6 +298,7 @@ class CourtConfig:
 class RulesConfig:
     touches_per_side: int           # kicks a side makes before the ball crosses (0: no limit)
     bounces_allowed: int            # ground bounces a pass may take
+    winner_chance: float            # the chance an attack is not returned: the point is the attacker's
 
 
 @dataclass(frozen=True)
@@ -364,7 +365,8 @@ def load_sport(path: str | Path = SPORT_FILE) -> SportConfig:
                                   t.number("home_yaw", -360, 360)))
         t.done()
     t = root.table("rules")
-    rules = RulesConfig(t.number("touches_per_side", 0, 100, integer=True), t.number("bounces_allowed", 0, 8, integer=True))
+    rules = RulesConfig(t.number("touches_per_side", 0, 100, integer=True), t.number("bounces_allowed", 0, 8, integer=True),
+                        t.number("winner_chance", 0, 1))
     if trajectory.bounces > rules.bounces_allowed:
         raise t.error("bounces_allowed", f"trajectory.bounces ({trajectory.bounces}) is more than the rules allow")
     t.done()

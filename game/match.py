@@ -96,6 +96,10 @@ class Match:
         self.world.restore(path)
         self.inputs.next_tick = self.world.tick
 
+    def score(self) -> tuple[list[int], int]:
+        """(points of teams 0 and 1, rallies played to a point) of the first match."""
+        return self.world.get(self.match, Rally, "score").tolist(), int(self.world.get(self.match, Rally, "rallies"))
+
     def _note_events(self) -> None:
         """The report of what happened; read after the tick, never by the simulation."""
         db, w = self.db, self.world
@@ -111,6 +115,7 @@ class Match:
                 "D_m": None if np.isnan(planned["d_m"][i]) else float(planned["d_m"][i]),
                 "launch_tick": int(planned["launch_tick"][i]), "arrival_tick": int(planned["arrival_tick"][i]),
                 "contact_error": None, "bounces": int(planned["bounces"][i]),
+                "point_to": None if planned["point_to"][i] < 0 else int(planned["point_to"][i]),
             }
             self.passes.append(entry)
             self._by_pass[int(planned["pending_pass"][i])] = entry
@@ -119,7 +124,7 @@ class Match:
                                               arrived["contact_error"].tolist(), arrived["frame_error"].tolist()):
             entry = self._by_pass.get(pending)
             if entry is not None:
-                entry["contact_error"] = err
+                entry["contact_error"] = None if np.isnan(err) else err   # None: a winner, nobody played it
                 entry["arrived_tick"] = tick
                 entry["hit_frame_error"] = frames
         kicks = w.events(UserKickDetected).current()

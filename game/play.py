@@ -322,9 +322,12 @@ class Game:
         m = self.match
         w = m.world
         passes = int(w.get(m.match, Rally, "passes"))
+        (a, b), rallies = m.score()
         teams = m.teams.teams
-        head = f"{m.sport.name}: {teams[0].name} v {teams[1].name if len(teams) > 1 else ''}   " \
-               f"pass {passes}   tick {w.tick}" + ("   PAUSED" if self.paused else "")
+        sides = sorted({p.team for p in m.sport.players})
+        score = (f"{teams[0].name} {a} : {b} {teams[1].name}" if len(sides) > 1 else teams[sides[0]].name)
+        head = f"{m.sport.name}: {score}   rally {rallies + 1}   pass {passes}   tick {w.tick}" + \
+            ("   PAUSED" if self.paused else "")
         last = m.passes[-1] if m.passes else None
         in_flight = bool(w.get(m.ball, Ball, "in_flight"))
         if last is None:

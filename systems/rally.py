@@ -256,18 +256,44 @@ def _commit(ctx, m, match, r, passer, receiver, kick, recv, receiver_row, launch
     r_hit, r_dm, r_facing, r_stand, r_window = recv
     r_contact = int(db.hit_S_B_first[r_hit]) + receiver_row
     arrival = launch + travel
-    _queue_hit(ctx, m, receiver, r_hit, r_facing, r_stand, arrival, r_contact)
+    sport = ctx.resource("sport")
+    scorer = m.team(passer)
+    winner = m.team(receiver) != scorer and ctx.rng.random() < sport.rules.winner_chance
+    if not winner:
+        _queue_hit(ctx, m, receiver, r_hit, r_facing, r_stand, arrival, r_contact)
     pending = ctx.commands.spawn({PendingPass: {
         "passer": m.entity[passer], "receiver": m.entity[receiver], "ball": r.ball, "launch_tick": launch,
         "arrival_tick": arrival, "p0": trajectory.p0, "v0": trajectory.v0, "target": trajectory.target,
-        "bounces": trajectory.bounces, "receiver_joint": int(db.hit_bone[r_hit]), "receiver_frame": r_contact}})
+        "bounces": trajectory.bounces, "receiver_joint": -1 if winner else int(db.hit_bone[r_hit]),
+        "receiver_frame": r_contact}})
     ctx.events(PassPlanned).emit(pending_pass=pending, match=match, passer=passer, receiver=receiver, hit=p_hit,
                                  variant=p_variant, kick_class=db.class_names.index(p_class), d_m=p_dm,
-                                 launch_tick=launch, arrival_tick=arrival, bounces=trajectory.bounces)
-    r.state, r.pending, r.passes = PLAY, pending, r.passes + 1
+                                 launch_tick=launch, arrival_tick=arrival, bounces=trajectory.bounces,
+                                 point_to=scorer if winner else -1)
+    r.passes += 1
+    if winner:  # the receiver lets it go: the ball flies on to the floor; the scorers serve next
+        if not np.isnan(r_dm):  # a user's kick chosen for the receiver waits for its next touch
+            choice = ctx.row_view(KickChoice, m.entity[receiver])
+            choice.hit, choice.d_m = r_hit, r_dm
+        score = r.score
+        score[scorer] += 1
+        r.score, r.rallies, r.state = score, r.rallies + 1, SERVE
+        r.turn = _first_kick_of(m, sport.rally.order, scorer)
+        r.serve_tick = arrival + 1 + int(sport.rally.restart_delay_seconds / ctx.dt)
+        return
+    r.state, r.pending = PLAY, pending
     r.turn = (r.turn + 1) % len(ctx.resource("sport").rally.order)
     r.launch_tick = arrival
     r.launch_point = trajectory.target
     r.launch_bone = r_window.positions[receiver_row]
     r.launch_foot_velocity = r_window.velocities[receiver_row]
     r.next_hit, r.next_variant, r.next_dm = r_hit, _variant(db, r_hit, r_facing), r_dm
+
+
+def _first_kick_of(m: _Match, order: tuple, team: int) -> int:
+    """The position in the order where `team`'s run of kicks starts (where it serves from)."""
+    teams = [m.team(i) for i in order]
+    for k in range(len(order)):
+        if teams[k] == team and teams[k - 1] != team:
+            return k
+    return 0

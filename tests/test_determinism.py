@@ -37,17 +37,20 @@ def test_same_seed_gives_identical_hash_sequences():
 
 def test_seed_and_user_input_each_change_the_run():
     base = match(11)
-    base.run(1700)
+    base.run(3000)
     other_seed = match(12)
-    other_seed.run(1700)
+    other_seed.run(3000)
     assert other_seed.world.state_hash() != base.world.state_hash()
     assert [p["clip"] for p in other_seed.passes] != [p["clip"] for p in base.passes]  # the tactics draw
     quiet = match(11, user=False)
-    quiet.run(1700)
+    quiet.run(3000)
     first_user_pass = next(i for i, p in enumerate(base.passes) if p["D_m"] is not None)
-    # The user's kick is chosen when the pass to the user's player is planned, the pass before.
-    same = first_user_pass - 1
+    # The user's kick is chosen when a pass to the user's player is planned: the first such
+    # pass after the kick is the first the user changes.
+    user, heard = base.sport.rally.user_player, base.user_kicks[0]["detected_tick"]
+    same = next(i for i, p in enumerate(base.passes) if p["receiver"] == user and p["arrival_tick"] > heard)
     assert quiet.passes[:same] == base.passes[:same]  # the same until the user's kick
+    assert quiet.passes[same] != base.passes[same]
     assert quiet.passes[first_user_pass]["D_m"] is None
 
 

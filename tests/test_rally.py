@@ -48,7 +48,7 @@ def long_rally():
 def test_every_pass_meets_its_receiver(long_rally):
     match = long_rally[0]
     arrived = [p for p in match.passes if p["contact_error"] is not None]
-    assert len(arrived) >= 30
+    assert len(arrived) >= 25
     assert max(abs(p["contact_error"]) for p in arrived) <= 0.02          # within 2 cm of the hit bone
     assert all(p["hit_frame_error"] == 0 for p in arrived)                # its hit frame, on the arrival tick
     assert all(p["arrived_tick"] == p["arrival_tick"] for p in arrived)
@@ -70,3 +70,20 @@ def test_ten_thousand_ticks_of_smooth_poses_and_a_ball_that_is_never_loose(long_
     assert finite
     assert np.all(worst <= 1.5 * link_step), match.db.joint_names[int(np.argmax(worst / link_step))]
     assert loose == []
+
+
+def test_winners_score_for_the_attacking_side_who_then_serve(long_rally):
+    match = long_rally[0]
+    teams = [p.team for p in match.sport.players]
+    winners = [p for p in match.passes if p["point_to"] is not None]
+    assert winners, "no attack was a winner in 10,000 ticks"
+    score, rallies = match.score()
+    assert rallies == len(winners)
+    assert score == [sum(p["point_to"] == t for p in winners) for t in (0, 1)]
+    for w in winners:
+        assert w["class"] == "attack" and w["point_to"] == teams[w["passer"]] != teams[w["receiver"]]
+        assert w["contact_error"] is None                        # nobody played it
+        after = [p for p in match.passes if p["launch_tick"] > w["arrival_tick"]]
+        if after:                                                # the next serve is the scorers'
+            assert teams[after[0]["passer"]] == w["point_to"]
+            assert after[0]["launch_tick"] >= w["arrival_tick"] + match.sport.rally.restart_delay_seconds * 120
