@@ -36,6 +36,7 @@ class HitPlan(Component):
     start_tick = Field(np.int64)        # -1: nothing queued
     first = Field(np.int64)             # its first and last database frames (S_H)
     last = Field(np.int64)
+    free_from = Field(np.int64)         # after this frame (its S_B's end) the contact is made: the spot holds again
     facing = Field(np.float64)          # the facing it starts with, degrees: the player turns to it first
     yaw = Field(np.float64)
     pivot = Field(np.float64, (3,))
@@ -48,5 +49,14 @@ class Inertialization(Component):
 
 
 class DrawnPose(Component):
-    joints = Field(np.float64, (MAX_JOINTS, 3))     # world positions shown at this tick
-    velocity = Field(np.float64, (MAX_JOINTS, 3))
+    joints = Field(np.float64, (MAX_JOINTS, 3))     # world positions shown at this tick (feet locked)
+    played = Field(np.float64, (MAX_JOINTS, 3))     # the motion played, blended: what the blends start from
+    velocity = Field(np.float64, (MAX_JOINTS, 3))   # ... and its velocity
+
+
+class FootLock(Component):
+    """Each foot's lock (engine.foot_ik): where it was planted and how much it holds."""
+    target = Field(np.float64, (2, 3))
+    weight = Field(np.float64, (2,))
+    locked = Field(np.bool_, (2,))
+    shown = Field(np.float64, (2, 3))   # the toe as drawn last tick: a new lock starts there

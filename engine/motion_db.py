@@ -34,6 +34,7 @@ import numpy as np
 from .atomic import atomic_path
 from .bvh import Motion, Skeleton, read_bvh
 from .errors import MotionError
+from .foot_ik import FootLockParams
 from .hit_analysis import HitParams, arc_timing, find_hits, link_sections, motion_vector
 from .kinematics import central_velocity, motion_positions
 from .motion_edit import crop, mirror, time_scale, turn
@@ -102,6 +103,7 @@ class MotionSpec:
     transition: TransitionParams
     matching: MatchWeights
     playback: Playback
+    foot_lock: FootLockParams
 
     def fingerprint(self) -> str:
         """Hash of every parameter and the bytes of every clip file: the cache key."""
@@ -113,6 +115,7 @@ class MotionSpec:
         spec.pop("source")
         spec.pop("matching")  # used at run time only: they change nothing in the database
         spec.pop("playback")
+        spec.pop("foot_lock")
         spec.pop("user_joints")
         for clip in spec["clips"]:  # by content, not location: a moved checkout keeps its cache
             clip["path"] = digests[clip["path"]]

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from engine.ballistics import BallPhysics
+from engine.foot_ik import FootLockParams
 from engine.hit_analysis import HitParams
 from engine.motion_db import ClipSpec, MatchWeights, MotionSpec, Playback, TransitionParams
 from engine.sensors.imu_kicks import ImuKickParams
@@ -229,13 +230,24 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
                         pb.number("turn_rate", 0, 100_000), pb.number("approach_speed", 0, 100),
                         pb.number("hit_pre_roll_frames", 0, 10_000, integer=True))
     pb.done()
+    fl = root.table("foot_lock")
+    legs = []
+    for side in ("left", "right"):
+        chain = fl.strings(f"{side}_leg")
+        if len(chain) != 4:
+            raise fl.error(f"{side}_leg", f"expected 4 joint names (hip, knee, ankle, toe), got {chain}")
+        legs.append(tuple(chain))
+    foot_lock = FootLockParams(tuple(legs), fl.number("contact_height", 0, 1), fl.number("contact_speed", 0, 100),
+                               fl.number("blend_seconds", 0, 10, low_open=True),
+                               fl.number("max_reach", 0, 1, low_open=True), fl.number("max_slip", 0, 10))
+    fl.done()
     if min_link < window:
         raise DataError(f"{root.path}: analysis.min_link_frames ({min_link}) must be at least "
                         f"transitions.window_frames ({window})")
     root.done()
     return MotionSpec(str(Path(path)), metres, skeleton["root"], skeleton["left_hip"], skeleton["right_hip"],
                       tuple(tuple(p) for p in pairs), bones, default_bone, user_joints, tuple(clips), hit, samples, min_link,
-                      tuple(classes), directions, transition, matching, playback)
+                      tuple(classes), directions, transition, matching, playback, foot_lock)
 
 
 def _odd(t: Table, key: str) -> int:

@@ -17,6 +17,7 @@ from game.config import DATA_DIR, TEAMS_FILE, load_engine, load_motions, load_sp
 from game.errors import DataError
 from game.players import player_components
 from game.schedule import input_queue, match_schedule
+from systems.foot_lock import FootTables
 from systems.player_motion import MotionTables
 from systems.user_ingest import KickMatcher
 
@@ -49,7 +50,8 @@ class Match:
         w = self.world
         w.resources.update(sport=self.sport, ball_physics=self.sport.physics,
                            motion_tables=MotionTables(self.db, self.spec.playback, self.spec.transition),
-                           kick_matcher=KickMatcher(self.db, self.spec))
+                           kick_matcher=KickMatcher(self.db, self.spec),
+                           foot_tables=FootTables(self.db, self.spec.foot_lock, float(self.db.clip_fps[0])))
         for k in range(matches):
             self._spawn_match(k)
         self.match, self.ball, self.players = self.matches[0]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from components.players import LINK, MAX_JOINTS, DrawnPose, HitPlan, Inertialization, Player, PoseState
+from components.players import LINK, MAX_JOINTS, DrawnPose, FootLock, HitPlan, Inertialization, Player, PoseState
 from systems.player_motion import MotionTables, choose_jump, place
 
 
@@ -27,5 +27,6 @@ def player_components(t: MotionTables, team: int, spot, home_yaw: float) -> dict
                     "pivot": pivot, "anchor": anchor},
         HitPlan: {"start_tick": -1},
         Inertialization: {},
-        DrawnPose: {"joints": joints},
+        DrawnPose: {"joints": joints, "played": joints},
+        FootLock: {},
     }

@@ -17,6 +17,7 @@ from systems.launch_passes import launch_passes
 from systems.pass_arrival import pass_arrival
 from systems.player_motion import player_motion
 from systems.rally import rally
+from systems.foot_lock import foot_lock
 from systems.keyboard_kicks import KEY_KICK_RECORD, keyboard_kicks
 from systems.user_control import CONTROL_RECORD, user_control
 from systems.user_ingest import USER_RECORD, user_ingest
@@ -36,7 +37,7 @@ def match_schedule() -> Schedule:
             .add("input", user_control)
             .add("sensor", user_ingest, keyboard_kicks)
             .add("plan", launch_passes, rally)   # launches first: the rally plans on a launch
-            .add("motion", player_motion)
+            .add("motion", player_motion, foot_lock)   # the body moves, then planted feet hold
             .add("ball", ball_flight)
             .add("rules", pass_arrival))
 

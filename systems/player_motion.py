@@ -68,9 +68,11 @@ def place(positions, frame, yaw, pivot, anchor, out):
 @numba.njit(cache=True)
 def player_motion_kernel(rows_pl, rows_ps, rows_hp, rows_in, rows_dp, spot, st_frame, st_mode, st_link, st_last,
                          st_from, st_to, st_jlink, st_yaw, st_pivot, st_anchor, hp_tick, hp_first, hp_last,
-                         hp_facing, hp_yaw, hp_pivot, hp_anchor, off, off_v, drawn, drawn_v, positions, facings,
+                         hp_free, hp_facing, hp_yaw, hp_pivot, hp_anchor, off, off_v, drawn, drawn_v, shown_out,
+                         positions, facings,
                          link_first, link_last, link_of_frame, t_from, t_to, t_cost, feat_pos, feat_vel, w_p, w_v,
-                         root, tick, dt, half_link, half_hit, return_speed, min_frames, turn_rate, approach_speed):
+                         root, tick, dt, half_link, half_hit, return_speed, min_frames, turn_rate, approach_speed,
+                         spot_radius):
     joints = positions.shape[1]
     raw = np.empty((joints, 3))
     nxt = np.empty((joints, 3))
@@ -116,6 +118,10 @@ def player_motion_kernel(rows_pl, rows_ps, rows_hp, rows_in, rows_dp, spot, st_f
             pl = rows_pl[i]
             approach(st_anchor, ps, positions, f, st_yaw[ps], st_pivot[ps], spot[pl, 0], spot[pl, 1],
                      return_speed * dt, root)
+        if st_mode[ps] == LINK or f > hp_free[hp]:  # held within the spot radius, but never before a contact
+            pl = rows_pl[i]
+            keep_within(st_anchor, ps, positions, f, st_yaw[ps], st_pivot[ps], spot[pl, 0], spot[pl, 1], spot_radius,
+                        root)
         place(positions, f, st_yaw[ps], st_pivot[ps], st_anchor[ps], raw)
         if switched:  # the old pose, carried on one tick, minus the new: the offset to decay
             place(positions, min(f + 1, positions.shape[0] - 1), st_yaw[ps], st_pivot[ps], st_anchor[ps], nxt)
@@ -129,6 +135,7 @@ def player_motion_kernel(rows_pl, rows_ps, rows_hp, rows_in, rows_dp, spot, st_f
                 shown = raw[j, a] + off[it, j, a]
                 drawn_v[dp, j, a] = (shown - drawn[dp, j, a]) / dt
                 drawn[dp, j, a] = shown
+                shown_out[dp, j, a] = shown  # systems after this one may adjust what is shown
 
 
 @numba.njit(cache=True)
@@ -185,6 +192,18 @@ def approach(st_anchor, ps, positions, frame, yaw, pivot, tx, tz, max_step, root
     st_anchor[ps, 2] += dz
 
 
+@numba.njit(cache=True)
+def keep_within(st_anchor, ps, positions, frame, yaw, pivot, sx, sz, radius, root):
+    """Move the played clip so its root is at most `radius` from the spot (sx, sz): the
+    clip's own root motion stops at the edge (it walks on the spot there)."""
+    x, z = root_at(positions, frame, yaw, pivot, st_anchor[ps], root)
+    dx, dz = x - sx, z - sz
+    d = np.sqrt(dx * dx + dz * dz)
+    if d > radius:
+        st_anchor[ps, 0] -= dx * (1.0 - radius / d)
+        st_anchor[ps, 2] -= dz * (1.0 - radius / d)
+
+
 class MotionTables:
     """The database arrays the motion kernel reads, prepared once (a resource, not state)."""
 
@@ -216,9 +235,10 @@ def player_motion(ctx):
         q.rows[Player], q.rows[PoseState], q.rows[HitPlan], q.rows[Inertialization], q.rows[DrawnPose],
         col(Player, "spot"), *(col(PoseState, f) for f in (
             "frame", "mode", "link", "segment_last", "jump_from", "jump_to", "jump_link", "yaw", "pivot", "anchor")),
-        *(col(HitPlan, f) for f in ("start_tick", "first", "last", "facing", "yaw", "pivot", "anchor")),
-        col(Inertialization, "offset"), col(Inertialization, "velocity"), col(DrawnPose, "joints"),
-        col(DrawnPose, "velocity"), t.positions, t.facings, t.link_first, t.link_last, t.link_of_frame,
+        *(col(HitPlan, f) for f in ("start_tick", "first", "last", "free_from", "facing", "yaw", "pivot", "anchor")),
+        col(Inertialization, "offset"), col(Inertialization, "velocity"), col(DrawnPose, "played"),
+        col(DrawnPose, "velocity"), col(DrawnPose, "joints"), t.positions, t.facings, t.link_first, t.link_last, t.link_of_frame,
         t.db.T_from, t.db.T_to, t.db.T_cost, t.db.feat_pos, t.db.feat_vel, t.weights.position_weight,
         t.weights.velocity_weight, t.root, ctx.tick, ctx.dt, pb.blend_half_life,
-        pb.hit_blend_half_life, pb.return_speed, pb.min_link_frames_played, pb.turn_rate, pb.approach_speed)
+        pb.hit_blend_half_life, pb.return_speed, pb.min_link_frames_played, pb.turn_rate, pb.approach_speed,
+        pb.spot_radius)

@@ -114,7 +114,7 @@ def _queue_hit(ctx, match: _Match, number: int, hit: int, facing: float, stand: 
     sb_first = int(db.hit_S_B_first[hit])
     plan = ctx.row_view(HitPlan, match.entity[number])
     plan.start_tick = contact_tick - 1 - (contact_frame - first)
-    plan.first, plan.last = first, int(db.hit_last[hit])
+    plan.first, plan.last, plan.free_from = first, int(db.hit_last[hit]), int(db.hit_S_B_last[hit])
     plan.yaw = facing - float(db.clip_forward_yaw[clip])
     start_facing = db.facing[first]  # the clip's own facing at the hit's first frame, turned by yaw
     plan.facing = plan.yaw + float(np.rad2deg(np.arctan2(start_facing[0], start_facing[1])))

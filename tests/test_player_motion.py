@@ -70,7 +70,8 @@ def test_a_queued_hit_meets_its_planned_contact_point(tables):
     first = max(int(db.clip_start[clip]), int(db.hit_first[hit]) - tables.playback.hit_pre_roll_frames)
     yaw = facing - float(db.clip_forward_yaw[clip])
     start = world.tick + 10
-    world.insert(ids[0], HitPlan, start_tick=start, first=first, last=int(db.hit_last[hit]), yaw=yaw,
+    world.insert(ids[0], HitPlan, start_tick=start, first=first, last=int(db.hit_last[hit]),
+                 free_from=int(db.hit_S_B_last[hit]), yaw=yaw,
                  facing=yaw + float(np.rad2deg(np.arctan2(*db.facing[first]))), pivot=root_ground,
                  anchor=(stand[0], 0.0, stand[1]))
     contact = int(db.hit_F_S[hit])  # the frame the planner would launch from

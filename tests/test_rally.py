@@ -6,7 +6,7 @@ import pytest
 from components.ball import Ball
 from components.passes import PendingPass
 from components.body import Position
-from components.players import LINK, DrawnPose, PoseState
+from components.players import LINK, DrawnPose, Player, PoseState
 from game.match import DEFAULT_USER_MOTION, Match
 from game.user_motion import load_user_motion
 
@@ -26,9 +26,28 @@ def long_rally():
     worst = np.zeros(joints)
     loose = []
     finite = True
+    feet = w.resources["foot_tables"]
+    toes = feet.legs[:, 3]
+    slide = {"joints": [], "played": []}   # planted toes' speeds: as shown, and as the motion played them
+    spots = w.column(Player, "spot").copy()
+    root = match.db.joint_names.index("Hips")
+    stray = {"link": 0.0, "any": 0.0}      # the farthest a root got from its spot
+    before = {k: w.column(DrawnPose, k)[:, :joints].copy() for k in slide}
     for _ in range(10_000):
         match.step()
         now = w.column(DrawnPose, "joints")[:, :joints]
+        frame_now = w.column(PoseState, "frame")
+        planted = feet.planted[frame_now] & feet.planted[prev_frame]
+        away = np.linalg.norm(w.column(DrawnPose, "played")[:, root][:, [0, 2]] - spots, axis=1)
+        stray["any"] = max(stray["any"], float(away.max()))
+        in_link = w.column(PoseState, "mode") == LINK
+        if in_link.any():
+            stray["link"] = max(stray["link"], float(away[in_link].max()))
+        for k in slide:
+            pose = w.column(DrawnPose, k)[:, :joints]
+            speed = np.linalg.norm((pose[:, toes] - before[k][:, toes])[..., [0, 2]], axis=2) / w.dt
+            slide[k] += speed[planted].tolist()
+            before[k] = pose.copy()
         frame, mode = w.column(PoseState, "frame"), w.column(PoseState, "mode")
         finite &= bool(np.all(np.isfinite(now))) and bool(np.all(np.isfinite(w.column(Position, "value"))))
         # At a transition (the frame does not just advance) or in link motion; inside a hit the
@@ -42,7 +61,7 @@ def long_rally():
         held = any(t > w.tick - 1 for t in w.column(PendingPass, "launch_tick").tolist())
         if not (in_flight or held):
             loose.append(w.tick)
-    return match, worst, link_step, loose, finite
+    return match, worst, link_step, loose, finite, {k: np.array(v) for k, v in slide.items()}, stray
 
 
 def test_every_pass_meets_its_receiver(long_rally):
@@ -66,7 +85,7 @@ def test_the_users_kicks_pick_the_clips_of_the_users_player(long_rally):
 
 
 def test_ten_thousand_ticks_of_smooth_poses_and_a_ball_that_is_never_loose(long_rally):
-    match, worst, link_step, loose, finite = long_rally
+    match, worst, link_step, loose, finite = long_rally[:5]
     assert finite
     assert np.all(worst <= 1.5 * link_step), match.db.joint_names[int(np.argmax(worst / link_step))]
     assert loose == []
@@ -87,3 +106,23 @@ def test_winners_score_for_the_attacking_side_who_then_serve(long_rally):
         if after:                                                # the next serve is the scorers'
             assert teams[after[0]["passer"]] == w["point_to"]
             assert after[0]["launch_tick"] >= w["arrival_tick"] + match.sport.rally.restart_delay_seconds * 120
+
+
+def test_planted_feet_stay_put(long_rally):
+    """Where the clip has a foot planted, the foot shown hardly moves, although the motion
+    played (steered to keep players on their spots and turned to their hits) drags it."""
+    slide = long_rally[5]
+    shown, played = slide["joints"], slide["played"]
+    assert shown.shape[0] > 10_000
+    assert np.median(played) > 0.3                       # what the locks have to hold against
+    assert np.median(shown) < 0.05                       # m/s: a planted foot is still
+    assert np.percentile(shown, 75) < 0.6 * np.percentile(played, 75)
+
+
+def test_players_keep_to_their_spots(long_rally):
+    """Within spot_radius between hits and after each contact; only a hit's run-up into the
+    ball may carry a player a little farther."""
+    match, stray = long_rally[0], long_rally[6]
+    radius = match.spec.playback.spot_radius
+    assert stray["link"] <= radius + 1e-6
+    assert stray["any"] <= radius + 0.35
