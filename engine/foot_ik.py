@@ -39,24 +39,35 @@ def planted_frames(positions: np.ndarray, toe: int, fps: float, height: float, s
 
 
 @numba.njit(cache=True)
-def two_bone(hip, knee, ankle, goal, forward, max_reach):
-    """(knee, ankle) moved so the ankle is at `goal` (or as near as max_reach lets it),
-    thigh and shin lengths kept, the knee bent the way it was (towards `forward`, the
-    foot's direction, when the leg is nearly straight, so a knee never flips)."""
-    l1 = np.sqrt(np.sum((knee - hip) ** 2))
-    l2 = np.sqrt(np.sum((ankle - knee) ** 2))
-    to = goal - hip
-    d = np.sqrt(np.sum(to ** 2))
+def two_bone(pose, hip, knee, ankle, gx, gy, gz, fx, fz, max_reach):
+    """Bend the leg of `pose` (joint rows hip, knee, ankle) so the ankle goes to (gx, gy, gz),
+    or as near as max_reach lets it: thigh and shin keep their lengths, the knee bends the
+    way it was (towards the foot's direction (fx, 0, fz) when the leg is nearly straight,
+    so a knee never flips). Moves the knee in place; returns the ankle's move.
+    Scalar arithmetic only: it runs for every planted foot of every player each tick."""
+    hx, hy, hz = pose[hip, 0], pose[hip, 1], pose[hip, 2]
+    kx, ky, kz = pose[knee, 0], pose[knee, 1], pose[knee, 2]
+    ax, ay, az = pose[ankle, 0], pose[ankle, 1], pose[ankle, 2]
+    l1 = np.sqrt((kx - hx) ** 2 + (ky - hy) ** 2 + (kz - hz) ** 2)
+    l2 = np.sqrt((ax - kx) ** 2 + (ay - ky) ** 2 + (az - kz) ** 2)
+    tx, ty, tz = gx - hx, gy - hy, gz - hz
+    d = np.sqrt(tx * tx + ty * ty + tz * tz)
     if d < 1e-9 or l1 < 1e-9 or l2 < 1e-9:
-        return knee.copy(), ankle.copy()
-    u = to / d
+        return 0.0, 0.0, 0.0
+    ux, uy, uz = tx / d, ty / d, tz / d
     d = min(max(d, abs(l1 - l2) + 1e-6), max_reach * (l1 + l2))
-    pole = knee - 0.5 * (hip + ankle) + 0.05 * l1 * forward
-    bend = pole - np.sum(pole * u) * u
-    nb = np.sqrt(np.sum(bend ** 2))
+    px = kx - 0.5 * (hx + ax) + 0.05 * l1 * fx          # the pole: where the knee points
+    py = ky - 0.5 * (hy + ay)
+    pz = kz - 0.5 * (hz + az) + 0.05 * l1 * fz
+    along = px * ux + py * uy + pz * uz
+    bx, by, bz = px - along * ux, py - along * uy, pz - along * uz
+    nb = np.sqrt(bx * bx + by * by + bz * bz)
     if nb < 1e-9:
-        return knee.copy(), ankle.copy()
-    bend = bend / nb
-    cos_a = min(1.0, max(-1.0, (l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d)))
-    new_knee = hip + l1 * (cos_a * u + np.sqrt(1.0 - cos_a * cos_a) * bend)
-    return new_knee, hip + d * u
+        return 0.0, 0.0, 0.0
+    bx, by, bz = bx / nb, by / nb, bz / nb
+    c = min(1.0, max(-1.0, (l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d)))
+    sn = np.sqrt(1.0 - c * c)
+    pose[knee, 0] = hx + l1 * (c * ux + sn * bx)
+    pose[knee, 1] = hy + l1 * (c * uy + sn * by)
+    pose[knee, 2] = hz + l1 * (c * uz + sn * bz)
+    return hx + d * ux - ax, hy + d * uy - ay, hz + d * uz - az

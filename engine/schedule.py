@@ -63,13 +63,14 @@ def system(*, reads=(), writes=(), emits=(), listens=(), inputs=(), commands=Fal
 class SystemContext:
     """What one system may see of the world during a tick."""
 
-    __slots__ = ("world", "system", "_inputs", "_components")
+    __slots__ = ("world", "system", "_inputs", "_components", "_columns")
 
     def __init__(self, world, system: System):
         self.world = world
         self.system = system
         self._inputs: dict = {}
         self._components = system.reads | system.writes
+        self._columns: dict = {}  # (component, field) -> (store, its version, the column): valid until a structural change
 
     @property
     def dt(self) -> float:
@@ -103,11 +104,16 @@ class SystemContext:
         return self.world.query(*components, without=without)
 
     def column(self, component, field: str) -> np.ndarray:
+        cached = self._columns.get((component, field))
+        if cached is not None and cached[1] == cached[0].version:
+            return cached[2]
         self._check(component)
-        col = self.world.store(component).column(field)
+        store = self.world.store(component)
+        col = store.column(field)
         if component not in self.system.writes:
             col = col.view()
             col.flags.writeable = False
+        self._columns[(component, field)] = (store, store.version, col)
         return col
 
     def rows_of(self, component, ids: np.ndarray) -> np.ndarray:

@@ -24,34 +24,36 @@ def foot_lock_kernel(rows_ps, rows_dp, rows_fl, frame, drawn, target, weight, lo
         ps, dp, fl = rows_ps[i], rows_dp[i], rows_fl[i]
         pose = drawn[dp]  # a copy of the played pose: the lock changes only what is shown
         for foot in range(2):
-            hip, knee, ankle, toe = legs[foot, 0], legs[foot, 1], legs[foot, 2], legs[foot, 3]
+            knee, ankle, toe = legs[foot, 1], legs[foot, 2], legs[foot, 3]
             down = planted[frame[ps], foot]
+            tg = target[fl, foot]
             if down and not locked[fl, foot]:  # planted where it is seen, mid-blend or not
-                target[fl, foot] = shown[fl, foot] if weight[fl, foot] > 0.0 else pose[toe]
+                for a in range(3):
+                    tg[a] = shown[fl, foot, a] if weight[fl, foot] > 0.0 else pose[toe, a]
             locked[fl, foot] = down
-            gap = target[fl, foot] - pose[toe]  # a lock never strays far from the played foot
-            far = np.sqrt(np.sum(gap ** 2))
-            if far > max_slip:
-                target[fl, foot] = pose[toe] + gap * (max_slip / far)
+            gx, gy, gz = tg[0] - pose[toe, 0], tg[1] - pose[toe, 1], tg[2] - pose[toe, 2]
+            far = np.sqrt(gx * gx + gy * gy + gz * gz)
+            if far > max_slip:  # a lock never strays far from the played foot
+                k = max_slip / far
+                gx, gy, gz = gx * k, gy * k, gz * k
+                tg[0], tg[1], tg[2] = pose[toe, 0] + gx, pose[toe, 1] + gy, pose[toe, 2] + gz
             w = min(1.0, weight[fl, foot] + step) if down else max(0.0, weight[fl, foot] - step)
             weight[fl, foot] = w
-            if w <= 0.0:
-                shown[fl, foot] = pose[toe]
-                continue
-            goal = pose[ankle] + (target[fl, foot] - pose[toe]) * w
-            forward = pose[toe] - pose[ankle]
-            forward[1] = 0.0
-            forward /= max(np.sqrt(np.sum(forward ** 2)), 1e-9)
-            new_knee, new_ankle = two_bone(pose[hip].copy(), pose[knee].copy(), pose[ankle].copy(), goal, forward,
-                                           max_reach)
-            shift = new_ankle - pose[ankle]
-            pose[knee] = new_knee
-            for j in range(moves_with_ankle.shape[1]):  # the skeleton's joints (the column holds MAX_JOINTS)
-                if moves_with_ankle[foot, j]:
-                    pose[j] += shift
-            if down:  # out of reach: the lock gives way to where the foot could go
-                target[fl, foot] = pose[toe] + (target[fl, foot] - pose[toe]) * (1.0 - w)
-            shown[fl, foot] = pose[toe]
+            if w > 0.0:
+                fx, fz = pose[toe, 0] - pose[ankle, 0], pose[toe, 2] - pose[ankle, 2]
+                fn = max(np.sqrt(fx * fx + fz * fz), 1e-9)
+                sx, sy, sz = two_bone(pose, legs[foot, 0], knee, ankle, pose[ankle, 0] + gx * w,
+                                      pose[ankle, 1] + gy * w, pose[ankle, 2] + gz * w, fx / fn, fz / fn, max_reach)
+                for j in range(moves_with_ankle.shape[1]):  # the skeleton's joints (the column holds MAX_JOINTS)
+                    if moves_with_ankle[foot, j]:
+                        pose[j, 0] += sx
+                        pose[j, 1] += sy
+                        pose[j, 2] += sz
+                if down:  # out of reach: the lock gives way to where the foot could go
+                    for a in range(3):
+                        tg[a] = pose[toe, a] + (tg[a] - pose[toe, a]) * (1.0 - w)
+            for a in range(3):
+                shown[fl, foot, a] = pose[toe, a]
 
 
 class FootTables:
