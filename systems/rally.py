@@ -170,10 +170,22 @@ def _keep_home(ctx, m: _Match, number: int, hit: int, facing: float, stand: np.n
     row = ctx.rows_of(Player, np.array([m.entity[number]]))[0]
     spot = ctx.column(Player, "spot")[row]
     home = np.array([spot[0], 0.0, spot[1]])
-    away = stand - home
-    reach = float(np.hypot(away[0], away[2]))
-    if reach > tables.playback.spot_radius:
-        stand = home + away * (tables.playback.spot_radius / reach)
+    # The root's path up to the contact (run-up and strike), from the stand, stays inside
+    # spot_radius; after the contact player_motion holds the player inside.
+    first, contact_end = _segment_first(tables, hit), int(tables.db.hit_S_B_last[hit])
+    a = np.deg2rad(facing - float(tables.db.clip_forward_yaw[int(tables.db.hit_clip[hit])]))
+    c, s = np.cos(a), np.sin(a)
+    d = (tables.positions[first:contact_end + 1, tables.root] - tables.positions[int(tables.db.hit_S_B_first[hit]),
+                                                                                  tables.root])
+    path = np.column_stack([c * d[:, 0] + s * d[:, 2], np.zeros(len(d)), -s * d[:, 0] + c * d[:, 2]])
+    radius = tables.playback.spot_radius
+    for _ in range(4):  # move the stand towards home until the farthest root is inside
+        far = path + stand - home
+        reach = np.hypot(far[:, 0], far[:, 2])
+        k = int(np.argmax(reach))
+        if reach[k] <= radius + 1e-9:
+            break
+        stand = stand - far[k] * (1.0 - radius / reach[k])
     if physics.net_height > 0:
         side = 1.0 if spot[0] > physics.net_x else -1.0
         foot = tables.db.hit_window(hit, facing, (stand[0], stand[2])).positions[:, 0]

@@ -120,9 +120,9 @@ def test_planted_feet_stay_put(long_rally):
 
 
 def test_players_keep_to_their_spots(long_rally):
-    """Within spot_radius between hits and after each contact; only a hit's run-up into the
-    ball may carry a player a little farther."""
+    """No root ever farther than spot_radius from its home spot: between hits, through a
+    hit's run-up (the planner moves the stand) and after the contact (held)."""
     match, stray = long_rally[0], long_rally[6]
     radius = match.spec.playback.spot_radius
     assert stray["link"] <= radius + 1e-6
-    assert stray["any"] <= radius + 0.35
+    assert stray["any"] <= radius + 1e-6

@@ -151,16 +151,16 @@ def test_a_lost_device_is_reported_and_reconnects_by_itself():
     bridge.start()
     port = bridge.server.getsockname()[1]
     source = SkeletonSource("skf1-serial:socket", SerialTransport(f"socket://127.0.0.1:{port}", 115200), SETTINGS)
-    assert len(poll_until(source, 5)) == 5
+    assert len(poll_until(source, 5)) == 5, source.status.as_dict()
     bridge.hung_up.wait(GUARD_SECONDS)
     now, guard = 1.0, time.monotonic() + GUARD_SECONDS
     while source.status.connected and time.monotonic() < guard:
         assert source.poll(now) == []
         now += 0.001
-    assert source.status.message.startswith("lost")
+    assert source.status.message.startswith("lost"), source.status.as_dict()
     assert source.poll(now + SETTINGS.reconnect_seconds / 2) == []      # waits before retrying
     again = poll_until(source, 5, now + SETTINGS.reconnect_seconds)
-    assert len(again) == 5 and source.status.connected and source.status.reconnects == 1
+    assert len(again) == 5 and source.status.connected and source.status.reconnects == 1, source.status.as_dict()
 
 
 def test_a_stall_shows_and_clears():
