@@ -37,7 +37,8 @@ class HitPlan(Component):
     first = Field(np.int64)             # its first and last database frames (S_H)
     last = Field(np.int64)
     free_from = Field(np.int64)         # after this frame (its S_B's end) the contact is made: the spot holds again
-    facing = Field(np.float64)          # the facing it starts with, degrees: the player turns to it first
+    facing = Field(np.float64)          # the facing it starts with, degrees: the player turns to it first ...
+    watch = Field(np.float64)           # ... after facing where the ball comes from, until face_hit_seconds before
     yaw = Field(np.float64)
     pivot = Field(np.float64, (3,))
     anchor = Field(np.float64, (3,))

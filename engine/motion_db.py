@@ -81,6 +81,7 @@ class Playback:
     turn_rate: float             # degrees per second towards the next hit's facing
     approach_speed: float        # m/s towards where the next hit must start
     hit_pre_roll_frames: int     # a hit segment starts this long before its S_H, in the same clip
+    face_hit_seconds: float      # a receiver faces the ball until this long before its hit, then the hit's facing
 
 
 @dataclass(frozen=True)

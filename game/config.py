@@ -228,7 +228,8 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
                         pb.number("return_speed", 0, 100), pb.number("spot_radius", 0, 100),
                         pb.number("min_link_frames_played", 1, 100_000, integer=True),
                         pb.number("turn_rate", 0, 100_000), pb.number("approach_speed", 0, 100),
-                        pb.number("hit_pre_roll_frames", 0, 10_000, integer=True))
+                        pb.number("hit_pre_roll_frames", 0, 10_000, integer=True),
+                        pb.number("face_hit_seconds", 0, 60))
     pb.done()
     fl = root.table("foot_lock")
     legs = []

@@ -8,8 +8,9 @@ as an offset that a critically damped spring decays (engine.inertialization), so
 jumps. A player with no hit to go to is moved back towards its spot (at return_speed),
 so the run-up in the kicks does not walk players across the court.
 
-While a hit is queued, a player in a link section turns towards the facing the hit starts
-with (at `turn_rate`, about its root) and moves towards where the hit's root must start (at
+While a hit is queued, a player in a link section faces where the ball comes from, then,
+face_hit_seconds before the hit, turns towards the facing the hit starts with (at
+`turn_rate`, about its root) and moves towards where the hit's root must start (at
 `approach_speed`), so the hit begins where the plan put it with little left to blend.
 
 Placement: a database frame's joints p are drawn at R(yaw) (p - pivot) + anchor, the
@@ -68,11 +69,11 @@ def place(positions, frame, yaw, pivot, anchor, out):
 @numba.njit(cache=True)
 def player_motion_kernel(rows_pl, rows_ps, rows_hp, rows_in, rows_dp, spot, st_frame, st_mode, st_link, st_last,
                          st_from, st_to, st_jlink, st_yaw, st_pivot, st_anchor, hp_tick, hp_first, hp_last,
-                         hp_free, hp_facing, hp_yaw, hp_pivot, hp_anchor, off, off_v, drawn, drawn_v, shown_out,
+                         hp_free, hp_facing, hp_watch, hp_yaw, hp_pivot, hp_anchor, off, off_v, drawn, drawn_v, shown_out,
                          positions, facings,
                          link_first, link_last, link_of_frame, t_from, t_to, t_cost, feat_pos, feat_vel, w_p, w_v,
                          root, tick, dt, half_link, half_hit, return_speed, min_frames, turn_rate, approach_speed,
-                         spot_radius):
+                         spot_radius, face_hit_ticks):
     joints = positions.shape[1]
     raw = np.empty((joints, 3))
     nxt = np.empty((joints, 3))
@@ -110,8 +111,8 @@ def player_motion_kernel(rows_pl, rows_ps, rows_hp, rows_in, rows_dp, spot, st_f
                                                                w_p, w_v)
         f = st_frame[ps]
         if st_mode[ps] == LINK and hp_tick[hp] >= 0:
-            turn_towards(st_yaw, st_anchor, ps, positions, facings, f, st_pivot[ps], hp_facing[hp], turn_rate * dt,
-                         root)
+            facing = hp_facing[hp] if hp_tick[hp] - tick <= face_hit_ticks else hp_watch[hp]  # the ball, then the hit
+            turn_towards(st_yaw, st_anchor, ps, positions, facings, f, st_pivot[ps], facing, turn_rate * dt, root)
             tx, tz = root_at(positions, hp_first[hp], hp_yaw[hp], hp_pivot[hp], hp_anchor[hp], root)
             approach(st_anchor, ps, positions, f, st_yaw[ps], st_pivot[ps], tx, tz, approach_speed * dt, root)
         elif st_mode[ps] == LINK:
@@ -235,10 +236,11 @@ def player_motion(ctx):
         q.rows[Player], q.rows[PoseState], q.rows[HitPlan], q.rows[Inertialization], q.rows[DrawnPose],
         col(Player, "spot"), *(col(PoseState, f) for f in (
             "frame", "mode", "link", "segment_last", "jump_from", "jump_to", "jump_link", "yaw", "pivot", "anchor")),
-        *(col(HitPlan, f) for f in ("start_tick", "first", "last", "free_from", "facing", "yaw", "pivot", "anchor")),
+        *(col(HitPlan, f) for f in ("start_tick", "first", "last", "free_from", "facing", "watch", "yaw", "pivot",
+                                    "anchor")),
         col(Inertialization, "offset"), col(Inertialization, "velocity"), col(DrawnPose, "played"),
         col(DrawnPose, "velocity"), col(DrawnPose, "joints"), t.positions, t.facings, t.link_first, t.link_last, t.link_of_frame,
         t.db.T_from, t.db.T_to, t.db.T_cost, t.db.feat_pos, t.db.feat_vel, t.weights.position_weight,
         t.weights.velocity_weight, t.root, ctx.tick, ctx.dt, pb.blend_half_life,
         pb.hit_blend_half_life, pb.return_speed, pb.min_link_frames_played, pb.turn_rate, pb.approach_speed,
-        pb.spot_radius)
+        pb.spot_radius, int(round(pb.face_hit_seconds / ctx.dt)))

@@ -105,8 +105,9 @@ def _facing(db, hit: int, frm: np.ndarray, to: np.ndarray) -> float:
 
 
 def _queue_hit(ctx, match: _Match, number: int, hit: int, facing: float, stand: np.ndarray, contact_tick: int,
-               contact_frame: int) -> None:
-    """Step 5: queue the player's hit so `contact_frame` is drawn at time contact_tick * dt."""
+               contact_frame: int, ball_from: int | None = None) -> None:
+    """Step 5: queue the player's hit so `contact_frame` is drawn at time contact_tick * dt.
+    A receiver watches the player the ball comes from (ball_from) until it turns to its hit."""
     t = ctx.resource("motion_tables")
     db = t.db
     clip = int(db.hit_clip[hit])
@@ -118,6 +119,10 @@ def _queue_hit(ctx, match: _Match, number: int, hit: int, facing: float, stand: 
     plan.yaw = facing - float(db.clip_forward_yaw[clip])
     start_facing = db.facing[first]  # the clip's own facing at the hit's first frame, turned by yaw
     plan.facing = plan.yaw + float(np.rad2deg(np.arctan2(start_facing[0], start_facing[1])))
+    plan.watch = plan.facing
+    if ball_from is not None:
+        d = match.ground(ball_from) - match.ground(number)
+        plan.watch = float(np.rad2deg(np.arctan2(d[0], d[2])))
     plan.pivot = t.positions[sb_first, t.root] * np.array([1.0, 0.0, 1.0])  # as MotionDatabase.placed
     plan.anchor = stand
 
@@ -272,7 +277,7 @@ def _commit(ctx, m, match, r, passer, receiver, kick, recv, receiver_row, launch
     scorer = m.team(passer)
     winner = m.team(receiver) != scorer and ctx.rng.random() < sport.rules.winner_chance
     if not winner:
-        _queue_hit(ctx, m, receiver, r_hit, r_facing, r_stand, arrival, r_contact)
+        _queue_hit(ctx, m, receiver, r_hit, r_facing, r_stand, arrival, r_contact, ball_from=passer)
     pending = ctx.commands.spawn({PendingPass: {
         "passer": m.entity[passer], "receiver": m.entity[receiver], "ball": r.ball, "launch_tick": launch,
         "arrival_tick": arrival, "p0": trajectory.p0, "v0": trajectory.v0, "target": trajectory.target,

@@ -126,3 +126,33 @@ def test_players_keep_to_their_spots(long_rally):
     radius = match.spec.playback.spot_radius
     assert stray["link"] <= radius + 1e-6
     assert stray["any"] <= radius + 1e-6
+
+
+def test_a_receiver_watches_the_ball_come_then_turns_to_its_kick():
+    from components.players import HitPlan
+    from engine.pose_features import facing_from_hips, yaw_degrees
+
+    match = Match(seed=3)
+    load_user_motion(match.inputs, DEFAULT_USER_MOTION, match.spec, 1.0 / match.world.dt)
+    w, db = match.world, match.db
+    lh, rh = db.joint_names.index("LeftUpLeg"), db.joint_names.index("RightUpLeg")
+    lead = int(round(match.spec.playback.face_hit_seconds / w.dt))
+    gap = lambda a, b: abs((a - b + 180.0) % 360.0 - 180.0)  # noqa: E731
+    watched, turned, apart = [], [], []
+    for _ in range(4000):
+        match.step()
+        for e in match.players:
+            start = int(w.get(e, HitPlan, "start_tick"))
+            if start < 0:
+                continue
+            pose = w.get(e, DrawnPose, "joints")
+            yaw = float(yaw_degrees(facing_from_hips(pose[lh][None], pose[rh][None])[0]))
+            if start - w.tick == lead + 1 and w.get(e, HitPlan, "watch") != w.get(e, HitPlan, "facing"):
+                watched.append(gap(yaw, float(w.get(e, HitPlan, "watch"))))
+                apart.append(gap(float(w.get(e, HitPlan, "watch")), float(w.get(e, HitPlan, "facing"))))
+            if start - w.tick == 1:
+                turned.append(gap(yaw, float(w.get(e, HitPlan, "facing"))))
+    assert len(watched) >= 5 and len(turned) >= 5
+    assert np.median(apart) > 30.0            # the ball comes from elsewhere than the kick goes
+    assert np.median(watched) < 20.0          # facing the player the ball comes from ...
+    assert np.median(turned) < 20.0           # ... then the way its own kick starts
