@@ -24,7 +24,7 @@ import numba
 import numpy as np
 
 from .ballistics import BallPhysics, fly, free_step, phi
-from .trajectory import Rule, SolveFailure, Status, Trajectory, solve
+from .trajectory import Rule, SolveFailure, Status, Trajectory, solve_fast
 
 
 @numba.njit(cache=True)
@@ -120,39 +120,49 @@ def solve_nearest_time(p0, target, preferred: int, min_ticks: int, max_ticks: in
     The times that can be met form runs; a coarse scan outwards (every COARSE ticks) finds
     the first one, and the ticks between it and the last coarse miss are then tried from the
     preferred side, so the answer is within one tick of the nearest feasible time in almost
-    every case, at a tenth of the solves of a tick-by-tick search.
+    every case, at a tenth of the solves of a tick-by-tick search. The search runs in one
+    numba call (a pass plan tries twenty-odd times).
     """
+    p0 = np.asarray(p0, np.float64)
+    target = np.asarray(target, np.float64)
     start = int(np.clip(preferred, min_ticks, max_ticks))
+    status, ticks, v0, t1 = _nearest(p0, target, start, int(min_ticks), int(max_ticks), float(dt), int(bounces), phys,
+                                     float(max_speed), int(rule), float(fraction),
+                                     np.asarray(direction, np.float64), COARSE)
+    if status != 0:
+        return SolveFailure(Status(status))
+    return ticks, Trajectory(p0, v0, target, ticks * dt, int(bounces), t1)
 
-    def attempt(ticks):
-        return solve(p0, target, ticks * dt, bounces, phys, max_speed, rule, fraction, direction)
 
-    failure = None
-    for ticks in _outwards(start, min_ticks, max_ticks, COARSE):
-        result = attempt(ticks)
-        if isinstance(result, SolveFailure):
-            failure = failure or result
-            if result.status in (Status.BELOW_GROUND, Status.NOT_FINITE):
-                return result  # no other time can help
-            continue
-        if abs(ticks - start) > COARSE:  # refine between the last miss on this side and the hit
-            step = 1 if ticks > start else -1
-            for t in range(ticks - step * (COARSE - 1), ticks, step):
-                finer = attempt(t)
-                if isinstance(finer, Trajectory):
-                    return t, finer
-        return ticks, result
-    return failure or SolveFailure(Status.BAD_TIME)
+@numba.njit(cache=True)
+def _nearest(p0, target, start, low, high, dt, bounces, phys, max_speed, rule, fraction, direction, coarse):
+    """(status, ticks, v0, first bounce time) of solve_nearest_time's search: start, then
+    start + k, start - k for k = coarse, 2 coarse, ... within [low, high]."""
+    failure = 0
+    k = 0
+    while k < high - low + coarse:
+        for side in range(2):
+            if k == 0 and side == 1:
+                break
+            ticks = start + k if side == 0 else start - k
+            if ticks < low or ticks > high:
+                continue
+            status, v0, t1 = solve_fast(p0, target, ticks * dt, bounces, phys, max_speed, rule, fraction, direction)
+            if status != 0:
+                if failure == 0:
+                    failure = status
+                if status == 3 or status == 5:  # below ground, not finite: no other time can help
+                    return status, ticks, v0, t1
+                continue
+            if k > coarse:  # refine between the last miss on this side and the hit
+                step = 1 if side == 0 else -1
+                for t in range(ticks - step * (coarse - 1), ticks, step):
+                    s2, v2, t2 = solve_fast(p0, target, t * dt, bounces, phys, max_speed, rule, fraction, direction)
+                    if s2 == 0:
+                        return 0, t, v2, t2
+            return 0, ticks, v0, t1
+        k += coarse
+    return (failure if failure != 0 else 6), start, np.zeros(3), -1.0
 
 
 COARSE = 6  # ticks between the flight times tried first
-
-
-def _outwards(start: int, low: int, high: int, stride: int):
-    """start, start+s, start-s, start+2s, ... within [low, high]."""
-    yield start
-    for d in range(stride, high - low + stride, stride):
-        if start + d <= high:
-            yield start + d
-        if start - d >= low:
-            yield start - d
