@@ -132,8 +132,11 @@ class OnlineHitDetector:
 
     def _detect(self) -> list[UserKick]:
         s = self.s
-        buf = s.frames[:s.count]
-        newest = s.count - 1
+        # Only the newest half of the window is analysed: it is what the buffer keeps after
+        # sliding (two seconds at 120 Hz), and a kick with its settling time is well under one.
+        lo = max(0, s.count - self.capacity // 2)
+        buf = s.frames[lo:s.count]
+        newest = s.count - 1 - lo
         found = []  # (foot, joint, hit, v_max) of both feet
         for foot, joint in FEET:
             pos = np.ascontiguousarray(buf[:, joint])
@@ -142,7 +145,7 @@ class OnlineHitDetector:
                 found.append((foot, joint, h, float(speed[h.S_H[0]:h.S_H[1] + 1].max())))
         out = []
         for foot, joint, h, v_max in found:
-            first, last = s.base + h.S_H[0], s.base + h.S_H[1]
+            first, last = s.base + lo + h.S_H[0], s.base + lo + h.S_H[1]
             settled = h.S_H[1] + self._lookahead <= newest and h.F_S + self._settle <= newest
             reported = f"reported_{foot}"
             if first <= getattr(s, reported) or not settled or h.S_H[0] == 0:
@@ -155,5 +158,5 @@ class OnlineHitDetector:
             facing = facing_from_hips(buf[a:a + 1, LEFT_HIP], buf[a:a + 1, RIGHT_HIP])[0]
             features = kick_features(foot, buf[a:b + 1, joint], buf[a:b + 1, ROOT], facing, self.fps,
                                      self.samples, 1.0, s.forward_yaw)
-            out.append(UserKick(foot, first, last, s.base + newest, features))
+            out.append(UserKick(foot, first, last, s.base + lo + newest, features))
         return out
