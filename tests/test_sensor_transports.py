@@ -122,8 +122,9 @@ def test_udp_datagrams_on_localhost():
 
 
 class Bridge(threading.Thread):
-    """A TCP body-tracker bridge reached as socket://: serves `frames` per connection,
-    hangs up after the first connection, and accepts again."""
+    """A TCP body-tracker bridge reached as socket://: serves `frames` per connection once
+    told to (pyserial's socket open flushes what arrived before it returned), hangs up after
+    the first connection, and accepts again."""
 
     def __init__(self, frames: int):
         super().__init__(daemon=True)
@@ -131,11 +132,13 @@ class Bridge(threading.Thread):
         self.server.bind(("127.0.0.1", 0))
         self.server.listen(2)
         self.frames = frames
+        self.go = [threading.Event(), threading.Event()]
         self.hung_up = threading.Event()
 
     def run(self):
         for connection in range(2):
             c, _ = self.server.accept()
+            self.go[connection].wait(GUARD_SECONDS)
             base = connection * 100
             c.sendall(b"".join(cobs_encode(skeleton.encode(kinect_frame(base + q))) + b"\x00"
                                for q in range(self.frames)))
@@ -146,20 +149,32 @@ class Bridge(threading.Thread):
                 self.keep = c
 
 
+def poll_until_connected(source, now: float, step: float = 0.001) -> float:
+    guard = time.monotonic() + GUARD_SECONDS
+    while not source.status.connected and time.monotonic() < guard:
+        assert source.poll(now) == []
+        now += step
+    return now
+
+
 def test_a_lost_device_is_reported_and_reconnects_by_itself():
     bridge = Bridge(5)
     bridge.start()
     port = bridge.server.getsockname()[1]
     source = SkeletonSource("skf1-serial:socket", SerialTransport(f"socket://127.0.0.1:{port}", 115200), SETTINGS)
-    assert len(poll_until(source, 5)) == 5, source.status.as_dict()
-    bridge.hung_up.wait(GUARD_SECONDS)
+    now = poll_until_connected(source, 0.0)
+    bridge.go[0].set()
+    assert len(poll_until(source, 5, now)) == 5, source.status.as_dict()
+    assert bridge.hung_up.wait(GUARD_SECONDS)
     now, guard = 1.0, time.monotonic() + GUARD_SECONDS
     while source.status.connected and time.monotonic() < guard:
         assert source.poll(now) == []
         now += 0.001
     assert source.status.message.startswith("lost"), source.status.as_dict()
     assert source.poll(now + SETTINGS.reconnect_seconds / 2) == []      # waits before retrying
-    again = poll_until(source, 5, now + SETTINGS.reconnect_seconds)
+    now = poll_until_connected(source, now + SETTINGS.reconnect_seconds)
+    bridge.go[1].set()
+    again = poll_until(source, 5, now)
     assert len(again) == 5 and source.status.connected and source.status.reconnects == 1, source.status.as_dict()
 
 
