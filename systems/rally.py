@@ -36,26 +36,30 @@ RULES = {"bounce_fraction": Rule.BOUNCE_FRACTION, "least_speed": Rule.LEAST_SPEE
 
 
 class _Match:
-    """One match's players as the planner sees them this tick."""
+    """One match's players as the planner sees them this tick (their rows found once: no
+    structural change happens inside the system)."""
 
     def __init__(self, ctx, match: int):
         q = ctx.query(PlayerNumber, Player, DrawnPose)
         rows = q.rows[PlayerNumber]
         mine = np.flatnonzero(ctx.column(PlayerNumber, "match")[rows] == match)  # one match of many
-        nums = ctx.column(PlayerNumber, "number")[rows[mine]]
-        self.entity = dict(zip(nums.tolist(), q.entities[mine].tolist()))
+        nums = ctx.column(PlayerNumber, "number")[rows[mine]].tolist()
+        self.entity = dict(zip(nums, q.entities[mine].tolist()))
+        self._player_row = dict(zip(nums, q.rows[Player][mine].tolist()))
+        self._pose_row = dict(zip(nums, q.rows[DrawnPose][mine].tolist()))
         self.ctx = ctx
 
     def ground(self, number: int) -> np.ndarray:
         """The player's root on the ground, now."""
-        t = self.ctx.resource("motion_tables")
-        row = self.ctx.rows_of(DrawnPose, np.array([self.entity[number]]))[0]
-        p = self.ctx.column(DrawnPose, "joints")[row, t.root]
+        root = self.ctx.resource("motion_tables").root
+        p = self.ctx.column(DrawnPose, "joints")[self._pose_row[number], root]
         return np.array([p[0], 0.0, p[2]])
 
     def team(self, number: int) -> int:
-        row = self.ctx.rows_of(Player, np.array([self.entity[number]]))[0]
-        return int(self.ctx.column(Player, "team")[row])
+        return int(self.ctx.column(Player, "team")[self._player_row[number]])
+
+    def spot(self, number: int) -> np.ndarray:
+        return self.ctx.column(Player, "spot")[self._player_row[number]]
 
 
 def _kick_class(ctx, match: _Match, kicker: int, target: int) -> str:
@@ -172,8 +176,7 @@ def _keep_home(ctx, m: _Match, number: int, hit: int, facing: float, stand: np.n
     spot_radius of its home spot, and with the hit bone's whole S_B on its own side of the
     net (a ball's width from it). The player then starts its run-up from farther back."""
     tables, physics = ctx.resource("motion_tables"), ctx.resource("ball_physics")
-    row = ctx.rows_of(Player, np.array([m.entity[number]]))[0]
-    spot = ctx.column(Player, "spot")[row]
+    spot = m.spot(number)
     home = np.array([spot[0], 0.0, spot[1]])
     # The root's path up to the contact (run-up and strike), from the stand, stays inside
     # spot_radius; after the contact player_motion holds the player inside.
