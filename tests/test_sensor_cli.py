@@ -47,6 +47,7 @@ def simulate_json(*args):
     return json.loads(out.stdout)
 
 
+@pytest.mark.synthetic
 def test_a_capture_holds_set_up_and_data(joycon_capture):
     path, _, kicks = joycon_capture
     header, chunks = read_capture(path)
@@ -58,6 +59,7 @@ def test_a_capture_holds_set_up_and_data(joycon_capture):
     assert len(kicks) == 1
 
 
+@pytest.mark.synthetic
 def test_replaying_a_capture_reproduces_the_live_run_in_a_new_process(joycon_capture):
     path, live_hash, live_kicks = joycon_capture
     first = simulate_json("--sensor", f"replay:{path}")
@@ -68,6 +70,7 @@ def test_replaying_a_capture_reproduces_the_live_run_in_a_new_process(joycon_cap
     assert first["sensor"]["frames"] > 0 and first["sensor"]["dropped"] == 0
 
 
+@pytest.mark.synthetic
 def test_record_from_a_capture_writes_a_capture_that_replays_the_same(joycon_capture, tmp_path):
     path, live_hash, _ = joycon_capture
     again = tmp_path / "again.fvcap"
@@ -86,6 +89,7 @@ def free_udp_port() -> int:
     return port
 
 
+@pytest.mark.synthetic
 def test_record_a_live_udp_bridge(tmp_path):
     from engine.sensors import skeleton
     from tests.synthetic_sensors import body_tracker_frames
@@ -141,6 +145,7 @@ def test_bad_sensor_flags_exit_2_with_one_line(args, message):
     assert message in out.stderr and out.stderr.count("\n") == 1
 
 
+@pytest.mark.synthetic
 def test_a_damaged_capture_is_refused_by_name_and_byte(joycon_capture, tmp_path):
     path, _, _ = joycon_capture
     bad = tmp_path / "cut.fvcap"
@@ -159,6 +164,7 @@ def test_a_sensor_that_is_not_there_does_not_stop_the_game():
 
 
 @pytest.mark.gl
+@pytest.mark.synthetic
 def test_play_headless_with_a_replayed_capture(joycon_capture, tmp_path):
     path, _, _ = joycon_capture
     shot = tmp_path / "shot.png"
