@@ -159,7 +159,7 @@ class HidTransport:
             else:
                 dev = __import__(info.get("backend", "hid")).device()
                 dev.open_path(info["path"])
-        except (OSError, ValueError, IOError) as exc:
+        except (OSError, ValueError) as exc:
             raise TransportError(f"HID {self.vendor:04x}:{info['product_id']:04x}: {exc}") from None
         self.device, self.product_id = dev, info["product_id"]
         self.bluetooth = info.get("bus_type", 0) == 2 or info.get("interface_number", 0) == -1
@@ -170,9 +170,8 @@ class HidTransport:
         while self.device is not None:
             try:
                 report = bytes(self.device.read(self.REPORT_BYTES, 0) or b"")
-            except (OSError, ValueError, IOError) as exc:
-                self.close()
-                raise TransportError(f"HID {self.vendor:04x}:{self.product_id or 0:04x}: {exc}") from None
+            except (OSError, ValueError) as exc:
+                raise self._lost(exc) from None
             if not report:
                 break
             out.append(report)
@@ -181,16 +180,19 @@ class HidTransport:
     def write(self, data: bytes) -> None:
         try:
             self.device.write(list(data))
-        except (OSError, ValueError, IOError) as exc:
-            self.close()
-            raise TransportError(f"HID {self.vendor:04x}:{self.product_id or 0:04x}: {exc}") from None
+        except (OSError, ValueError) as exc:
+            raise self._lost(exc) from None
 
     def feature(self, report_id: int, size: int) -> bytes:
         try:
             return bytes(self.device.get_feature_report(report_id, size))
-        except (OSError, ValueError, IOError) as exc:
-            self.close()
-            raise TransportError(f"HID {self.vendor:04x}:{self.product_id or 0:04x}: {exc}") from None
+        except (OSError, ValueError) as exc:
+            raise self._lost(exc) from None
+
+    def _lost(self, exc) -> TransportError:
+        """The device failed while open: close it and say so."""
+        self.close()
+        return TransportError(f"HID {self.vendor:04x}:{self.product_id or 0:04x}: {exc}")
 
     def close(self) -> None:
         if self.device is not None:
