@@ -171,3 +171,22 @@ def test_play_headless_with_a_replayed_capture(joycon_capture, tmp_path):
     out = run_cli("play", "--headless", "--ticks", "400", "--sensor", f"replay:{path}", "--screenshot", shot)
     assert out.returncode == 0, out.stderr
     assert shot.stat().st_size > 1000
+
+
+def test_a_live_run_is_paced_by_the_clock_it_is_given():
+    from game.user_input import RealTime
+
+    now = [100.0]
+    slept = []
+
+    def sleep(seconds):
+        slept.append(seconds)
+        now[0] += seconds
+
+    pace = RealTime(1 / 120, clock=lambda: now[0], sleep=sleep)
+    assert pace.wait(0) == 0.0 and slept == []          # the first tick runs at once
+    now[0] += 0.001                                     # the tick took 1 ms ...
+    assert pace.wait(1) == pytest.approx(1 / 120)       # ... so the next waits for its time
+    assert slept == [pytest.approx(1 / 120 - 0.001)]
+    now[0] += 0.05                                      # a slow frame: behind, no waiting
+    assert pace.wait(2) == pytest.approx(1 / 120 + 0.05) and len(slept) == 1
