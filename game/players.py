@@ -17,9 +17,8 @@ def player_components(t: MotionTables, team: int, spot, home_yaw: float) -> dict
     anchor = np.array([spot[0], 0.0, spot[1]])
     joints = np.zeros((MAX_JOINTS, 3))
     place(t.positions, frame, yaw, pivot, anchor, joints)
-    jump = choose_jump(link, frame, t.playback.min_link_frames_played, t.link_first, t.link_last,
-                       db.T_from, db.T_to, db.T_cost, db.feat_pos, db.feat_vel, t.weights.position_weight,
-                       t.weights.velocity_weight)
+    jump = choose_jump(link, frame, t.playback.min_link_frames_played, t.link_last, db.T_from, db.T_to, db.T_cost,
+                       t.fallback_to, t.fallback_link)
     return {
         Player: {"team": team, "spot": spot, "home_yaw": home_yaw},
         PoseState: {"frame": frame, "mode": LINK, "link": link, "segment_last": int(t.link_last[link]),

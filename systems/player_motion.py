@@ -27,18 +27,18 @@ from engine.transitions import pose_distance
 
 
 @numba.njit(cache=True)
-def choose_jump(link, frame, min_frames, link_first, link_last, t_from, t_to, t_cost, feat_pos, feat_vel, w_p, w_v):
+def choose_jump(link, frame, min_frames, link_last, t_from, t_to, t_cost, fallback_to, fallback_link):
     """(from, to, next link) of the cheapest precomputed transition out of `link` that leaves
-    at least min_frames to play from `frame`. If none is that far ahead, a motion-matching
-    search from the section's last frame: the frame of another link section nearest in D_p."""
+    at least min_frames to play from `frame`. If none is that far ahead, the section's own
+    fallback: from its last frame to the frame of another link section nearest in D_p
+    (searched once, in MotionTables)."""
     best, best_j = np.inf, -1
     for j in range(t_cost.shape[1]):
         if t_cost[link, j] < best and t_from[link, j] >= frame + min_frames:
             best, best_j = t_cost[link, j], j
     if best_j >= 0:
         return t_from[link, best_j], t_to[link, best_j], best_j
-    to, j = nearest_link_frame(link_last[link], link, link_first, link_last, feat_pos, feat_vel, w_p, w_v)
-    return link_last[link], to, j
+    return link_last[link], fallback_to[link], fallback_link[link]
 
 
 @numba.njit(cache=True)
@@ -72,6 +72,7 @@ def player_motion_kernel(rows_pl, rows_ps, rows_hp, rows_in, rows_dp, spot, st_f
                          hp_free, hp_facing, hp_watch, hp_yaw, hp_pivot, hp_anchor, off, off_v, drawn, drawn_v, shown_out,
                          positions, facings,
                          link_first, link_last, link_of_frame, t_from, t_to, t_cost, feat_pos, feat_vel, w_p, w_v,
+                         fallback_to, fallback_link, end_to, end_link,
                          root, tick, dt, half_link, half_hit, return_speed, min_frames, turn_rate, approach_speed,
                          spot_radius, face_hit_ticks):
     joints = positions.shape[1]
@@ -98,17 +99,18 @@ def player_motion_kernel(rows_pl, rows_ps, rows_hp, rows_in, rows_dp, spot, st_f
                 if k >= 0:  # the hit runs on into the link section after it
                     st_mode[ps], st_link[ps], st_last[ps] = LINK, k, link_last[k]
                 else:  # a hit at its clip's end: on to the nearest link frame, by D_p
-                    to, k = nearest_link_frame(st_frame[ps] - 1, -1, link_first, link_last, feat_pos, feat_vel,
-                                               w_p, w_v)
+                    to, k = end_to[st_frame[ps] - 1], end_link[st_frame[ps] - 1]
+                    if to < 0:  # a segment that ends on no hit's last frame: search now
+                        to, k = nearest_link_frame(st_frame[ps] - 1, -1, link_first, link_last, feat_pos, feat_vel,
+                                                   w_p, w_v)
                     st_frame[ps] -= 1
                     st_mode[ps] = LINK
                     jump(ps, to, k, st_frame, st_link, st_last, st_yaw, st_pivot, st_anchor, positions, facings,
                          link_last, drawn[dp, root], root)
                     switched = True
         if st_mode[ps] == LINK and (switched or st_frame[ps] == link_first[st_link[ps]] or st_from[ps] < st_frame[ps]):
-            st_from[ps], st_to[ps], st_jlink[ps] = choose_jump(st_link[ps], st_frame[ps], min_frames, link_first,
-                                                               link_last, t_from, t_to, t_cost, feat_pos, feat_vel,
-                                                               w_p, w_v)
+            st_from[ps], st_to[ps], st_jlink[ps] = choose_jump(st_link[ps], st_frame[ps], min_frames, link_last,
+                                                               t_from, t_to, t_cost, fallback_to, fallback_link)
         f = st_frame[ps]
         if st_mode[ps] == LINK and hp_tick[hp] >= 0:
             facing = hp_facing[hp] if hp_tick[hp] - tick <= face_hit_ticks else hp_watch[hp]  # the ball, then the hit
@@ -222,6 +224,21 @@ class MotionTables:
         for k, (a, b) in enumerate(zip(self.link_first, self.link_last)):
             self.link_of_frame[a:b + 1] = k
         self.root = int(np.flatnonzero(db.skeleton_parents < 0)[0])
+        # The motion-matching searches the kernel would otherwise run mid-game (each a scan of
+        # every link frame by D_p), done once: from each link section's last frame, and from
+        # the last frame of each hit that ends its clip.
+        w_p, w_v = weights.position_weight, weights.velocity_weight
+        searches = [nearest_link_frame(int(last), k, self.link_first, self.link_last, db.feat_pos, db.feat_vel,
+                                       w_p, w_v) for k, last in enumerate(self.link_last)]
+        self.fallback_to = np.array([to for to, _ in searches], np.int64)
+        self.fallback_link = np.array([j for _, j in searches], np.int64)
+        frames = db.positions.shape[0]
+        self.end_to = np.full(frames, -1, np.int64)
+        self.end_link = np.full(frames, -1, np.int64)
+        for last in np.unique(db.hit_last).tolist():
+            if last + 1 >= frames or self.link_of_frame[last + 1] < 0:
+                self.end_to[last], self.end_link[last] = nearest_link_frame(
+                    int(last), -1, self.link_first, self.link_last, db.feat_pos, db.feat_vel, w_p, w_v)
 
 
 @system(reads=(Player,), writes=(PoseState, HitPlan, Inertialization, DrawnPose))
@@ -241,6 +258,6 @@ def player_motion(ctx):
         col(Inertialization, "offset"), col(Inertialization, "velocity"), col(DrawnPose, "played"),
         col(DrawnPose, "velocity"), col(DrawnPose, "joints"), t.positions, t.facings, t.link_first, t.link_last, t.link_of_frame,
         t.db.T_from, t.db.T_to, t.db.T_cost, t.db.feat_pos, t.db.feat_vel, t.weights.position_weight,
-        t.weights.velocity_weight, t.root, ctx.tick, ctx.dt, pb.blend_half_life,
+        t.weights.velocity_weight, t.fallback_to, t.fallback_link, t.end_to, t.end_link, t.root, ctx.tick, ctx.dt, pb.blend_half_life,
         pb.hit_blend_half_life, pb.return_speed, pb.min_link_frames_played, pb.turn_rate, pb.approach_speed,
         pb.spot_radius, int(round(pb.face_hit_seconds / ctx.dt)))
