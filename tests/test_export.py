@@ -31,29 +31,18 @@ def scene(tmp_path_factory):
 
 
 def test_each_player_bvh_gives_back_the_drawn_poses(scene):
+    """The shown skeleton is rigid (systems/rigid_bones), so a BVH of the clips' skeleton
+    reproduces every drawn joint: its forward kinematics gives back the drawn poses."""
     match, recorder, files = scene
     poses = np.stack(recorder.joints)
     sk = match.db.skeleton()
-    unit = match.spec.metres_per_unit
-    root = int(np.flatnonzero(sk.parents < 0)[0])
     for k, name in enumerate(match.names):
         motion = read_bvh(files[k])
         assert files[k].endswith(f"player_{k}_{name}.bvh")
         assert motion.frames == TICKS and motion.frame_time == pytest.approx(match.world.dt)
         assert motion.skeleton.names == sk.names
-        got, _ = motion_positions(motion, unit)
-        drawn = poses[:, k]
-        err = np.linalg.norm(got - drawn, axis=2)
-        assert err[:, root].max() < 1e-6
-        assert np.median(err) < 1e-3
-        # A rigid skeleton cannot stretch: where the drawn (blended) pose stretched a bone,
-        # the joints below it may miss by as much as the bones above them stretched.
-        stretch = np.zeros_like(err)
-        for j in range(1, len(sk.names)):
-            p = int(sk.parents[j])
-            length = np.linalg.norm(drawn[:, j] - drawn[:, p], axis=1)
-            stretch[:, j] = stretch[:, p] + np.abs(length - np.linalg.norm(sk.offsets[j]) * unit)
-        assert np.all(err <= 2.0 * stretch + 1e-3)
+        got, _ = motion_positions(motion, match.spec.metres_per_unit)
+        assert np.abs(got - poses[:, k]).max() < 1e-6
 
 
 def test_ball_track_csv_and_json_agree_with_the_simulation(scene):
