@@ -107,6 +107,22 @@ def forward_kinematics(values, parents, offsets, pos_cols, rot_axes, rot_cols, s
 
 
 @numba.njit(cache=True)
+def keep_bone_lengths(out, source, parents, lengths):
+    """out's joints placed parents first, each `lengths[j]` from its parent along the
+    direction it has from its parent in `source` (joints (J', 3), J' >= len(parents))."""
+    for j in range(parents.shape[0]):
+        p = parents[j]
+        if p < 0:
+            continue
+        dx, dy, dz = source[j, 0] - source[p, 0], source[j, 1] - source[p, 1], source[j, 2] - source[p, 2]
+        d = np.sqrt(dx * dx + dy * dy + dz * dz)
+        k = lengths[j] / d if d > 1e-12 else 0.0
+        out[j, 0] = out[p, 0] + dx * k
+        out[j, 1] = out[p, 1] + dy * k
+        out[j, 2] = out[p, 2] + dz * k
+
+
+@numba.njit(cache=True)
 def central_velocity(positions, fps):
     """d/dt by central differences (one-sided at the ends), per frame, any trailing shape."""
     v = np.empty_like(positions)

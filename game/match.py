@@ -19,7 +19,6 @@ from game.players import player_components
 from game.schedule import input_queue, match_schedule
 from systems.foot_lock import FootTables
 from systems.player_motion import MotionTables
-from systems.rigid_bones import BoneTables
 from systems.user_ingest import KickMatcher
 
 DEFAULT_USER_MOTION = DATA_DIR / "user" / "default_kicks.rec"
@@ -52,8 +51,7 @@ class Match:
         w.resources.update(sport=self.sport, ball_physics=self.sport.physics,
                            motion_tables=MotionTables(self.db, self.spec.playback, self.spec.transition),
                            kick_matcher=KickMatcher(self.db, self.spec),
-                           foot_tables=FootTables(self.db, self.spec.foot_lock, float(self.db.clip_fps[0])),
-                           bone_tables=BoneTables(self.db, self.spec.metres_per_unit))
+                           foot_tables=FootTables(self.db, self.spec.foot_lock, float(self.db.clip_fps[0])))
         for k in range(matches):
             self._spawn_match(k)
         self.match, self.ball, self.players = self.matches[0]

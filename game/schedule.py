@@ -19,7 +19,6 @@ from systems.foot_lock import foot_lock
 from systems.keyboard_kicks import KEY_KICK_RECORD, keyboard_kicks
 from systems.player_motion import player_motion
 from systems.rally import rally
-from systems.rigid_bones import rigid_bones
 from systems.user_control import CONTROL_RECORD, user_control
 from systems.user_ingest import USER_RECORD, user_ingest
 
@@ -38,7 +37,7 @@ def match_schedule() -> Schedule:
             .add("input", user_control)
             .add("sensor", user_ingest, keyboard_kicks)
             .add("plan", launch_passes, rally)   # launches first: the rally plans on a launch
-            .add("motion", player_motion, rigid_bones, foot_lock)   # the body moves, bones keep length, planted feet hold
+            .add("motion", player_motion, foot_lock)   # the body moves, then planted feet hold
             .add("ball", ball_flight)
             .add("rules", pass_arrival))
 

@@ -15,6 +15,10 @@ face_hit_seconds before the hit, turns towards the facing the hit starts with (a
 
 Placement: a database frame's joints p are drawn at R(yaw) (p - pivot) + anchor, the
 same placement as MotionDatabase.placed(), so a planned hit meets the ball where planned.
+
+Blending positions lets bones stretch a little while an offset decays: the pose shown
+(DrawnPose.joints) has every bone put back to its rest length along the blended direction;
+the pose played (DrawnPose.played), which the blends start from, is kept as blended.
 """
 
 import numba
@@ -23,6 +27,7 @@ import numpy as np
 from components.players import HIT, LINK, MAX_JOINTS, DrawnPose, HitPlan, Inertialization, Player, PoseState
 from engine import SchemaError, system
 from engine.inertialization import decay_offsets
+from engine.kinematics import keep_bone_lengths
 from engine.transitions import pose_distance
 
 
@@ -72,7 +77,7 @@ def player_motion_kernel(rows_pl, rows_ps, rows_hp, rows_in, rows_dp, spot, st_f
                          hp_free, hp_facing, hp_watch, hp_yaw, hp_pivot, hp_anchor, off, off_v, drawn, drawn_v, shown_out,
                          positions, facings,
                          link_first, link_last, link_of_frame, t_from, t_to, t_cost, feat_pos, feat_vel, w_p, w_v,
-                         fallback_to, fallback_link, end_to, end_link,
+                         fallback_to, fallback_link, end_to, end_link, parents, bone_lengths,
                          root, tick, dt, half_link, half_hit, return_speed, min_frames, turn_rate, approach_speed,
                          spot_radius, face_hit_ticks):
     joints = positions.shape[1]
@@ -139,6 +144,7 @@ def player_motion_kernel(rows_pl, rows_ps, rows_hp, rows_in, rows_dp, spot, st_f
                 drawn_v[dp, j, a] = (shown - drawn[dp, j, a]) / dt
                 drawn[dp, j, a] = shown
                 shown_out[dp, j, a] = shown  # systems after this one may adjust what is shown
+        keep_bone_lengths(shown_out[dp], drawn[dp], parents, bone_lengths)
 
 
 @numba.njit(cache=True)
@@ -224,6 +230,10 @@ class MotionTables:
         for k, (a, b) in enumerate(zip(self.link_first, self.link_last)):
             self.link_of_frame[a:b + 1] = k
         self.root = int(np.flatnonzero(db.skeleton_parents < 0)[0])
+        self.parents = db.skeleton_parents.astype(np.int64)
+        child = np.flatnonzero(self.parents >= 0)
+        self.bone_lengths = np.zeros(self.parents.shape[0])  # any frame of the rigid clips gives them
+        self.bone_lengths[child] = np.linalg.norm(db.positions[0, child] - db.positions[0, self.parents[child]], axis=1)
         # The motion-matching searches the kernel would otherwise run mid-game (each a scan of
         # every link frame by D_p), done once: from each link section's last frame, and from
         # the last frame of each hit that ends its clip.
@@ -258,6 +268,7 @@ def player_motion(ctx):
         col(Inertialization, "offset"), col(Inertialization, "velocity"), col(DrawnPose, "played"),
         col(DrawnPose, "velocity"), col(DrawnPose, "joints"), t.positions, t.facings, t.link_first, t.link_last, t.link_of_frame,
         t.db.T_from, t.db.T_to, t.db.T_cost, t.db.feat_pos, t.db.feat_vel, t.weights.position_weight,
-        t.weights.velocity_weight, t.fallback_to, t.fallback_link, t.end_to, t.end_link, t.root, ctx.tick, ctx.dt, pb.blend_half_life,
+        t.weights.velocity_weight, t.fallback_to, t.fallback_link, t.end_to, t.end_link, t.parents, t.bone_lengths,
+        t.root, ctx.tick, ctx.dt, pb.blend_half_life,
         pb.hit_blend_half_life, pb.return_speed, pb.min_link_frames_played, pb.turn_rate, pb.approach_speed,
         pb.spot_radius, int(round(pb.face_hit_seconds / ctx.dt)))

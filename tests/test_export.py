@@ -31,7 +31,7 @@ def scene(tmp_path_factory):
 
 
 def test_each_player_bvh_gives_back_the_drawn_poses(scene):
-    """The shown skeleton is rigid (systems/rigid_bones), so a BVH of the clips' skeleton
+    """The shown skeleton is rigid (bones kept at rest length), so a BVH of the clips' skeleton
     reproduces every drawn joint: its forward kinematics gives back the drawn poses."""
     match, recorder, files = scene
     poses = np.stack(recorder.joints)

@@ -98,15 +98,15 @@ def test_players_are_deterministic(tables):
 
 
 def test_the_shown_skeleton_keeps_its_bone_lengths():
-    """Blends stretch the played pose a little; the shown one stays rigid (rigid_bones, then
-    the leg IK of foot_lock, which keeps thigh and shin lengths)."""
+    """Blends stretch the played pose a little; the shown one stays rigid (player_motion puts
+    its bones back to length, and foot_lock's leg IK keeps thigh and shin lengths)."""
     from components.players import DrawnPose
     from game.match import DEFAULT_USER_MOTION, Match
     from game.user_motion import load_user_motion
 
     match = Match(seed=2)
     load_user_motion(match.inputs, DEFAULT_USER_MOTION, match.spec, 1.0 / match.world.dt)
-    bones = match.world.resources["bone_tables"]
+    bones = match.world.resources["motion_tables"]
     child = np.flatnonzero(bones.parents >= 0)
     n = bones.parents.shape[0]
     worst_shown = worst_played = 0.0
@@ -115,7 +115,7 @@ def test_the_shown_skeleton_keeps_its_bone_lengths():
         for field in ("joints", "played"):
             pose = match.world.column(DrawnPose, field)[:, :n]
             length = np.linalg.norm(pose[:, child] - pose[:, bones.parents[child]], axis=2)
-            miss = float(np.abs(length - bones.lengths[child]).max())
+            miss = float(np.abs(length - bones.bone_lengths[child]).max())
             if field == "joints":
                 worst_shown = max(worst_shown, miss)
             else:
