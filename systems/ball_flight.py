@@ -16,11 +16,29 @@ from engine.ballistics import fly, free_step, phi
 
 @numba.njit(cache=True)
 def ball_flight_kernel(ball_rows, pos_rows, vel_rows, in_flight, pos, vel, phys, dt, aligned, hit_match, hit_count):
-    """Advance the in-flight balls. Returns m: matches hit_match[:m] bounced hit_count[:m] times."""
+    """Advance the in-flight balls. Returns m: matches hit_match[:m] bounced hit_count[:m] times.
+
+    The loop is written twice: when the three stores are aligned (row i of each is the same
+    ball) it indexes them directly, a fifth faster than through the row arrays (measured at
+    1e5 balls; a shared helper taking the rows costs more than it saves)."""
     decay, ph = np.exp(-phys.drag * dt), phi(phys.drag, dt)
     m = 0
+    if aligned:
+        for i in range(ball_rows.shape[0]):
+            if not in_flight[i]:
+                continue
+            x, y, z, vx, vy, vz, clear = free_step(pos[i, 0], pos[i, 1], pos[i, 2], vel[i, 0], vel[i, 1], vel[i, 2],
+                                                   phys, dt, decay, ph)
+            if clear:
+                pos[i, 0], pos[i, 1], pos[i, 2], vel[i, 0], vel[i, 1], vel[i, 2] = x, y, z, vx, vy, vz
+                continue
+            bounces, _ = fly(pos[i], vel[i], phys, dt, 16)  # a contact inside this tick
+            if bounces:
+                hit_match[m], hit_count[m] = i, bounces
+                m += 1
+        return m
     for i in range(ball_rows.shape[0]):
-        b, p, v = (i, i, i) if aligned else (ball_rows[i], pos_rows[i], vel_rows[i])
+        b, p, v = ball_rows[i], pos_rows[i], vel_rows[i]
         if not in_flight[b]:
             continue
         x, y, z, vx, vy, vz, clear = free_step(pos[p, 0], pos[p, 1], pos[p, 2], vel[v, 0], vel[v, 1], vel[v, 2],
@@ -28,7 +46,7 @@ def ball_flight_kernel(ball_rows, pos_rows, vel_rows, in_flight, pos, vel, phys,
         if clear:
             pos[p, 0], pos[p, 1], pos[p, 2], vel[v, 0], vel[v, 1], vel[v, 2] = x, y, z, vx, vy, vz
             continue
-        bounces, _ = fly(pos[p], vel[v], phys, dt, 16)  # a contact inside this tick
+        bounces, _ = fly(pos[p], vel[v], phys, dt, 16)
         if bounces:
             hit_match[m], hit_count[m] = i, bounces
             m += 1

@@ -73,7 +73,8 @@ def test_a_pass_whose_ball_is_gone_fails_loudly():
             bound.run_tick()
 
 
-def test_ball_system_over_many_balls_matches_one_by_one_flight():
+@pytest.mark.parametrize("aligned", [True, False])
+def test_ball_system_over_many_balls_matches_one_by_one_flight(aligned):
     from engine.ballistics import sample_path
 
     world = World()
@@ -82,12 +83,17 @@ def test_ball_system_over_many_balls_matches_one_by_one_flight():
     n = 500
     p0 = np.column_stack([rng.uniform(-8, 8, n), rng.uniform(0.2, 3, n), rng.uniform(-8, 8, n)])
     v0 = rng.normal(0, 6, (n, 3))
-    world.spawn_batch(n, {Ball: {"in_flight": np.ones(n, bool)}, Position: {"value": p0}, Velocity: {"value": v0}})
+    ids = world.spawn_batch(n, {Ball: {"in_flight": np.ones(n, bool)}, Position: {"value": p0},
+                                Velocity: {"value": v0}})
+    if not aligned:  # the Velocity store's rows shuffled against the others': the kernel's other loop
+        for e in ids[::3].tolist():
+            v = world.get(e, Velocity, "value").copy()
+            world.remove(e, Velocity)
+            world.insert(e, Velocity, value=v)
+    assert world.query(Ball, Position, Velocity).aligned == aligned
     bound = Schedule(("ball",)).add("ball", ball_flight).bind(world)
     for _ in range(120):
         bound.run_tick()
-    q = world.query(Ball, Position)
-    pos = world.column(Position, "value")[q.rows[Position]]
     for i in range(0, n, 50):
         path, _ = sample_path(p0[i], v0[i], PHYS, world.dt, 120)
-        assert np.abs(pos[i] - path[-1]).max() < 1e-12
+        assert np.abs(world.get(int(ids[i]), Position, "value") - path[-1]).max() < 1e-12
