@@ -101,10 +101,11 @@ def court_geometry(match: Match) -> np.ndarray:
     edges = [rect(nx - half_l, nx + half_l, -half_w, -half_w + line, 0.001),
              rect(nx - half_l, nx + half_l, half_w - line, half_w, 0.001),
              rect(nx - half_l, nx - half_l + line, -half_w, half_w, 0.001),
-             rect(nx + half_l - line, nx + half_l, -half_w, half_w, 0.001),
-             rect(nx - line / 2, nx + line / 2, -half_w, half_w, 0.001)]
-    rows.append(r3d.quads(np.concatenate(edges), rgba(c.lines)))
+             rect(nx + half_l - line, nx + half_l, -half_w, half_w, 0.001)]
     h = sport.physics.net_height
+    if h > 0:  # the centre line under the net
+        edges.append(rect(nx - line / 2, nx + line / 2, -half_w, half_w, 0.001))
+    rows.append(r3d.quads(np.concatenate(edges), rgba(c.lines)))
     if h > 0:
         posts = np.array([[nx, 0.0, -half_w - 0.3], [nx, 0.0, half_w + 0.3]])
         rows.append(r3d.boxes(posts, posts + [0.0, h + 0.05, 0.0], 0.08, rgba((60, 60, 60))))
