@@ -357,3 +357,13 @@ def test_joycon_set_up_replies_may_come_over_several_polls():
         polls += 1
     assert source.ready and device.mode == joycon.FULL_MODE and source.calibration is not None
     assert device.commands == [0x10, 0x10, 0x40, 0x41, 0x03]  # nothing sent twice: no reply was late
+
+
+def test_out_of_range_and_out_of_order_skeletons_are_dropped_and_counted():
+    source = SkeletonSource("skf1-udp", UdpTransport("127.0.0.1", 0), SETTINGS)
+    far = kinect_frame(2)
+    far.positions[19] = [0.0, 0.0, 150.0]                 # 150 m away: no tracker sees that
+    for frame in (kinect_frame(1), far, kinect_frame(0), kinect_frame(3)):
+        source.decode(skeleton.encode(frame, int16_mm=False))
+    assert source.status.frames == 2                      # frames 1 and 3
+    assert source.status.drops == {"out of range": 1, "out of order": 1}
