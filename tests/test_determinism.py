@@ -159,3 +159,25 @@ def test_atomic_path_leaves_the_old_file_on_error(tmp_path):
                 f.write(b"half")
             raise RuntimeError("disk full")
     assert target.read_bytes() == b"old" and [p.name for p in tmp_path.iterdir()] == ["data.bin"]
+
+
+def test_a_freshly_compiled_run_gives_the_same_hash_as_a_cached_one(tmp_path):
+    """Kernels compiled afresh and kernels loaded from the cache lay memory out differently:
+    a kernel that read past an array's end would give different results between the two."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    from conftest import ROOT
+
+    def run(cache):
+        env = dict(os.environ, PYTHONPATH=str(ROOT))
+        if cache:
+            env["NUMBA_CACHE_DIR"] = str(cache)
+        out = subprocess.run([sys.executable, "-m", "game", "simulate", "--ticks", "600", "--seed", "3", "--json"],
+                             capture_output=True, text=True, cwd=ROOT, env=env, timeout=600)
+        assert out.returncode == 0, out.stderr
+        return json.loads(out.stdout)["state_hash"]
+
+    assert run(tmp_path / "cold-numba-cache") == run(None)
