@@ -97,9 +97,15 @@ def _stand(tables, hit: int, facing: float, here: np.ndarray) -> np.ndarray:
     player stands, instead of the player being thrown back to where it would have begun."""
     db, root = tables.db, tables.root
     d = tables.positions[int(db.hit_S_B_first[hit]), root] - tables.positions[_segment_first(tables, hit), root]
+    return here + _turned(db, hit, facing, d[None])[0]
+
+
+def _turned(db, hit: int, facing: float, d: np.ndarray) -> np.ndarray:
+    """Root displacements (n, 3) of a hit's clip as the hit played at `facing` places them:
+    turned about the vertical (as MotionDatabase.placed), on the ground."""
     a = np.deg2rad(facing - float(db.clip_forward_yaw[int(db.hit_clip[hit])]))
     c, s = np.cos(a), np.sin(a)
-    return here + np.array([c * d[0] + s * d[2], 0.0, -s * d[0] + c * d[2]])
+    return np.column_stack([c * d[:, 0] + s * d[:, 2], np.zeros(len(d)), -s * d[:, 0] + c * d[:, 2]])
 
 
 def _facing(db, hit: int, frm: np.ndarray, to: np.ndarray) -> float:
@@ -180,12 +186,10 @@ def _keep_home(ctx, m: _Match, number: int, hit: int, facing: float, stand: np.n
     home = np.array([spot[0], 0.0, spot[1]])
     # The root's path up to the contact (run-up and strike), from the stand, stays inside
     # spot_radius; after the contact player_motion holds the player inside.
-    first, contact_end = _segment_first(tables, hit), int(tables.db.hit_S_B_last[hit])
-    a = np.deg2rad(facing - float(tables.db.clip_forward_yaw[int(tables.db.hit_clip[hit])]))
-    c, s = np.cos(a), np.sin(a)
-    d = (tables.positions[first:contact_end + 1, tables.root] - tables.positions[int(tables.db.hit_S_B_first[hit]),
-                                                                                  tables.root])
-    path = np.column_stack([c * d[:, 0] + s * d[:, 2], np.zeros(len(d)), -s * d[:, 0] + c * d[:, 2]])
+    db, root = tables.db, tables.root
+    first, contact_end = _segment_first(tables, hit), int(db.hit_S_B_last[hit])
+    d = tables.positions[first:contact_end + 1, root] - tables.positions[int(db.hit_S_B_first[hit]), root]
+    path = _turned(db, hit, facing, d)
     radius = tables.playback.spot_radius
     for _ in range(4):  # move the stand towards home until the farthest root is inside
         far = path + stand - home
@@ -196,7 +200,7 @@ def _keep_home(ctx, m: _Match, number: int, hit: int, facing: float, stand: np.n
         stand = stand - far[k] * (1.0 - radius / reach[k])
     if physics.net_height > 0:
         side = 1.0 if spot[0] > physics.net_x else -1.0
-        foot = tables.db.hit_window(hit, facing, (stand[0], stand[2])).positions[:, 0]
+        foot = db.hit_window(hit, facing, (stand[0], stand[2])).positions[:, 0]
         over = float(np.max(side * (physics.net_x - foot))) + physics.radius  # > 0: past the net
         if over > 0:
             stand = stand + np.array([side * over, 0.0, 0.0])
@@ -302,7 +306,7 @@ def _commit(ctx, m, match, r, passer, receiver, kick, recv, receiver_row, launch
         r.serve_tick = arrival + 1 + int(sport.rally.restart_delay_seconds / ctx.dt)
         return
     r.state, r.pending = PLAY, pending
-    r.turn = (r.turn + 1) % len(ctx.resource("sport").rally.order)
+    r.turn = (r.turn + 1) % len(sport.rally.order)
     r.launch_tick = arrival
     r.launch_point = trajectory.target
     r.launch_bone = r_window.positions[receiver_row]
