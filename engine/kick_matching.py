@@ -51,10 +51,14 @@ def kick_features(foot: str, foot_pos: np.ndarray, root_pos: np.ndarray, facing:
     return KickFeatures(foot, v_max * scale, motion, timing, rel)
 
 
+def hit_sides(db: MotionDatabase, prefixes) -> np.ndarray:
+    """The foot ("left" or "right") each hit section of the database kicks with."""
+    return np.array([side_of(db.joint_names[b], prefixes) for b in db.hit_bone])
+
+
 def distances(db: MotionDatabase, kick: KickFeatures, w: MatchWeights, prefixes) -> tuple[np.ndarray, np.ndarray]:
     """(candidate hit rows, their D_m): every section kicked with the user's foot."""
-    sides = np.array([side_of(db.joint_names[b], prefixes) for b in db.hit_bone])
-    rows = np.flatnonzero(sides == kick.foot)
+    rows = np.flatnonzero(hit_sides(db, prefixes) == kick.foot)
     d = (w.speed_weight * np.abs(db.hit_v_max[rows] - kick.v_max)
          + w.motion_weight * np.linalg.norm(db.hit_motion[rows] - kick.motion, axis=2).sum(axis=1)
          + w.timing_weight * np.abs(db.hit_timing[rows] - kick.timing).sum(axis=1))

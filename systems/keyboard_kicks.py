@@ -12,7 +12,6 @@ import numpy as np
 
 from components.user import KickChoice, UserKickDetected, UserStream
 from engine import system
-from engine.motion_db import side_of
 
 KEY_KICK_RECORD = 3
 
@@ -28,10 +27,9 @@ def keyboard_kicks(ctx):
     user = int(q.entities[0])
     k = ctx.resource("kick_matcher")
     db = k.db
-    sides = np.array([side_of(db.joint_names[b], k.spec.mirror_prefixes) for b in db.hit_bone])
     for foot, direction, kick_class in typed.tolist():
         wanted = "left" if foot < 0.5 else "right"
-        rows = np.flatnonzero((sides == wanted) & (db.hit_class == int(kick_class)))
+        rows = np.flatnonzero((k.hit_sides == wanted) & (db.hit_class == int(kick_class)))
         if not (np.isfinite(direction) and rows.shape[0]):
             continue  # a class this foot has no section of: nothing to play
         speeds = db.hit_v_max[rows]

@@ -8,7 +8,7 @@ left hip, right hip, left foot and right foot positions (x, y, z) in metres, Y u
 
 from components.user import KickChoice, UserKickDetected, UserStream
 from engine import system
-from engine.kick_matching import match_kick
+from engine.kick_matching import hit_sides, match_kick
 from engine.online_hits import JOINTS, OnlineHitDetector
 
 USER_RECORD = 1 + 3 * len(JOINTS)
@@ -40,11 +40,13 @@ def user_ingest(ctx):
 
 
 class KickMatcher:
-    """What matching needs, prepared once (a resource): the database, its spec, and the
-    database's leg length measured as a user's is (both feet, over the calibration time)."""
+    """What matching needs, prepared once (a resource): the database, its spec, the
+    database's leg length measured as a user's is (both feet, over the calibration time),
+    and the foot each hit section kicks with."""
 
     def __init__(self, db, spec):
         self.db, self.spec = db, spec
         joints = [db.joint_names.index(j) for j in spec.user_joints]
         frames = int(round(spec.matching.calibration_seconds * float(db.clip_fps[0])))
         self.leg_length = db.leg_length((joints[3], joints[4]), frames)
+        self.hit_sides = hit_sides(db, spec.mirror_prefixes)
