@@ -180,9 +180,9 @@ def cmd_simulate(args) -> int:
         match.inputs.close()
         if user is not None:
             user.close()
+    score, rallies = match.score()
     report = {"ticks": args.ticks, "seed": match.world.seed, "sport": match.sport.name, "start_tick": start,
-              "tick": match.world.tick, "state_hash": match.world.state_hash(), "score": match.score()[0],
-              "rallies": match.score()[1],
+              "tick": match.world.tick, "state_hash": match.world.state_hash(), "score": score, "rallies": rallies,
               "passes": match.passes, "user_kicks": match.user_kicks}
     if user is not None and user.status is not None:
         report["sensor"] = user.status.as_dict()
@@ -197,7 +197,7 @@ def cmd_simulate(args) -> int:
               f"state {report['state_hash']}, score {report['score'][0]}:{report['score'][1]} "
               f"after {report['rallies']} rallies")
         for p in match.passes:
-            err = ("in flight" if p["contact_error"] is None else f"contact {p['contact_error'] * 100:+.2f} cm")
+            err = "in flight" if p["contact_error"] is None else f"contact {p['contact_error'] * 100:+.2f} cm"
             if p["point_to"] is not None:
                 err = f"a winner: point to team {p['point_to']}"
             who = "user" if p["D_m"] is not None else "tactics"
@@ -358,8 +358,7 @@ def _glue_points(argv: list[str]) -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(_glue_points(sys.argv[1:] if argv is None else list(argv)))
-    logging.basicConfig(level=logging.INFO if getattr(args, "verbose", False) else logging.WARNING,
-                        format="footvolley: %(message)s")  # sensor connects, losses and stalls
+    logging.basicConfig(level=logging.WARNING, format="footvolley: %(message)s")  # sensor losses and stalls
     try:
         return COMMANDS[args.command](args)
     except (DataError, EngineError, UsageError) as exc:

@@ -9,12 +9,11 @@ import time
 from engine.sensors import dualshock, joycon
 from engine.sensors.spec import open_source
 from engine.sensors.transports import enumerate_hid
-from game.config import load_sensors
+from game.config import load_engine, load_sensors
 from game.errors import UsageError
 from game.user_input import CAPTURE_SUFFIX, sensor_spec
 
 POLL_SECONDS = 0.001       # between polls of a live source while recording
-REPLAY_STEP = 1.0 / 120    # a capture re-recorded is stepped at the tick rate
 
 
 def record(sensor: str, out: str, seconds: float | None, frames: int | None, clock=time.monotonic,
@@ -27,18 +26,17 @@ def record(sensor: str, out: str, seconds: float | None, frames: int | None, clo
     spec = sensor_spec(sensor, config)
     if spec.kind == "replay" and not spec.path.endswith(CAPTURE_SUFFIX):
         raise UsageError(f"--sensor {sensor}: record takes a live sensor or a {CAPTURE_SUFFIX} capture")
-    if spec.kind == "replay" and not os.path.isfile(spec.path):
-        raise UsageError(f"--sensor {sensor}: no such file {spec.path}")
     folder = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(folder):
         raise UsageError(f"--out {out}: no such folder {folder}")
     part = out + ".part"
     source = open_source(spec, config.source, record_to=part)
     replay = spec.kind == "replay"
+    replay_step = 1.0 / load_engine().clock.tick_hz  # a capture re-recorded is stepped tick by tick
     start, now = clock(), 0.0
     try:
         while True:
-            now = now + REPLAY_STEP if replay else clock() - start
+            now = now + replay_step if replay else clock() - start
             source.poll(now)
             st = source.status
             if (seconds is not None and now >= seconds) or (frames is not None and st.frames >= frames):

@@ -20,7 +20,11 @@ CAPTURE_SUFFIX = ".fvcap"
 
 
 def sensor_spec(text: str, config: SensorConfig) -> SensorSpec:
-    return parse_spec(text, {"skf1-serial": config.skf1_baud, "imu-serial": config.imu_baud}, config.skf1_udp_port)
+    """A --sensor value, with the data file's defaults; a replayed file must exist."""
+    spec = parse_spec(text, {"skf1-serial": config.skf1_baud, "imu-serial": config.imu_baud}, config.skf1_udp_port)
+    if spec.kind == "replay" and not Path(spec.path).is_file():
+        raise UsageError(f"--sensor {text}: no such file {spec.path}")
+    return spec
 
 
 class UserInput:
@@ -42,8 +46,6 @@ class UserInput:
             return
         config = load_sensors()
         spec = sensor_spec(sensor, config)
-        if spec.kind == "replay" and not Path(spec.path).is_file():
-            raise UsageError(f"--sensor {sensor}: no such file {spec.path}")
         if spec.kind == "replay" and not spec.path.endswith(CAPTURE_SUFFIX):
             load_user_motion(match.inputs, spec.path, match.spec, 1.0 / match.world.dt)
             self.description = f"replay of {spec.path}"
