@@ -143,7 +143,9 @@ def player_motion_kernel(rows_pl, rows_ps, rows_hp, rows_in, rows_dp, spot, st_f
                 shown = raw[j, a] + off[it, j, a]
                 drawn_v[dp, j, a] = (shown - drawn[dp, j, a]) / dt
                 drawn[dp, j, a] = shown
-                shown_out[dp, j, a] = shown  # systems after this one may adjust what is shown
+        # What is shown: the root where it is played, every bone at its rest length from it
+        # (systems after this one may adjust it further).
+        shown_out[dp, root] = drawn[dp, root]
         keep_bone_lengths(shown_out[dp], drawn[dp], parents, bone_lengths)
 
 
