@@ -98,7 +98,6 @@ class ImuKickEstimator:
         self.need_rest = False                    # after a dropped swing: wait for rest
         self.recent: deque = deque(maxlen=64)     # the same of the last samples, for the onset
         self.rejected = 0                         # swings dropped for their length or for NaN
-        self.calibrated_at: float | None = None
 
     def push(self, s: ImuSamples) -> list[FootSwing]:
         out = []
@@ -159,7 +158,6 @@ class ImuKickEstimator:
         self.bias = np.mean([g for _, g in self.rest_run], axis=0).tolist()
         if self.attitude is None:
             self.attitude = levelled(acc, np.asarray(self.p.forward_axis, np.float64))
-            self.calibrated_at = self.last_t
         else:  # re-level: turn the measured up onto +Y, keep the heading
             up_world = self.attitude @ (acc / np.linalg.norm(acc))
             self.attitude = _rotation_between(up_world, np.array([0.0, 1.0, 0.0])) @ self.attitude

@@ -60,7 +60,6 @@ LAYOUTS = {
     # MediaPipe image landmarks: fractions of the image; scale is undone by leg length.
     MEDIAPIPE_IMAGE: Layout("mediapipe-image", 33, (23, 24), 23, 24, 31, 32, (1.0, -1.0, -1.0), 1.0),
 }
-LAYOUT_NAMES = {layout.name: code for code, layout in LAYOUTS.items()}
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ from . import dualshock, joycon, skeleton
 from .capture import DATA, FEATURE, CaptureWriter, Chunk
 from .framing import FrameError, Splitter, cobs_decode
 from .imu import ImuSamples, decode_imf1, from_raw, parse_mpu6050_line
-from .transports import HidTransport, SerialTransport, TransportError, UdpTransport
+from .transports import TransportError
 
 log = logging.getLogger("footvolley.sensors")
 MAX_METRES = 20.0  # a joint farther than this from a tracker's origin is garbage
@@ -453,6 +453,3 @@ class ReplayTransport:
 
 SOURCE_CLASSES = {"skf1-serial": SkeletonSource, "skf1-udp": SkeletonSource, "imu-serial": ImuSerialSource,
                   "joycon": JoyConSource, "dualshock": DualShockSource}
-__all__ = ["Source", "SkeletonSource", "ImuSerialSource", "JoyConSource", "DualShockSource", "ReplayTransport",
-           "SkeletonSample", "SourceSettings", "SourceStatus", "SOURCE_CLASSES", "HidTransport",
-           "SerialTransport", "UdpTransport"]
