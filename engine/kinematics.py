@@ -106,6 +106,24 @@ def forward_kinematics(values, parents, offsets, pos_cols, rot_axes, rot_cols, s
     return positions, rotations
 
 
+def rotations_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) least rotations turning directions a (n, 3) onto b (n, 3); opposite
+    directions turn half a turn about an axis square to a."""
+    a = a / np.linalg.norm(a, axis=1, keepdims=True)
+    b = b / np.maximum(np.linalg.norm(b, axis=1, keepdims=True), 1e-12)
+    v = np.cross(a, b)
+    c = np.einsum("ni,ni->n", a, b)
+    vx = np.zeros((a.shape[0], 3, 3))
+    vx[:, 0, 1], vx[:, 0, 2], vx[:, 1, 2] = -v[:, 2], v[:, 1], -v[:, 0]
+    vx[:, 1, 0], vx[:, 2, 0], vx[:, 2, 1] = v[:, 2], -v[:, 1], v[:, 0]
+    out = np.eye(3)[None] + vx + vx @ vx / np.maximum(1.0 + c, 1e-9)[:, None, None]
+    for k in np.flatnonzero(c < -1.0 + 1e-9):
+        axis = np.cross(a[k], [1.0, 0.0, 0.0] if abs(a[k, 0]) < 0.9 else [0.0, 1.0, 0.0])
+        axis /= np.linalg.norm(axis)
+        out[k] = 2.0 * np.outer(axis, axis) - np.eye(3)
+    return out
+
+
 @numba.njit(cache=True)
 def keep_bone_lengths(out, source, parents, lengths):
     """out's joints placed parents first, each `lengths[j]` from its parent along the

@@ -14,20 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from .bvh import Motion, Skeleton
-from .kinematics import ChannelMap, euler_from_matrix
-
-
-def _between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(F, 3, 3) least rotations taking directions a (F, 3) onto b (F, 3)."""
-    a = a / np.linalg.norm(a, axis=1, keepdims=True)
-    b = b / np.maximum(np.linalg.norm(b, axis=1, keepdims=True), 1e-12)
-    v = np.cross(a, b)
-    c = np.einsum("fi,fi->f", a, b)
-    vx = np.zeros((a.shape[0], 3, 3))
-    vx[:, 0, 1], vx[:, 0, 2], vx[:, 1, 2] = -v[:, 2], v[:, 1], -v[:, 0]
-    vx[:, 1, 0], vx[:, 2, 0], vx[:, 2, 1] = v[:, 2], -v[:, 1], v[:, 0]
-    k = (1.0 / np.maximum(1.0 + c, 1e-9))[:, None, None]   # opposite directions: cannot happen to a bone
-    return np.eye(3)[None] + vx + vx @ vx * k
+from .kinematics import ChannelMap, euler_from_matrix, rotations_between
 
 
 def _kabsch(offsets: np.ndarray, bones: np.ndarray) -> np.ndarray:
@@ -58,7 +45,7 @@ def fit_motion(positions: np.ndarray, skeleton: Skeleton, metres_per_unit: float
         elif len(kids) == 1:
             c = kids[0]
             rest = np.einsum("fij,j->fi", parent_rot, offsets[c])
-            glob[:, j] = _between(rest, positions[:, c] - positions[:, j]) @ parent_rot
+            glob[:, j] = rotations_between(rest, positions[:, c] - positions[:, j]) @ parent_rot
         else:
             glob[:, j] = _kabsch(offsets[kids], positions[:, kids] - positions[:, j][:, None])
         if skeleton.is_end[j]:

@@ -71,3 +71,17 @@ def test_central_velocity_of_a_parabola_is_exact_inside():
     p = np.stack([3 * t, -4.9 * t ** 2, np.ones_like(t)], axis=1)
     v = central_velocity(p, 120.0)
     assert np.allclose(v[1:-1, 0], 3.0) and np.allclose(v[1:-1, 1], -9.8 * t[1:-1]) and np.allclose(v[:, 2], 0)
+
+
+def test_rotations_between_turn_each_direction_onto_the_other_even_when_opposite():
+    from engine.kinematics import rotations_between
+
+    rng = np.random.default_rng(5)
+    a = rng.normal(size=(40, 3))
+    b = rng.normal(size=(40, 3))
+    b[0], b[1] = -a[0], 3.0 * a[1]                   # opposite, and the same direction
+    r = rotations_between(a, b)
+    unit = lambda v: v / np.linalg.norm(v, axis=1, keepdims=True)  # noqa: E731
+    assert np.abs(np.einsum("nij,nj->ni", r, unit(a)) - unit(b)).max() < 1e-12
+    assert np.allclose(np.linalg.det(r), 1.0) and np.allclose(r[1], np.eye(3))
+    assert np.allclose(np.einsum("nji,njk->nik", r, r), np.eye(3))

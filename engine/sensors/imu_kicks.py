@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..kinematics import rotations_between
 from .imu import ImuSamples
 
 G = 9.80665
@@ -61,17 +62,6 @@ def _rodrigues(w: np.ndarray, dt: float) -> np.ndarray:
     k = w * (dt / angle)
     kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
     return np.eye(3) + math.sin(angle) * kx + (1.0 - math.cos(angle)) * (kx @ kx)
-
-
-def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The least rotation taking unit a to unit b."""
-    v = np.cross(a, b)
-    c = float(np.dot(a, b))
-    if c < -1.0 + 1e-9:
-        axis = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
-        return _rodrigues(axis / np.linalg.norm(axis) * math.pi, 1.0)
-    vx = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-    return np.eye(3) + vx + vx @ vx / (1.0 + c)
 
 
 def levelled(up_sensor: np.ndarray, forward_sensor: np.ndarray) -> np.ndarray:
@@ -160,7 +150,7 @@ class ImuKickEstimator:
             self.attitude = levelled(acc, np.asarray(self.p.forward_axis, np.float64))
         else:  # re-level: turn the measured up onto +Y, keep the heading
             up_world = self.attitude @ (acc / np.linalg.norm(acc))
-            self.attitude = _rotation_between(up_world, np.array([0.0, 1.0, 0.0])) @ self.attitude
+            self.attitude = rotations_between(up_world[None], np.array([[0.0, 1.0, 0.0]]))[0] @ self.attitude
 
     def _integrate(self, swing: list) -> FootSwing | None:
         t = np.array([e[0] for e in swing])
