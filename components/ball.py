@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from engine import Component, Event, Field
+from engine.ecs import Component, Event, Field
 
 
 class Ball(Component):

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from engine import Component, Field
+from engine.ecs import Component, Field
 
 
 class Position(Component):

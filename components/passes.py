@@ -3,7 +3,7 @@ snapshotted and cancelled like anything else."""
 
 import numpy as np
 
-from engine import Component, Field
+from engine.ecs import Component, Field
 
 
 class PendingPass(Component):

@@ -5,7 +5,7 @@ Poses are world joint positions of the motion database's skeleton, up to MAX_JOI
 
 import numpy as np
 
-from engine import Component, Field
+from engine.ecs import Component, Field
 
 MAX_JOINTS = 48  # the CMU skeleton has 38 with its end sites; Kinect 25, Azure 32, MediaPipe 33
 

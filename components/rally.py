@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from engine import Component, Event, Field
+from engine.ecs import Component, Event, Field
 
 SERVE, PLAY = 0, 1  # Rally.state: waiting to serve (also after a dead ball), ball in play
 

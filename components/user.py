@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from engine import Component, Event, Field
+from engine.ecs import Component, Event, Field
 
 USER_JOINTS = 5          # root, left hip, right hip, left foot, right foot (engine.online_hits.JOINTS)
 USER_WINDOW_FRAMES = 480  # the most of the resampled stream kept (4 s at 120 Hz)

@@ -1,22 +1,13 @@
-"""A small data-oriented ECS for numba systems. Knows nothing of any sport.
+"""The generic runtime: nothing here knows a sport, a team or a rule.
 
-    World            entities (generational ids), component columns, events, rng, tick
-    Component, Event declarations of typed fields (see engine.schema)
-    system, Schedule systems that declare their data, run in fixed named phases
-    InputQueue       the one tick-stamped entrance for outside input; record and replay
-    FixedStepClock   accumulator from frame times to fixed steps
+    engine.ecs      the entity-component-system: world, columns, events, schedule, inputs
+    engine.motion   motion capture: BVH, kinematics, hit analysis, the motion database
+    engine.ball     ball flight: exact drag-and-bounce flight, trajectory solvers, Table 1
+    engine.sensors  sensor input: transports, decoders, the user's body from a device
+    engine.render   the 3D renderer
+    engine.linalg   3x3 rotations and products shared by motion, ball and sensors
+
+Layers (tests/test_layers.py keeps them): `ecs` imports nothing else of ours; the others
+may import `ecs`, `linalg` and each other as listed in their own docstrings, and never
+`components`, `systems` or `game`.
 """
-
-from .clock import FixedStepClock
-from .entity import NULL, id_generation, id_index, ids_alive
-from .errors import EngineError, RecordingError, SchemaError, SnapshotError, StaleEntityError
-from .inputs import InputQueue
-from .schedule import Schedule, System, SystemContext, system
-from .schema import Component, Event, Field
-from .world import Query, World
-
-__all__ = [
-    "Component", "EngineError", "Event", "Field", "FixedStepClock", "InputQueue", "NULL", "Query",
-    "RecordingError", "Schedule", "SchemaError", "SnapshotError", "StaleEntityError", "System",
-    "SystemContext", "World", "id_generation", "id_index", "ids_alive", "system",
-]

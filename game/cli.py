@@ -9,7 +9,7 @@ import math
 import re
 import sys
 
-from engine import EngineError
+from engine.ecs import EngineError
 from game.errors import DataError, UsageError
 
 
@@ -140,8 +140,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_simulate(args) -> int:
-    from game.match import Match
     from game.export import SceneRecorder
+    from game.match import Match
     from game.user_input import RealTime, UserInput
 
     if sum(x is not None for x in (args.replay, args.user_motion, args.sensor)) > 1 or (

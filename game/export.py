@@ -14,9 +14,9 @@ import numpy as np
 from components.ball import Ball
 from components.body import Position
 from components.players import DrawnPose
-from engine.atomic import atomic_path
-from engine.bvh import write_bvh
-from engine.motion_fit import fit_motion
+from engine.ecs.atomic import atomic_path
+from engine.motion.bvh import write_bvh
+from engine.motion.motion_fit import fit_motion
 from game.errors import UsageError
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from engine.atomic import atomic_path
+from engine.ecs.atomic import atomic_path
 
 
 def pyplot():

@@ -11,8 +11,9 @@ from components.ball import Ball, BallArrived
 from components.body import Position, Velocity
 from components.rally import SERVE, PassPlanned, PlayerNumber, Rally
 from components.user import KickChoice, UserKickDetected, UserStream
-from engine import NULL, World, motion_db
-from engine.motion_db import side_of
+from engine.ecs import NULL, World
+from engine.motion import motion_db
+from engine.motion.motion_db import side_of
 from game.config import DATA_DIR, TEAMS_FILE, load_engine, load_motions, load_sport, load_teams
 from game.errors import DataError
 from game.players import player_components

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
-from engine import motion_db
-from engine.bvh import read_bvh
-from engine.motion_db import analyze_motion, side_of
-from engine.motion_edit import crop
+from engine.motion import motion_db
+from engine.motion.bvh import read_bvh
+from engine.motion.motion_db import analyze_motion, side_of
+from engine.motion.motion_edit import crop
 from game.config import load_motions
 from game.errors import UsageError
 from game.figures import pyplot, save_figure

@@ -6,10 +6,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from engine import motion_db
-from engine.ballistics import fly, sample_path
-from engine.pass_planning import ball_centre, choose, solve_nearest_time
-from engine.trajectory import Rule, SolveFailure, Trajectory, solve
+from engine.ball.ballistics import fly, sample_path
+from engine.ball.pass_planning import ball_centre, choose, solve_nearest_time
+from engine.ball.trajectory import Rule, SolveFailure, Trajectory, solve
+from engine.motion import motion_db
+from engine.motion.placement import yaw_degrees
 from game.config import load_engine, load_motions, load_sport
 from game.errors import UsageError
 from game.figures import pyplot, save_figure
@@ -111,7 +112,7 @@ def _passer_candidates(req: PassRequest, sport, dt) -> dict:
         raise UsageError(f"--passer {req.passer}: that clip has no hit section")
     hit = int(hits[0])
     ahead = req.target - req.start
-    facing = float(np.rad2deg(np.arctan2(ahead[0], ahead[2]))) - float(db.hit_kick_yaw[hit])
+    facing = float(yaw_degrees(ahead[[0, 2]])) - float(db.hit_kick_yaw[hit])
     window = db.hit_window(hit, facing, (0.0, 0.0))
     f_s = int(db.hit_F_S[hit] - db.hit_S_B_first[hit])  # stand so the F_S contact is at --from
     shift = req.start - window.positions[f_s]

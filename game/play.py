@@ -27,12 +27,13 @@ from components.passes import PendingPass
 from components.players import DrawnPose, Player
 from components.rally import Rally
 from components.user import UserStream
-from engine import FixedStepClock
-from engine import render3d as r3d
-from engine.ballistics import sample_path
-from engine.hit_analysis import find_hits
-from engine.kinematics import central_velocity
-from engine.online_hits import FEET
+from engine.ball.ballistics import sample_path
+from engine.ecs import FixedStepClock
+from engine.motion.hit_analysis import find_hits
+from engine.motion.kinematics import central_velocity
+from engine.motion.online_hits import FEET
+from engine.motion.placement import wrap_degrees
+from engine.render import renderer as r3d
 from game.credits import CREDITS
 from game.errors import UsageError
 from game.match import Match
@@ -378,7 +379,7 @@ class Game:
         self.push("key_kick", [float(foot), self.kick_direction, float(self.kick_class)])
 
     def turn_kick(self, degrees: float) -> None:
-        self.kick_direction = (self.kick_direction + degrees + 180.0) % 360.0 - 180.0
+        self.kick_direction = float(wrap_degrees(self.kick_direction + degrees))
 
     def next_player(self) -> None:
         self.controlled = (self.controlled + 1) % len(self.match.players)

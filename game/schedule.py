@@ -11,12 +11,12 @@
 A sync point (commands applied) follows every phase.
 """
 
-from engine import InputQueue, Schedule
+from engine.ecs import InputQueue, Schedule
 from systems.ball_flight import ball_flight
-from systems.launch_passes import launch_passes
-from systems.pass_arrival import pass_arrival
 from systems.foot_lock import foot_lock
 from systems.keyboard_kicks import KEY_KICK_RECORD, keyboard_kicks
+from systems.launch_passes import launch_passes
+from systems.pass_arrival import pass_arrival
 from systems.player_motion import player_motion
 from systems.rally import rally
 from systems.user_control import CONTROL_RECORD, user_control

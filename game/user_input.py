@@ -1,7 +1,7 @@
 """Where the user's motion comes from: the embedded default recording, a file, or a
 sensor (`--sensor SPEC`, engine/sensors/spec.py). Files that hold samples (a BVH, an
 input recording) are queued up front; a sensor capture and a live sensor are polled
-every tick through a SensorFeed. A capture is polled on the simulation's clock, so it
+every tick through a BodyStream. A capture is polled on the simulation's clock, so it
 replays the same way every time; only a live sensor is polled on the wall clock.
 """
 
@@ -9,11 +9,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
+from engine.sensors.body import BodyStream
 from engine.sensors.spec import SensorSpec, open_source, parse_spec
 from game.config import SensorConfig, load_sensors
 from game.errors import UsageError
 from game.match import DEFAULT_USER_MOTION, Match
-from game.sensor_feed import SensorFeed
 from game.user_motion import load_user_motion
 
 CAPTURE_SUFFIX = ".fvcap"
@@ -33,7 +35,7 @@ class UserInput:
     def __init__(self, match: Match, sensor: str | None = None, user_motion: str | None = None,
                  record_capture: str | None = None, hid_opener=None, enumerate_fn=None):
         self.match = match
-        self.feed: SensorFeed | None = None
+        self.feed: BodyStream | None = None
         self.live = False
         self.description = "default recording"
         self._start_tick = match.world.tick
@@ -53,7 +55,7 @@ class UserInput:
         source = open_source(spec, config.source, record_capture, hid_opener, enumerate_fn)
         foot = source.recorded_spec.foot or config.strapped_foot
         matcher = match.world.resources["kick_matcher"]
-        self.feed = SensorFeed(source, config, foot, matcher.leg_length, match.spec.matching.calibration_seconds)
+        self.feed = BodyStream(source, config.body, foot, matcher.leg_length, match.spec.matching.calibration_seconds)
         self.live = spec.kind != "replay"
         self.description = sensor
 
@@ -64,7 +66,8 @@ class UserInput:
             return
         tick = self.match.world.tick
         at = now if self.live else (tick - self._start_tick) * self.match.world.dt
-        self.feed.pump(self.match.inputs, tick, at)
+        for t, joints in self.feed.poll(at):
+            self.match.inputs.push("user_joints", np.concatenate([[t], joints.reshape(-1)]), tick=tick)
 
     @property
     def status(self):

@@ -12,10 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from engine import InputQueue
-from engine.bvh import read_bvh
-from engine.kinematics import motion_positions
-from engine.motion_edit import crop
+from engine.ecs import InputQueue
+from engine.motion.bvh import read_bvh
+from engine.motion.kinematics import motion_positions
+from engine.motion.motion_edit import crop
 
 DEFAULT_SEQUENCE = ("10_01", "10_02_mirror", "10_05", "10_01_mirror")  # right, left, right, left
 DEFAULT_RATE = 30.0       # Hz, a Kinect's rate
@@ -83,7 +83,7 @@ def load_user_motion(queue: InputQueue, path, spec, tick_hz: float) -> None:
 
 def main() -> None:
     """Rewrite the shipped default recording: `python -m game.user_motion`."""
-    from engine import motion_db
+    from engine.motion import motion_db
     from game.config import load_engine, load_motions, load_sport
     from game.match import DEFAULT_USER_MOTION
 

@@ -10,8 +10,8 @@ import numpy as np
 
 from components.ball import Ball, BallBounced
 from components.body import Position, Velocity
-from engine import system
-from engine.ballistics import fly, free_step, phi
+from engine.ball.ballistics import fly, free_step, phi
+from engine.ecs import system
 
 
 @numba.njit(cache=True)

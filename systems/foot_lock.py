@@ -13,8 +13,8 @@ import numba
 import numpy as np
 
 from components.players import DrawnPose, FootLock, PoseState
-from engine import system
-from engine.foot_ik import planted_frames, two_bone
+from engine.ecs import system
+from engine.motion.foot_ik import planted_frames, two_bone
 
 
 @numba.njit(cache=True)

@@ -3,7 +3,7 @@
 import numba
 
 from components.body import Position, Velocity
-from engine import system
+from engine.ecs import system
 
 
 @numba.njit(cache=True)

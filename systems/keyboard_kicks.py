@@ -11,7 +11,7 @@ its next touch (KickChoice), as it would a kick cut from a sensor, and it is ann
 import numpy as np
 
 from components.user import KickChoice, UserKickDetected, UserStream
-from engine import system
+from engine.ecs import system
 
 KEY_KICK_RECORD = 3
 

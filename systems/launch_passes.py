@@ -5,7 +5,7 @@ import numpy as np
 from components.ball import Ball, PassLaunched
 from components.body import Position, Velocity
 from components.passes import PendingPass
-from engine import system
+from engine.ecs import system
 
 
 @system(reads=(PendingPass,), writes=(Ball, Position, Velocity), emits=(PassLaunched,))

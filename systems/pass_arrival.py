@@ -11,7 +11,7 @@ from components.ball import BallArrived
 from components.body import Position
 from components.passes import PendingPass
 from components.players import DrawnPose, PoseState
-from engine import system
+from engine.ecs import system
 
 
 @system(reads=(PendingPass, Position, DrawnPose, PoseState), emits=(BallArrived,), commands=True)

@@ -25,10 +25,11 @@ import numba
 import numpy as np
 
 from components.players import HIT, LINK, MAX_JOINTS, DrawnPose, HitPlan, Inertialization, Player, PoseState
-from engine import SchemaError, system
-from engine.inertialization import decay_offsets
-from engine.kinematics import keep_bone_lengths
-from engine.transitions import pose_distance
+from engine.ecs import SchemaError, system
+from engine.motion.inertialization import decay_offsets
+from engine.motion.kinematics import keep_bone_lengths
+from engine.motion.placement import heading_of, place, root_at, wrap_degrees
+from engine.motion.transitions import pose_distance
 
 
 @numba.njit(cache=True)
@@ -58,17 +59,6 @@ def nearest_link_frame(frame, exclude, link_first, link_last, feat_pos, feat_vel
             if d < best:
                 best, best_f, best_j = d, f, j
     return best_f, best_j
-
-
-@numba.njit(cache=True)
-def place(positions, frame, yaw, pivot, anchor, out):
-    c, s = np.cos(np.deg2rad(yaw)), np.sin(np.deg2rad(yaw))
-    for j in range(positions.shape[1]):
-        x = positions[frame, j, 0] - pivot[0]
-        z = positions[frame, j, 2] - pivot[2]
-        out[j, 0] = c * x + s * z + anchor[0]
-        out[j, 1] = positions[frame, j, 1] - pivot[1] + anchor[1]
-        out[j, 2] = -s * x + c * z + anchor[2]
 
 
 @numba.njit(cache=True)
@@ -154,24 +144,18 @@ def jump(ps, to, link, st_frame, st_link, st_last, st_yaw, st_pivot, st_anchor, 
          root):
     """Land on frame `to` of link section `link`: keep the world facing (D_p matches poses in
     their own root frames) and put the new frame's root where the player is."""
-    st_yaw[ps] += _yaw_of(facings, st_frame[ps]) - _yaw_of(facings, to)
+    st_yaw[ps] += heading_of(facings, st_frame[ps]) - heading_of(facings, to)
     st_frame[ps], st_link[ps], st_last[ps] = to, link, link_last[link]
     st_pivot[ps, 0], st_pivot[ps, 1], st_pivot[ps, 2] = positions[to, root, 0], 0.0, positions[to, root, 2]
     st_anchor[ps, 0], st_anchor[ps, 1], st_anchor[ps, 2] = here[0], 0.0, here[2]
 
 
 @numba.njit(cache=True)
-def _yaw_of(facings, frame):
-    """A frame's own facing in its clip, degrees."""
-    return np.rad2deg(np.arctan2(facings[frame, 0], facings[frame, 1]))
-
-
-@numba.njit(cache=True)
 def turn_towards(st_yaw, st_anchor, ps, positions, facings, frame, pivot, target, max_step, root):
     """Turn the played clip about the player's root by at most max_step degrees towards the
     world facing `target` (the clip's facing at `frame`, turned by yaw, is the current one)."""
-    now = st_yaw[ps] + _yaw_of(facings, frame)
-    gap = (target - now + 180.0) % 360.0 - 180.0
+    now = st_yaw[ps] + heading_of(facings, frame)
+    gap = wrap_degrees(target - now)
     step = min(max(gap, -max_step), max_step)
     if step == 0.0:
         return
@@ -180,15 +164,6 @@ def turn_towards(st_yaw, st_anchor, ps, positions, facings, frame, pivot, target
     ax, az = st_anchor[ps, 0] - rx, st_anchor[ps, 2] - rz
     st_anchor[ps, 0], st_anchor[ps, 2] = rx + c2 * ax + s2 * az, rz - s2 * ax + c2 * az
     st_yaw[ps] += step
-
-
-@numba.njit(cache=True)
-def root_at(positions, frame, yaw, pivot, anchor, root):
-    """Where a frame's root is drawn under a placement: (x, z)."""
-    c, s = np.cos(np.deg2rad(yaw)), np.sin(np.deg2rad(yaw))
-    x = positions[frame, root, 0] - pivot[0]
-    z = positions[frame, root, 2] - pivot[2]
-    return c * x + s * z + anchor[0], -s * x + c * z + anchor[2]
 
 
 @numba.njit(cache=True)

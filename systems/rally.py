@@ -27,9 +27,10 @@ from components.passes import PendingPass
 from components.players import DrawnPose, HitPlan, Player
 from components.rally import PLAY, SERVE, PassPlanned, PlayerNumber, Rally
 from components.user import KickChoice
-from engine import system
-from engine.pass_planning import HitWindow, ball_centre, choose, plan_pass, solve_nearest_time
-from engine.trajectory import Rule, SolveFailure
+from engine.ball.pass_planning import ball_centre, choose, plan_pass, solve_nearest_time
+from engine.ball.trajectory import Rule, SolveFailure
+from engine.ecs import system
+from engine.motion.placement import HitWindow, turn_on_ground, yaw_degrees
 
 RULES = {"bounce_fraction": Rule.BOUNCE_FRACTION, "least_speed": Rule.LEAST_SPEED,
          "hit_direction": Rule.HIT_DIRECTION}
@@ -101,17 +102,14 @@ def _stand(tables, hit: int, facing: float, here: np.ndarray) -> np.ndarray:
 
 
 def _turned(db, hit: int, facing: float, d: np.ndarray) -> np.ndarray:
-    """Root displacements (n, 3) of a hit's clip as the hit played at `facing` places them:
-    turned about the vertical (as MotionDatabase.placed), on the ground."""
-    a = np.deg2rad(facing - float(db.clip_forward_yaw[int(db.hit_clip[hit])]))
-    c, s = np.cos(a), np.sin(a)
-    return np.column_stack([c * d[:, 0] + s * d[:, 2], np.zeros(len(d)), -s * d[:, 0] + c * d[:, 2]])
+    """Root displacements (n, 3) of a hit's clip as the hit played at `facing` places them."""
+    return turn_on_ground(d, facing - float(db.clip_forward_yaw[int(db.hit_clip[hit])]))
 
 
 def _facing(db, hit: int, frm: np.ndarray, to: np.ndarray) -> float:
     """The facing that sends this hit's kick from `frm` towards `to`, degrees."""
     d = to - frm
-    return float(np.rad2deg(np.arctan2(d[0], d[2]))) - float(db.hit_kick_yaw[hit])
+    return float(yaw_degrees(d[[0, 2]])) - float(db.hit_kick_yaw[hit])
 
 
 def _queue_hit(ctx, match: _Match, number: int, hit: int, facing: float, stand: np.ndarray, contact_tick: int,
@@ -128,11 +126,11 @@ def _queue_hit(ctx, match: _Match, number: int, hit: int, facing: float, stand: 
     plan.first, plan.last, plan.free_from = first, int(db.hit_last[hit]), int(db.hit_S_B_last[hit])
     plan.yaw = facing - float(db.clip_forward_yaw[clip])
     start_facing = db.facing[first]  # the clip's own facing at the hit's first frame, turned by yaw
-    plan.facing = plan.yaw + float(np.rad2deg(np.arctan2(start_facing[0], start_facing[1])))
+    plan.facing = plan.yaw + float(yaw_degrees(start_facing))
     plan.watch = plan.facing
     if ball_from is not None:
         d = match.ground(ball_from) - match.ground(number)
-        plan.watch = float(np.rad2deg(np.arctan2(d[0], d[2])))
+        plan.watch = float(yaw_degrees(d[[0, 2]]))
     plan.pivot = t.positions[sb_first, t.root] * np.array([1.0, 0.0, 1.0])  # as MotionDatabase.placed
     plan.anchor = stand
 

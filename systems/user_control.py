@@ -6,7 +6,7 @@ import numpy as np
 
 from components.rally import PlayerNumber
 from components.user import UserStream
-from engine import system
+from engine.ecs import system
 
 CONTROL_RECORD = 1
 

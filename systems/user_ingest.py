@@ -7,9 +7,9 @@ left hip, right hip, left foot and right foot positions (x, y, z) in metres, Y u
 """
 
 from components.user import KickChoice, UserKickDetected, UserStream
-from engine import system
-from engine.kick_matching import hit_sides, match_kick
-from engine.online_hits import JOINTS, OnlineHitDetector
+from engine.ecs import system
+from engine.motion.kick_matching import hit_sides, match_kick
+from engine.motion.online_hits import JOINTS, OnlineHitDetector
 
 USER_RECORD = 1 + 3 * len(JOINTS)
 

@@ -6,14 +6,14 @@ when REQUIRE_GL is set (./run test and CI set it): then the failure is an error.
 
 import os
 import sys
-from pathlib import Path
 
 import pytest
 
 os.environ.setdefault("PYGLET_HEADLESS", "1")
 os.environ.setdefault("PYGLET_DEBUG_GL", "0")
 
-ROOT = Path(__file__).resolve().parent.parent
+from tests.support import ROOT
+
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
@@ -53,14 +53,6 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.skip(reason=f"no OpenGL: {_GL_ERROR}"))
 
 
-def run_cli(*args, cwd=None, timeout=300):
-    """Run `python -m game ...` in a fresh process; returns the CompletedProcess."""
-    import subprocess
-
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
-    return subprocess.run([sys.executable, "-m", "game", *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd or ROOT, env=env, timeout=timeout)
 
 
 @pytest.fixture

@@ -14,8 +14,8 @@ import os
 import struct
 from dataclasses import dataclass
 
-from ..errors import RecordingError
-from ..inputs import read_headed
+from engine.ecs.errors import RecordingError
+from engine.ecs.inputs import read_headed
 
 MAGIC = b"FVCAP1\n"
 RECORD = struct.Struct("<dBI")

@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .framing import FrameError, crc32_ps
-from .imu import ImuSamples
+from engine.sensors.framing import FrameError, crc32_ps
+from engine.sensors.imu import ImuSamples
 
 VENDOR = 0x054C
 DS4_PRODUCTS = {0x05C4: "DualShock 4", 0x09CC: "DualShock 4 v2", 0x0BA0: "DualShock 4 dongle"}
@@ -65,7 +65,7 @@ class Calibration:
     acc_minus: np.ndarray
 
     @classmethod
-    def parse(cls, report: bytes, layout: Layout) -> "Calibration":
+    def parse(cls, report: bytes, layout: Layout) -> Calibration:
         if len(report) < 35 or report[0] != layout.calibration_id:
             raise FrameError(f"{layout.pad}: calibration report {report[:1].hex()} of {len(report)} bytes")
         v = np.frombuffer(bytes(report[1:35]), "<i2").astype(np.float64)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .framing import FrameError, crc16_ccitt
+from engine.sensors.framing import FrameError, crc16_ccitt
 
 IMF1_MAGIC = b"IMF1"
 IMF1_HEADER = struct.Struct("<4sBHQHH")

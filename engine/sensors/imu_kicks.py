@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..kinematics import rotations_between
-from .imu import ImuSamples
+from engine.linalg import rotations_between
+from engine.sensors.imu import ImuSamples
 
 G = 9.80665
 

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .framing import FrameError
-from .imu import ImuSamples
+from engine.sensors.framing import FrameError
+from engine.sensors.imu import ImuSamples
 
 VENDOR = 0x057E
 PRODUCTS = {0x2006: "L", 0x2007: "R"}
@@ -55,7 +55,7 @@ class Calibration:
     gyro_coeff: np.ndarray
 
     @classmethod
-    def parse(cls, spi: bytes) -> "Calibration":
+    def parse(cls, spi: bytes) -> Calibration:
         """The 24 bytes at 0x6020 (factory) or 0x8028 (user): 4 groups of 3 int16 LE."""
         if len(spi) < 24:
             raise FrameError(f"Joy-Con: calibration of {len(spi)} bytes, expected 24")

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .framing import FrameError, crc16_ccitt, nmea_checksum
+from engine.sensors.framing import FrameError, crc16_ccitt, nmea_checksum
 
 MAGIC = b"SKF1"
 HEADER = struct.Struct("<4sBBBBHHQ")

@@ -16,11 +16,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import dualshock, joycon, skeleton
-from .capture import DATA, FEATURE, CaptureWriter, Chunk
-from .framing import FrameError, Splitter, cobs_decode
-from .imu import ImuSamples, decode_imf1, from_raw, parse_mpu6050_line
-from .transports import TransportError
+from engine.sensors import dualshock, joycon, skeleton
+from engine.sensors.capture import DATA, FEATURE, CaptureWriter, Chunk
+from engine.sensors.framing import FrameError, Splitter, cobs_decode
+from engine.sensors.imu import ImuSamples, decode_imf1, from_raw, parse_mpu6050_line
+from engine.sensors.transports import TransportError
 
 log = logging.getLogger("footvolley.sensors")
 MAX_METRES = 20.0  # a joint farther than this from a tracker's origin is garbage

@@ -12,11 +12,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..errors import EngineError
-from . import dualshock, joycon
-from .capture import CaptureWriter, read_capture
-from .sources import SOURCE_CLASSES, ReplayTransport, Source, SourceSettings
-from .transports import HidTransport, SerialTransport, UdpTransport
+from engine.ecs.errors import EngineError
+from engine.sensors import dualshock, joycon
+from engine.sensors.capture import CaptureWriter, read_capture
+from engine.sensors.sources import SOURCE_CLASSES, ReplayTransport, Source, SourceSettings
+from engine.sensors.transports import HidTransport, SerialTransport, UdpTransport
 
 KINDS = ("replay", "skf1-serial", "skf1-udp", "joycon", "dualshock", "imu-serial")
 

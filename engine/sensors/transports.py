@@ -11,7 +11,7 @@ from __future__ import annotations
 import socket
 import sys
 
-from ..errors import EngineError
+from engine.ecs.errors import EngineError
 
 
 class TransportError(EngineError):

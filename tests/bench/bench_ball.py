@@ -16,9 +16,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 from components.ball import Ball  # noqa: E402
 from components.body import Position, Velocity  # noqa: E402
-from engine import Schedule, World, motion_db  # noqa: E402
-from engine.pass_planning import plan_pass  # noqa: E402
-from engine.trajectory import solve_fast, solve_reference_all  # noqa: E402
+from engine.ball.pass_planning import plan_pass  # noqa: E402
+from engine.ball.trajectory import solve_fast, solve_reference_all  # noqa: E402
+from engine.ecs import Schedule, World
+from engine.motion import motion_db  # noqa: E402
 from game.config import load_motions, load_sport  # noqa: E402
 from systems.ball_flight import ball_flight  # noqa: E402
 

@@ -14,7 +14,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 from components.body import Position, Velocity  # noqa: E402
-from engine import Schedule, World, system  # noqa: E402
+from engine.ecs import Schedule, World, system  # noqa: E402
 from systems.integrate import integrate  # noqa: E402
 
 

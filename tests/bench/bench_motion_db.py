@@ -12,7 +12,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from engine import motion_db  # noqa: E402
+from engine.motion import motion_db  # noqa: E402
 from game.config import load_motions  # noqa: E402
 
 

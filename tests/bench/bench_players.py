@@ -13,7 +13,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from engine import Schedule, World, motion_db  # noqa: E402
+from engine.ecs import Schedule, World
+from engine.motion import motion_db  # noqa: E402
 from game.config import load_motions  # noqa: E402
 from game.players import player_components  # noqa: E402
 from systems.player_motion import MotionTables, player_motion  # noqa: E402

@@ -26,9 +26,11 @@ from game.config import load_sensors  # noqa: E402
 from game.match import Match  # noqa: E402
 from game.schedule import input_queue  # noqa: E402
 from game.sensor_feed import SensorFeed  # noqa: E402
-from tests.fake_devices import JOYCON_CAL  # noqa: E402
-from tests.synthetic_sensors import body_tracker_frames, imu_signal, imu_track, real_kick  # noqa: E402
-from tests.test_sensor_decoders import DS4_CAL  # noqa: E402
+from tests.support.devices import (
+    DS4_CAL,  # noqa: E402
+    JOYCON_CAL,  # noqa: E402
+)
+from tests.support.synthetic import body_tracker_frames, imu_signal, imu_track, real_kick  # noqa: E402
 
 CONFIG = load_sensors()
 
@@ -89,7 +91,7 @@ def imu_costs():
     t, acc, gyro = imu_signal(track.position, track.frames, track.fps, 200.0)
     from engine.sensors.imu import ImuSamples
     one = [ImuSamples(t[k:k + 1], acc[k:k + 1], gyro[k:k + 1], np.zeros(1, bool)) for k in range(t.size)]
-    estimator = ImuKickEstimator(CONFIG.estimator)
+    estimator = ImuKickEstimator(CONFIG.body.estimator)
     per_sample = best_of(lambda k: estimator.push(one[k]), t.size, 1)
     return jc, pad, serial_imu, per_sample
 

@@ -1,0 +1,162 @@
+"""Pass planning, the paper's Table 1.
+
+    1. Every frame of the passer's hittable section S_B is a candidate launch: the hit
+       bone's position is the contact point and the contact model turns the hit bone's
+       velocity into a launch velocity (ball speed = gain x foot speed). Each candidate is
+       flown (the paper's black curves).
+    2. The candidate passing closest to the receiver's hit position fixes (P_H1, F_H1).
+    3. The same for the receiver's S_B towards the next receiver fixes (P_H2, F_H2).
+    4. The exact flight from P_H1 to P_H2 with the bounce count is solved; the travel
+       time T_B is the selected candidate's time of closest approach, in whole ticks.
+    5. The receiver's motion is scheduled so its F_H2 comes when the ball arrives
+       (the caller does this with `receiver_frame` and `travel_ticks`).
+
+A hit window is the hit bone's world positions and velocities over an S_B, one row per
+frame (one frame per tick). The ball's centre at a contact is `ball_centre` of the hit
+bone. Steps 3 and 2 run in that order, since step 2 needs P_H2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from engine.ball.ballistics import BallPhysics, fly, free_step, phi
+from engine.ball.trajectory import Rule, SolveFailure, Status, Trajectory, solve_fast
+from engine.motion.placement import HitWindow
+
+
+@numba.njit(cache=True)
+def ball_centre(contact, foot_velocity, radius):
+    """Where the ball's centre is when the hit bone touches it: one radius ahead of the bone
+    along its motion, and never below one radius (a ground kick meets a ball lying on the
+    ground)."""
+    speed = np.sqrt(foot_velocity[0] ** 2 + foot_velocity[1] ** 2 + foot_velocity[2] ** 2)
+    out = contact.copy()
+    if speed > 0.0:
+        out += radius * foot_velocity / speed
+    out[1] = max(out[1], radius)
+    return out
+
+
+@numba.njit(cache=True)
+def closest_candidate(contacts, foot_velocities, gain, target, phys, dt, max_steps):
+    """(index, ticks to the closest approach, its distance) over every candidate launch.
+
+    A candidate stops early once it cannot come closer: its horizontal path is a straight
+    line (bounces and drag change the speed, not the direction), so once it moves away
+    from the target horizontally, and cannot reach the net that could turn it back, every
+    later point is farther than the horizontal distance now.
+    """
+    decay, ph = np.exp(-phys.drag * dt), phi(phys.drag, dt)
+    best_i, best_step, best_d = -1, -1, np.inf
+    v = np.empty(3)
+    for i in range(contacts.shape[0]):
+        p = ball_centre(contacts[i], foot_velocities[i], phys.radius)
+        for a in range(3):
+            v[a] = gain * foot_velocities[i, a]
+        for s in range(1, max_steps + 1):
+            # advance(p, v, ...) written out: this loop is hot, and array arguments cost.
+            x, y, z, vx, vy, vz, clear = free_step(p[0], p[1], p[2], v[0], v[1], v[2], phys, dt, decay, ph)
+            if clear:
+                p[0], p[1], p[2], v[0], v[1], v[2] = x, y, z, vx, vy, vz
+            else:
+                fly(p, v, phys, dt, 16)
+            dx, dy, dz = target[0] - p[0], target[1] - p[1], target[2] - p[2]
+            d = np.sqrt(dx * dx + dy * dy + dz * dz)
+            if d < best_d:
+                best_i, best_step, best_d = i, s, d
+            away = v[0] * dx + v[2] * dz <= 0.0
+            net_ahead = phys.net_height > 0.0 and v[0] * (phys.net_x - p[0]) > 0.0
+            if away and not net_ahead and dx * dx + dz * dz >= best_d * best_d:
+                break
+    return best_i, best_step, best_d
+
+
+@dataclass(frozen=True)
+class PassPlan:
+    launch_frame: int        # F_H1: row of the passer's window the ball leaves from
+    receiver_frame: int      # F_H2: row of the receiver's window that meets it
+    travel_ticks: int        # T_B in ticks
+    miss: float              # step 2's closest approach of the selected candidate, m
+    trajectory: Trajectory
+
+
+def choose(window: HitWindow, target, gain, phys, dt, max_ticks) -> tuple[int, int, float]:
+    """Steps 1-2 (or 3): the window row whose candidate passes closest to target."""
+    return closest_candidate(np.ascontiguousarray(window.positions, np.float64),
+                             np.ascontiguousarray(window.velocities, np.float64), float(gain),
+                             np.asarray(target, np.float64), phys, float(dt), int(max_ticks))
+
+
+def plan_pass(passer: HitWindow, receiver: HitWindow, next_target, gain: float, phys: BallPhysics, dt: float,
+              bounces: int, max_speed: float, min_ticks: int, max_ticks: int,
+              rule: Rule = Rule.BOUNCE_FRACTION, fraction: float = 0.5) -> PassPlan | SolveFailure:
+    """Table 1 for one pass; a SolveFailure when no flight meets it within the limits."""
+    f_h2, _, _ = choose(receiver, next_target, gain, phys, dt, max_ticks)          # step 3
+    p_h2 = ball_centre(receiver.positions[f_h2], receiver.velocities[f_h2], phys.radius)
+    f_h1, ticks, miss = choose(passer, p_h2, gain, phys, dt, max_ticks)            # steps 1-2
+    p_h1 = ball_centre(passer.positions[f_h1], passer.velocities[f_h1], phys.radius)
+    found = solve_nearest_time(p_h1, p_h2, ticks, min_ticks, max_ticks, dt, bounces, phys, max_speed, rule,
+                               fraction, passer.velocities[f_h1])                   # step 4
+    if isinstance(found, SolveFailure):
+        return found
+    return PassPlan(int(f_h1), int(f_h2), found[0], float(miss), found[1])
+
+
+def solve_nearest_time(p0, target, preferred: int, min_ticks: int, max_ticks: int, dt: float, bounces: int,
+                       phys: BallPhysics, max_speed: float, rule: Rule, fraction: float, direction):
+    """(ticks, Trajectory) for a flight time near `preferred` ticks that can be met, within
+    [min_ticks, max_ticks]; else the first SolveFailure met.
+
+    The times that can be met form runs; a coarse scan outwards (every COARSE ticks) finds
+    the first one, and the ticks between it and the last coarse miss are then tried from the
+    preferred side, so the answer is within one tick of the nearest feasible time in almost
+    every case, at a tenth of the solves of a tick-by-tick search. The search runs in one
+    numba call (a pass plan tries twenty-odd times).
+    """
+    p0 = np.asarray(p0, np.float64)
+    target = np.asarray(target, np.float64)
+    start = int(np.clip(preferred, min_ticks, max_ticks))
+    status, ticks, v0, t1 = _nearest(p0, target, start, int(min_ticks), int(max_ticks), float(dt), int(bounces), phys,
+                                     float(max_speed), int(rule), float(fraction),
+                                     np.asarray(direction, np.float64), COARSE)
+    if status != 0:
+        return SolveFailure(Status(status))
+    return ticks, Trajectory(p0, v0, target, ticks * dt, int(bounces), t1)
+
+
+@numba.njit(cache=True)
+def _nearest(p0, target, start, low, high, dt, bounces, phys, max_speed, rule, fraction, direction, coarse):
+    """(status, ticks, v0, first bounce time) of solve_nearest_time's search: start, then
+    start + k, start - k for k = coarse, 2 coarse, ... within [low, high]."""
+    failure = 0
+    k = 0
+    while k < high - low + coarse:
+        for side in range(2):
+            if k == 0 and side == 1:
+                break
+            ticks = start + k if side == 0 else start - k
+            if ticks < low or ticks > high:
+                continue
+            status, v0, t1 = solve_fast(p0, target, ticks * dt, bounces, phys, max_speed, rule, fraction, direction)
+            if status != 0:
+                if failure == 0:
+                    failure = status
+                if status == 3 or status == 5:  # below ground, not finite: no other time can help
+                    return status, ticks, v0, t1
+                continue
+            if k > coarse:  # refine between the last miss on this side and the hit
+                step = 1 if side == 0 else -1
+                for t in range(ticks - step * (coarse - 1), ticks, step):
+                    s2, v2, t2 = solve_fast(p0, target, t * dt, bounces, phys, max_speed, rule, fraction, direction)
+                    if s2 == 0:
+                        return 0, t, v2, t2
+            return 0, ticks, v0, t1
+        k += coarse
+    return (failure if failure != 0 else 6), start, np.zeros(3), -1.0
+
+
+COARSE = 6  # ticks between the flight times tried first

@@ -1,0 +1,106 @@
+"""Events: typed records in columns, double buffered.
+
+Lifetime, the one rule: an event emitted during tick t can be read during the rest of
+tick t (`current()`) and during all of tick t+1 (`previous()`); at the start of tick
+t+2 it is gone. So a system later in the order reads `current()`, and one earlier in the
+order than the emitter reads `previous()`; each event is seen exactly once either way.
+
+Kernels emit in bulk: `reserve(n)` returns columns with room for n more records and a
+one-element count array that the kernel advances; plain Python uses `emit(...)`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from engine.ecs.errors import SchemaError
+
+
+class _Buffer:
+    def __init__(self, event: type, capacity: int):
+        self.count = np.zeros(1, np.int64)
+        self.columns = {f.name: np.zeros((capacity,) + f.shape, f.dtype) for f in event.fields}
+        self.capacity = capacity
+
+    def grow_to(self, needed: int) -> None:
+        if needed <= self.capacity:
+            return
+        cap = self.capacity
+        while cap < needed:
+            cap *= 2
+        for name, col in self.columns.items():
+            grown = np.zeros((cap,) + col.shape[1:], col.dtype)
+            grown[: self.capacity] = col[: self.capacity]
+            self.columns[name] = grown
+        self.capacity = cap
+
+    def view(self) -> dict[str, np.ndarray]:
+        n = int(self.count[0])
+        return {name: col[:n] for name, col in self.columns.items()}
+
+
+class EventChannel:
+    def __init__(self, event: type, capacity: int = 16):
+        self.event = event
+        self._current = _Buffer(event, capacity)
+        self._previous = _Buffer(event, capacity)
+
+    def swap(self) -> None:
+        """Start of a tick: this tick's events become last tick's; the oldest are dropped."""
+        self._previous, self._current = self._current, self._previous
+        self._current.count[0] = 0
+
+    def current(self) -> dict[str, np.ndarray]:
+        return self._current.view()
+
+    def previous(self) -> dict[str, np.ndarray]:
+        return self._previous.view()
+
+    def __len__(self) -> int:
+        return int(self._current.count[0])
+
+    def emit(self, **values) -> None:
+        cols, count = self.reserve(1)
+        row = int(count[0])
+        for name, value in values.items():
+            if name not in cols:
+                raise SchemaError(f"event {self.event.__name__} has no field {name!r}")
+            cols[name][row] = value
+        count[0] = row + 1
+
+    def emit_many(self, **columns) -> None:
+        """Append len(first column) records at once; each value is an array (or a scalar for all)."""
+        n = max(np.shape(v)[0] if np.ndim(v) else 1 for v in columns.values())
+        cols, count = self.reserve(n)
+        start = int(count[0])
+        for name, value in columns.items():
+            if name not in cols:
+                raise SchemaError(f"event {self.event.__name__} has no field {name!r}")
+            cols[name][start:start + n] = value
+        count[0] = start + n
+
+    def reserve(self, n: int) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """Room for n more records: (full columns, count array). Write rows count..count+n-1."""
+        buf = self._current
+        buf.grow_to(int(buf.count[0]) + n)
+        return buf.columns, buf.count
+
+    # -- state for hashing and snapshots -------------------------------------------
+    def state_arrays(self) -> dict[str, np.ndarray]:
+        out = {}
+        for tag, buf in (("cur", self._current), ("prev", self._previous)):
+            out[f"{tag}#count"] = buf.count.copy()
+            for name, col in buf.view().items():
+                out[f"{tag}.{name}"] = col
+        return out
+
+    def load_state(self, arrays: dict[str, np.ndarray]) -> None:
+        for tag, buf in (("cur", self._current), ("prev", self._previous)):
+            n = int(arrays[f"{tag}#count"][0])
+            buf.grow_to(n)
+            for f in self.event.fields:
+                buf.columns[f.name][:n] = arrays[f"{tag}.{f.name}"]
+            buf.count[0] = n
+
+    def is_empty(self) -> bool:
+        return self._current.count[0] == 0 and self._previous.count[0] == 0

@@ -1,0 +1,190 @@
+"""Hit sections of a hit bone's height and speed curves (Choi et al. 2019, section 3).
+
+    F_H  height peaks: frames higher than both neighbours and above a threshold height
+    F_S  speed peaks: local maxima of speed, at least a minimum speed; of two peaks
+         closer than a merge distance only the faster is kept
+    S_B  the hittable section, between an F_H and its neighbouring F_S
+    S_H  the hit motion section: from the lowest frame before its F_H to the lowest after
+    S_L  link sections: what lies between hit sections and at the ends
+
+One speed peak is one strike. A ground kick has a height peak on each side of it (the
+backswing and the follow-through); both neighbour the same F_S, so they form one hit
+whose S_H runs from the lowest frame before the first peak to the lowest after the last,
+and whose S_B is the swing from the F_H before the F_S to the F_S (or, when the foot is
+still rising at the speed peak, from the F_S to the F_H after it). S_H is widened where
+needed to contain its S_B. Frames are indices into the curves; sections are [first, last].
+
+The same functions run offline on clips and online on the user's stream (causally: a
+hit is final once its last frame and the frames the smoothing needs have arrived).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from engine.motion.pose_features import align_to_facing
+
+
+@dataclass(frozen=True)
+class HitParams:
+    height_smoothing_frames: int  # centred moving-average window (odd, 1 = none)
+    speed_smoothing_frames: int
+    height_threshold: float       # metres
+    min_peak_speed: float         # m/s
+    merge_peaks_frames: int       # two F_S closer than this: keep the faster
+    max_hit_gap_frames: int       # an F_H farther than this from every F_S forms no hit
+    descent_epsilon: float        # metres per frame: a slower fall ends the descent to S_H's ends
+
+
+@dataclass(frozen=True)
+class Hit:
+    S_H: tuple[int, int]
+    S_B: tuple[int, int]
+    F_H: tuple[int, ...]   # the height peaks of this hit
+    F_S: int               # its speed peak
+
+
+@numba.njit(cache=True)
+def smooth(x, window):
+    """Centred moving average with the ends held (window odd; 1 returns a copy)."""
+    n = x.shape[0]
+    half = window // 2
+    out = np.empty(n)
+    for i in range(n):
+        acc = 0.0
+        for k in range(i - half, i + half + 1):
+            acc += x[min(max(k, 0), n - 1)]
+        out[i] = acc / (2 * half + 1)
+    return out
+
+
+@numba.njit(cache=True)
+def local_maxima(x, floor):
+    """Frames higher than the previous frame and at least the next, and >= floor."""
+    out = []
+    for i in range(1, x.shape[0] - 1):
+        if x[i] > x[i - 1] and x[i] >= x[i + 1] and x[i] >= floor:
+            out.append(i)
+    return np.array(out, np.int64)
+
+
+@numba.njit(cache=True)
+def merge_close_peaks(peaks, values, distance):
+    """Of two neighbouring peaks closer than `distance`, keep only the higher, repeatedly."""
+    kept = list(peaks)
+    changed = True
+    while changed:
+        changed = False
+        for k in range(len(kept) - 1):
+            if kept[k + 1] - kept[k] < distance:
+                if values[kept[k]] >= values[kept[k + 1]]:
+                    kept.pop(k + 1)
+                else:
+                    kept.pop(k)
+                changed = True
+                break
+    return np.array(kept, np.int64)
+
+
+@numba.njit(cache=True)
+def descend(height, start, step, stop, epsilon):
+    """Walk from `start` in direction `step` while the curve falls by more than `epsilon`
+    per frame: the frame where the foot has (nearly) stopped coming down. The tolerance
+    makes the end independent of the sampling rate (a 30 Hz stream resampled to 120 Hz
+    has none of the millimetre wiggles that stop a strict descent)."""
+    f = start
+    while f + step != stop and height[f + step] < height[f] - epsilon:
+        f += step
+    return f
+
+
+def height_peaks(height: np.ndarray, p: HitParams) -> np.ndarray:
+    """F_H."""
+    return local_maxima(smooth(height, p.height_smoothing_frames), p.height_threshold)
+
+
+def speed_peaks(speed: np.ndarray, p: HitParams) -> np.ndarray:
+    """F_S."""
+    s = smooth(speed, p.speed_smoothing_frames)
+    return merge_close_peaks(local_maxima(s, p.min_peak_speed), s, p.merge_peaks_frames)
+
+
+def find_hits(height: np.ndarray, speed: np.ndarray, p: HitParams) -> tuple[np.ndarray, np.ndarray, list[Hit]]:
+    """(F_H, F_S, hits) of one curve pair."""
+    h = smooth(height, p.height_smoothing_frames)
+    fh = height_peaks(height, p)
+    fs = speed_peaks(speed, p)
+    if fh.shape[0] == 0 or fs.shape[0] == 0:
+        return fh, fs, []
+    # Each F_H neighbours its nearest F_S, if that is close enough.
+    owner = {}
+    for peak in fh.tolist():
+        nearest = int(fs[np.argmin(np.abs(fs - peak))])
+        if abs(nearest - peak) <= p.max_hit_gap_frames:
+            owner.setdefault(nearest, []).append(peak)
+    hits = []
+    n = height.shape[0]
+    for f_s in sorted(owner):
+        peaks = sorted(owner[f_s])
+        before = [q for q in peaks if q <= f_s]
+        s_b = (before[-1], f_s) if before else (f_s, peaks[0])
+        lo = descend(h, peaks[0], -1, -1, p.descent_epsilon)
+        hi = descend(h, peaks[-1], 1, n, p.descent_epsilon)
+        s_h = (min(lo, s_b[0]), max(hi, s_b[1]))
+        hits.append(Hit(s_h, s_b, tuple(peaks), f_s))
+    return fh, fs, _drop_overlaps(hits)
+
+
+def _drop_overlaps(hits: list[Hit]) -> list[Hit]:
+    """Hits in time order; a hit overlapping an earlier kept one is the weaker reading."""
+    kept: list[Hit] = []
+    for hit in hits:
+        if kept and hit.S_H[0] <= kept[-1].S_H[1]:
+            continue
+        kept.append(hit)
+    return kept
+
+
+def link_sections(first: int, last: int, hits: list[Hit], min_frames: int) -> list[tuple[int, int]]:
+    """S_L: the spans of [first, last] outside every S_H that are at least min_frames long."""
+    out, start = [], first
+    for hit in hits:
+        if hit.S_H[0] - start >= min_frames:
+            out.append((start, hit.S_H[0] - 1))
+        start = hit.S_H[1] + 1
+    if last + 1 - start >= min_frames:
+        out.append((start, last))
+    return out
+
+
+def resample(curve: np.ndarray, samples: int) -> np.ndarray:
+    """`samples` points of a (frames, ...) curve, evenly spaced in time, ends included."""
+    t = np.linspace(0.0, curve.shape[0] - 1, samples)
+    i = np.minimum(np.floor(t).astype(np.int64), curve.shape[0] - 2) if curve.shape[0] > 1 else np.zeros(samples, np.int64)
+    w = (t - i).reshape((-1,) + (1,) * (curve.ndim - 1))
+    if curve.shape[0] == 1:
+        return np.repeat(curve, samples, axis=0)
+    return curve[i] * (1 - w) + curve[i + 1] * w
+
+
+def motion_vector(foot: np.ndarray, root: np.ndarray, facing: np.ndarray, samples: int) -> np.ndarray:
+    """The hit bone's displacement over a section, relative to the moving root, in the facing
+    frame of the section's first frame: (samples, 3), the first row zero.
+
+    foot, root: (frames, 3) positions; facing: unit (x, z) forward of the first frame.
+    """
+    rel = foot - np.column_stack([root[:, 0], np.zeros(root.shape[0]), root[:, 2]])
+    return resample(align_to_facing(rel - rel[0], facing), samples)
+
+
+def arc_timing(foot: np.ndarray, fps: float, samples: int) -> np.ndarray:
+    """Seconds from the section start at which the foot has covered k/(samples-1) of its path."""
+    step = np.linalg.norm(np.diff(foot, axis=0), axis=1)
+    travelled = np.concatenate([[0.0], np.cumsum(step)])
+    if travelled[-1] <= 0:
+        return np.linspace(0.0, (foot.shape[0] - 1) / fps, samples)
+    targets = np.linspace(0.0, travelled[-1], samples)
+    return np.interp(targets, travelled, np.arange(foot.shape[0]) / fps)

@@ -1,0 +1,163 @@
+"""Online hit detection on a user's motion stream (Choi et al. 2019, section 4).
+
+The stream (root, hips and feet positions at the sensor's rate, 30 to 120 Hz) is
+resampled onto the simulation's frame grid by linear interpolation, then the same F_H /
+F_S / S_H analysis as the offline clips runs on a sliding window, so a user's kick is cut
+exactly as a clip's would be. A hit section is final, and reported once, when nothing
+still to come can change it: its last frame has been followed by one that no longer
+falls (plus the height smoothing's look-ahead), and it is far enough past its F_S that no
+later height peak could join it (max_hit_gap_frames) and no faster speed peak could
+replace it (merge_peaks_frames). Usually the section's end comes last, so a kick is
+reported the tick after it ends; a kick with a short follow-through waits for the gap.
+
+Both feet are watched; where sections of the two feet overlap, the faster one is the
+kick (the other foot's is the plant step).
+
+The first `calibration_seconds` are a stance: they give the user's leg length (root to
+foot, so kicks are scaled to the database's body size) and, unless given, the forward
+direction (the user faces the sensor).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from engine.motion.hit_analysis import HitParams, find_hits
+from engine.motion.kick_matching import KickFeatures, kick_features
+from engine.motion.kinematics import central_velocity
+from engine.motion.placement import yaw_degrees
+from engine.motion.pose_features import facing_from_hips
+
+JOINTS = ("root", "left_hip", "right_hip", "left_foot", "right_foot")
+ROOT, LEFT_HIP, RIGHT_HIP, LEFT_FOOT, RIGHT_FOOT = range(5)
+FEET = (("left", LEFT_FOOT), ("right", RIGHT_FOOT))
+
+
+@dataclass(frozen=True)
+class UserKick:
+    foot: str
+    first_frame: int          # S_H on the resampled grid (frame k is at start + k / fps)
+    last_frame: int
+    final_frame: int          # the frame whose arrival made it final
+    features: KickFeatures
+
+
+class DetectorState:
+    """The detector's whole state, as plain attributes. The game keeps it in a component
+    row instead (components.user.UserStream, through a RowView) so snapshots carry it."""
+
+    def __init__(self, window_frames: int, forward_yaw: float | None = None):
+        self.frames = np.zeros((window_frames, len(JOINTS), 3))
+        self.count = self.base = self.rejected = 0
+        self.start_time = self.last_time = 0.0
+        self.last_joints = np.zeros((len(JOINTS), 3))
+        self.has_last = False
+        self.scale = 0.0
+        self.forward_yaw = 0.0 if forward_yaw is None else float(forward_yaw)
+        self.forward_known = forward_yaw is not None
+        self.reported_left = self.reported_right = -1
+
+
+class OnlineHitDetector:
+    def __init__(self, params: HitParams, fps: float, samples: int, db_leg_length: float,
+                 calibration_seconds: float, state):
+        self.params = params
+        self.fps = float(fps)
+        self.samples = samples
+        self.db_leg = db_leg_length
+        self.calibration_frames = max(2, int(round(calibration_seconds * fps)))
+        self.s = state
+        self.capacity = state.frames.shape[0]
+        if self.capacity < 2 * self.calibration_frames:
+            raise ValueError("the stream window must hold at least two calibration periods")
+        self._lookahead = params.height_smoothing_frames // 2 + 1
+        # Frames after F_S before its group is settled (see the module's text).
+        self._settle = max(params.max_hit_gap_frames + 1,
+                           params.merge_peaks_frames + params.speed_smoothing_frames // 2 + 1)
+
+    def push(self, t: float, joints: np.ndarray) -> list[UserKick]:
+        """One sample: joints (5, 3) in metres, Y up, in JOINTS order. Returns kicks now final."""
+        s = self.s
+        joints = np.asarray(joints, np.float64)
+        if joints.shape != (len(JOINTS), 3) or not np.all(np.isfinite(joints)) or not np.isfinite(t):
+            s.rejected += 1
+            return []
+        if not s.has_last:
+            s.start_time, s.last_time, s.last_joints, s.has_last = t, t, joints, True
+            self._append(joints)
+            return self._calibrate_and_detect()
+        t0, j0 = s.last_time, np.array(s.last_joints)
+        if t <= t0:
+            s.rejected += 1
+            return []
+        added = False
+        while True:  # every grid time in (t0, t]
+            g = s.start_time + (s.base + s.count) / self.fps
+            if g > t + 1e-12:
+                break
+            w = (g - t0) / (t - t0)
+            self._append((j0 + (joints - j0) * w) * (s.scale or 1.0))
+            added = True
+        s.last_time, s.last_joints = t, joints
+        return self._calibrate_and_detect() if added else []
+
+    def _append(self, frame: np.ndarray) -> None:
+        s = self.s
+        if s.count == self.capacity:
+            keep = self.capacity // 2  # slide: drop the older half
+            s.frames[:keep] = s.frames[s.count - keep:s.count]
+            s.base += s.count - keep
+            s.count = keep
+        s.frames[s.count] = frame
+        s.count += 1
+
+    def _calibrate_and_detect(self) -> list[UserKick]:
+        s = self.s
+        if s.scale == 0.0:
+            if s.base + s.count < self.calibration_frames:
+                return []
+            stance = s.frames[:s.count]
+            legs = np.concatenate([np.linalg.norm(stance[:, f] - stance[:, ROOT], axis=1) for _, f in FEET])
+            # From now on the stream is at the database's body size, so the analysis's
+            # thresholds (metres, m/s) mean the same for every user.
+            s.scale = self.db_leg / float(np.median(legs))
+            s.frames[:s.count] *= s.scale
+            if not s.forward_known:
+                s.forward_yaw = float(yaw_degrees(facing_from_hips(stance[:, LEFT_HIP],
+                                                                   stance[:, RIGHT_HIP]).mean(axis=0)))
+                s.forward_known = True
+            s.reported_left = s.reported_right = s.base + s.count - 1  # nothing from the stance
+        return self._detect()
+
+    def _detect(self) -> list[UserKick]:
+        s = self.s
+        # Only the newest half of the window is analysed: it is what the buffer keeps after
+        # sliding (two seconds at 120 Hz), and a kick with its settling time is well under one.
+        lo = max(0, s.count - self.capacity // 2)
+        buf = s.frames[lo:s.count]
+        newest = s.count - 1 - lo
+        found = []  # (foot, joint, hit, v_max) of both feet
+        for foot, joint in FEET:
+            pos = np.ascontiguousarray(buf[:, joint])
+            speed = np.linalg.norm(central_velocity(pos, self.fps), axis=1)
+            for h in find_hits(pos[:, 1], speed, self.params)[2]:
+                found.append((foot, joint, h, float(speed[h.S_H[0]:h.S_H[1] + 1].max())))
+        out = []
+        for foot, joint, h, v_max in found:
+            first, last = s.base + lo + h.S_H[0], s.base + lo + h.S_H[1]
+            settled = h.S_H[1] + self._lookahead <= newest and h.F_S + self._settle <= newest
+            reported = f"reported_{foot}"
+            if first <= getattr(s, reported) or not settled or h.S_H[0] == 0:
+                continue  # already told, not final yet, or cut by the window's start
+            setattr(s, reported, last)
+            if any(f != foot and g.S_H[0] <= h.S_H[1] and h.S_H[0] <= g.S_H[1] and v > v_max
+                   for f, _, g, v in found):
+                continue  # the other foot's overlapping section is faster: this is the plant step
+            a, b = h.S_H
+            facing = facing_from_hips(buf[a:a + 1, LEFT_HIP], buf[a:a + 1, RIGHT_HIP])[0]
+            features = kick_features(foot, buf[a:b + 1, joint], buf[a:b + 1, ROOT], facing, self.fps,
+                                     self.samples, 1.0, s.forward_yaw)
+            out.append(UserKick(foot, first, last, s.base + lo + newest, features))
+        return out

@@ -1,0 +1,71 @@
+"""Placing a clip in the world: the yaw and root placement every user of the database shares.
+
+A database frame's joints p are drawn at R(yaw) (p - pivot) + anchor, where R(yaw) turns
+about the vertical (Y up) by `yaw` degrees from +Z towards +X:
+
+    x' =  cos(yaw) x + sin(yaw) z
+    z' = -sin(yaw) x + cos(yaw) z
+
+Headings are degrees from +Z towards +X; differences of headings are wrapped to
+[-180, 180). The planner, the motion kernel and the exported scene all place frames
+through these functions, so a planned hit meets the ball where it was planned.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def wrap_degrees(degrees):
+    """An angle (or angle difference) in degrees, wrapped to [-180, 180)."""
+    return (degrees + 180.0) % 360.0 - 180.0
+
+
+def yaw_degrees(facing: np.ndarray) -> np.ndarray:
+    """Heading of a ground facing (..., 2) = (x, z), in degrees from +Z towards +X."""
+    return np.rad2deg(np.arctan2(facing[..., 0], facing[..., 1]))
+
+
+@numba.njit(cache=True)
+def heading_of(facings, frame):
+    """A frame's own heading in its clip, degrees (yaw_degrees of one row, for kernels)."""
+    return np.rad2deg(np.arctan2(facings[frame, 0], facings[frame, 1]))
+
+
+def turn_on_ground(d: np.ndarray, yaw: float) -> np.ndarray:
+    """Displacements (n, 3) turned by R(yaw), put on the ground (y = 0)."""
+    a = np.deg2rad(yaw)
+    c, s = np.cos(a), np.sin(a)
+    return np.column_stack([c * d[:, 0] + s * d[:, 2], np.zeros(len(d)), -s * d[:, 0] + c * d[:, 2]])
+
+
+@numba.njit(cache=True)
+def place(positions, frame, yaw, pivot, anchor, out):
+    """out[j] = R(yaw) (positions[frame, j] - pivot) + anchor, for every joint."""
+    c, s = np.cos(np.deg2rad(yaw)), np.sin(np.deg2rad(yaw))
+    for j in range(positions.shape[1]):
+        x = positions[frame, j, 0] - pivot[0]
+        z = positions[frame, j, 2] - pivot[2]
+        out[j, 0] = c * x + s * z + anchor[0]
+        out[j, 1] = positions[frame, j, 1] - pivot[1] + anchor[1]
+        out[j, 2] = -s * x + c * z + anchor[2]
+
+
+@numba.njit(cache=True)
+def root_at(positions, frame, yaw, pivot, anchor, root):
+    """Where a frame's root is drawn under a placement: (x, z)."""
+    c, s = np.cos(np.deg2rad(yaw)), np.sin(np.deg2rad(yaw))
+    x = positions[frame, root, 0] - pivot[0]
+    z = positions[frame, root, 2] - pivot[2]
+    return c * x + s * z + anchor[0], -s * x + c * z + anchor[2]
+
+
+@dataclass(frozen=True)
+class HitWindow:
+    """A hit bone over one S_B, in world coordinates: rows are frames, one per tick."""
+    positions: np.ndarray   # (n, 3) m
+    velocities: np.ndarray  # (n, 3) m/s

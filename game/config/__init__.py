@@ -1,0 +1,56 @@
+"""Every data file is read and validated here, and nowhere else: one module per kind of file.
+
+    table    the validating TOML reader every loader uses (DATA_DIR, Table, read_toml)
+    engine   data/engine.toml           the clock
+    motions  data/motions/*.toml        the motion database spec
+    sport    data/sports/*.toml         a sport
+    sensors  data/sensors.toml          sensor ingest
+    teams    data/teams/*.toml          teams and the user's player
+
+A bad file raises one DataError naming the file, the key and what was expected. Each
+loader checks every key it knows and refuses keys it does not, so a typo in a data file
+is an error rather than a silently ignored setting.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from game.config.engine import EngineConfig, load_engine
+from game.config.motions import load_motions
+from game.config.sensors import SensorConfig, load_sensors
+from game.config.sport import SportConfig, load_sport
+from game.config.table import DATA_DIR
+from game.config.teams import TEAMS_FILE, TeamsConfig, load_teams
+from game.errors import DataError
+
+__all__ = ["DATA_DIR", "TEAMS_FILE", "DataError", "EngineConfig", "SensorConfig", "SportConfig", "TeamsConfig",
+           "check_file", "load_engine", "load_motions", "load_sensors", "load_sport", "load_teams"]
+
+
+def check_file(path: str | Path) -> str:
+    """Validate one data file by what it is (its folder or name); returns what it was."""
+    p = Path(path)
+    if p.suffix == ".bvh":
+        from engine.motion.bvh import read_bvh
+
+        read_bvh(p)
+        return "BVH clip"
+    if p.parent.name == "sports":
+        sport = load_sport(p)
+        load_motions(sport.motions)
+        return f"sport {sport.name}"
+    if p.parent.name == "teams":
+        load_teams(p)
+        return "teams"
+    if p.parent.name == "motions":
+        load_motions(p)
+        return "motion data"
+    if p.name == "sensors.toml":
+        load_sensors(p)
+        return "sensors"
+    if p.name == "engine.toml":
+        load_engine(p)
+        return "engine"
+    raise DataError(f"{p}: not a data file this game knows (sports/, teams/, motions/, engine.toml, "
+                    f"sensors.toml or a .bvh)")

@@ -1,0 +1,104 @@
+"""Table 1 on real hit sections from the motion database, and the `pass` command."""
+
+import json
+
+import numpy as np
+import pytest
+
+from engine.ball.ballistics import sample_path
+from engine.ball.pass_planning import PassPlan, ball_centre, plan_pass
+from engine.ball.trajectory import Rule, SolveFailure
+from engine.motion import motion_db
+from game.config import load_motions, load_sport
+from tests.support import run_cli
+
+DT = 1 / 120
+
+
+@pytest.fixture(scope="module")
+def setup():
+    sport = load_sport()
+    db = motion_db.build(load_motions(sport.motions))
+    return sport, db
+
+
+def first_hit(db, clip):
+    return int(np.flatnonzero(db.hit_clip == db.clip_names.index(clip))[0])
+
+
+def brute_force_choice(window, target, gain, phys, max_ticks):
+    best = (np.inf, -1, -1)
+    for i in range(window.positions.shape[0]):
+        start = ball_centre(window.positions[i], window.velocities[i], phys.radius)
+        path, _ = sample_path(start, gain * window.velocities[i], phys, DT, max_ticks)
+        d = np.linalg.norm(path[1:] - target, axis=1)
+        j = int(np.argmin(d))
+        best = min(best, (d[j], i, j + 1))
+    return best
+
+
+def test_table_1_between_two_real_kicks(setup):
+    sport, db = setup
+    phys = sport.physics._replace(net_height=0.0)  # two teammates on one side
+    passer = db.hit_window(first_hit(db, "10_03"), 90.0, (-9.0, 0.0))        # facing +X
+    receiver = db.hit_window(first_hit(db, "10_06_mirror"), -90.0, (-2.0, 1.0))  # facing back
+    next_target = np.array([-9.0, 0.5, 3.0])
+    plan = plan_pass(passer, receiver, next_target, sport.contact.gain, phys, DT, 1, 20.0, 48, 480,
+                     Rule.BOUNCE_FRACTION, 0.6)
+    assert isinstance(plan, PassPlan), plan
+    # Step 3 and steps 1-2 picked the candidates that pass closest (checked by brute force).
+    _, f_h2, _ = brute_force_choice(receiver, next_target, sport.contact.gain, phys, 480)
+    assert plan.receiver_frame == f_h2
+    p_h2 = ball_centre(receiver.positions[f_h2], receiver.velocities[f_h2], phys.radius)
+    miss, f_h1, ticks = brute_force_choice(passer, p_h2, sport.contact.gain, phys, 480)
+    assert plan.launch_frame == f_h1 and plan.miss == pytest.approx(miss, abs=1e-12)
+    # Step 4: the exact flight leaves the passer's contact and meets the receiver's on the tick.
+    t = plan.trajectory
+    assert np.allclose(t.p0, ball_centre(passer.positions[f_h1], passer.velocities[f_h1], phys.radius))
+    path, bounces = sample_path(t.p0, t.v0, phys, DT, plan.travel_ticks)
+    assert np.linalg.norm(path[-1] - p_h2) < 1e-3 and int(bounces.sum()) == 1
+    # The ball's centre at the receiver's hit frame is one radius from its hit bone.
+    contact_error = np.linalg.norm(path[-1] - receiver.positions[f_h2]) - phys.radius
+    assert abs(contact_error) < 0.02
+    assert abs(plan.travel_ticks - ticks) <= 60  # near the closest approach's time
+
+
+def test_table_1_reports_a_pass_it_cannot_make(setup):
+    sport, db = setup
+    passer = db.hit_window(first_hit(db, "10_03"), 90.0, (-9.0, 0.0))
+    receiver = db.hit_window(first_hit(db, "10_02"), -90.0, (30.0, 0.0))  # 39 m away
+    result = plan_pass(passer, receiver, np.array([-9.0, 0.5, 0.0]), sport.contact.gain, sport.physics, DT, 1,
+                       12.0, 48, 480)
+    assert isinstance(result, SolveFailure)
+
+
+def test_pass_command_json_and_plot(tmp_path):
+    plot = tmp_path / "fig6.png"
+    r = run_cli("pass", "--from", "-9,0.11,0", "--to", "-2,0.4,1", "--passer", "10_03", "--json", "--plot", plot)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert set(out) >= {"launch_velocity", "travel_time", "bounces", "path", "passer"}
+    assert len(out["bounces"]) == 1 and out["passer"]["candidates"] > 5
+    path = np.array(out["path"])
+    assert path[0, 0] == 0 and path[-1, 0] == pytest.approx(out["travel_time"])
+    assert np.linalg.norm(path[-1, 1:] - np.array([-2, 0.4, 1])) < 1e-3
+    assert plot.read_bytes()[:4] == b"\x89PNG"
+
+    r = run_cli("pass", "--from", "-4,1,0", "--to", "4,1,1", "--time", "2", "--bounces", "0", "--json")
+    out = json.loads(r.stdout)
+    assert out["travel_ticks"] == 240 and out["bounces"] == []
+
+
+def test_pass_command_failures_exit_2(tmp_path):
+    r = run_cli("pass", "--from", "-4,1,0", "--to", "4,1,1", "--time", "0.3", "--bounces", "3")
+    assert r.returncode == 2 and "no flight with that many bounces" in r.stderr
+    r = run_cli("pass", "--from", "-4,1,0", "--to", "40,1,1", "--kick", "toss", "--time", "1")
+    assert r.returncode == 2 and "faster than the kick allows" in r.stderr
+    r = run_cli("pass", "--from", "-4,1,0", "--to", "4,-1,1")
+    assert r.returncode == 2 and "closer to the ground" in r.stderr
+    for bad in (["--from", "1,2", "--to", "1,2,3"], ["--from", "1,2,nan", "--to", "1,2,3"],
+                ["--from", "1,2,3", "--to", "1,2,3", "--time", "-1"],
+                ["--from", "1,2,3", "--to", "4,5,6", "--kick", "volley"],
+                ["--from", "1,2,3", "--to", "4,5,6", "--passer", "99_99"]):
+        r = run_cli("pass", *bad)
+        assert r.returncode == 2 and r.stderr.strip(), bad

@@ -1,0 +1,110 @@
+import numpy as np
+import pytest
+
+from components.body import Position, Velocity
+from engine.ecs import Schedule, SchemaError, World, system
+from tests.support.declarations import Marker, Slot
+
+
+def test_phases_run_in_order_with_a_sync_point_after_each():
+    log = []
+
+    @system(writes=(Slot,), commands=True)
+    def spawner(ctx):
+        log.append(("spawner", ctx.tick, len(ctx.query(Slot))))
+        ctx.commands.spawn({Slot: {"value": ctx.tick}})
+
+    @system(reads=(Slot,))
+    def same_phase_counter(ctx):
+        log.append(("same", ctx.tick, len(ctx.query(Slot))))
+
+    @system(reads=(Slot,))
+    def next_phase_counter(ctx):
+        log.append(("next", ctx.tick, len(ctx.query(Slot))))
+
+    world = World()
+    schedule = Schedule(("first", "second"))
+    schedule.add("second", next_phase_counter)
+    schedule.add("first", spawner, same_phase_counter)
+    bound = schedule.bind(world)
+    bound.run_tick()
+    bound.run_tick()
+    assert log == [("spawner", 0, 0), ("same", 0, 0), ("next", 0, 1),
+                   ("spawner", 1, 1), ("same", 1, 1), ("next", 1, 2)]
+    assert world.tick == 2
+
+
+def test_undeclared_access_is_refused():
+    @system(reads=(Position,))
+    def sneaky(ctx):
+        ctx.query(Position, Velocity)
+
+    @system(reads=(Position,))
+    def spawns(ctx):
+        ctx.commands.spawn()
+
+    @system()
+    def draws(ctx):
+        ctx.rng.random()
+
+    for s, pattern in ((sneaky, "Velocity without declaring"), (spawns, "commands=True"), (draws, "rng=True")):
+        world = World()
+        with pytest.raises(SchemaError, match=pattern):
+            Schedule(("p",)).add("p", s).bind(world).run_tick()
+
+
+def test_read_only_components_are_handed_out_read_only():
+    @system(reads=(Position,))
+    def writes_anyway(ctx):
+        ctx.column(Position, "value")[:] = 5.0
+
+    world = World()
+    world.spawn({Position: {"value": (1, 2, 3)}})
+    with pytest.raises(ValueError, match="read-only"):
+        Schedule(("p",)).add("p", writes_anyway).bind(world).run_tick()
+    assert world.column(Position, "value")[0].tolist() == [1, 2, 3]
+
+
+def test_schedule_rejects_unknown_phase_and_duplicates():
+    @system()
+    def s(ctx):
+        pass
+
+    schedule = Schedule(("a",)).add("a", s)
+    with pytest.raises(SchemaError, match="no phase 'b'"):
+        schedule.add("b", s)
+    with pytest.raises(SchemaError, match="twice"):
+        schedule.add("a", s)
+    assert "[a]\n  s: reads -" in schedule.describe()
+
+
+def test_integrate_system_moves_only_entities_with_velocity():
+    from systems.integrate import integrate
+
+    world = World(dt=0.5)
+    moving = world.spawn({Position: {"value": (0, 0, 0)}, Velocity: {"value": (2, 0, -4)}})
+    still = world.spawn({Position: {"value": (9, 9, 9)}, Marker: {}})
+    Schedule(("motion",)).add("motion", integrate).bind(world).run_tick()
+    assert world.get(moving, Position, "value").tolist() == [1.0, 0.0, -2.0]
+    assert world.get(still, Position, "value").tolist() == [9, 9, 9]
+
+
+def test_integrate_is_right_whether_or_not_rows_are_aligned():
+    from systems.integrate import integrate
+
+    world = World(dt=0.25)
+    rng = np.random.default_rng(3)
+    ids = world.spawn_batch(50, {Position: {"value": rng.normal(size=(50, 3))},
+                                 Velocity: {"value": rng.normal(size=(50, 3))}})
+    bound = Schedule(("motion",)).add("motion", integrate).bind(world)
+    assert world.query(Position, Velocity).aligned
+    # Shuffle the Velocity store's row order against Position's: the query is no longer aligned.
+    for e in ids[::3]:
+        v = world.get(e, Velocity, "value").copy()
+        world.remove(e, Velocity)
+        world.insert(e, Velocity, value=v)
+    assert not world.query(Position, Velocity).aligned
+    expected = {e: world.get(e, Position, "value") + 0.25 * world.get(e, Velocity, "value") for e in ids.tolist()}
+    bound.run_tick()
+    for e in ids.tolist():
+        assert np.allclose(world.get(e, Position, "value"), expected[e], rtol=0, atol=1e-15)

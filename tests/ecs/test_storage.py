@@ -1,0 +1,63 @@
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from engine.ecs import World
+from tests.support.declarations import Pair, Slot
+
+
+def test_swap_remove_keeps_rows_dense():
+    world = World()
+    ids = [world.spawn({Slot: {"value": v}}) for v in range(5)]
+    world.despawn(ids[1])
+    store = world.store(Slot)
+    assert store.count == 4
+    assert sorted(store.column("value").tolist()) == [0, 2, 3, 4]
+    assert store.column("value")[1] == 4  # the last row moved into the hole
+    assert world.get(ids[4], Slot, "value") == 4
+
+
+def test_growth_preserves_values_and_multi_dimensional_fields():
+    world = World()
+    ids = [world.spawn({Pair: {"a": (v, -v), "flag": v % 2 == 0}}) for v in range(100)]
+    assert world.store(Pair).capacity >= 100
+    for v, e in enumerate(ids):
+        assert world.get(e, Pair, "a").tolist() == [v, -v]
+        assert bool(world.get(e, Pair, "flag")) == (v % 2 == 0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from(["spawn", "despawn", "add", "remove"]), st.integers(0, 40)),
+                max_size=120))
+def test_store_matches_a_dictionary_model(ops):
+    world = World()
+    model: dict[int, int | None] = {}  # entity -> Slot value, None when it lacks Slot
+    counter = 0
+    for op, k in ops:
+        live = sorted(model)
+        if op == "spawn":
+            counter += 1
+            model[world.spawn({Slot: {"value": counter}})] = counter
+        elif not live:
+            continue
+        elif op == "despawn":
+            e = live[k % len(live)]
+            world.despawn(e)
+            del model[e]
+        elif op == "add":
+            e = live[k % len(live)]
+            counter += 1
+            world.insert(e, Slot, value=counter)
+            model[e] = counter
+        else:
+            e = live[k % len(live)]
+            world.remove(e, Slot)
+            model[e] = None
+    store = world.store(Slot)
+    expected = {e: v for e, v in model.items() if v is not None}
+    assert store.count == len(expected)
+    got = dict(zip(store.entities[: store.count].tolist(), store.column("value").tolist()))
+    assert got == expected
+    q = world.query(Slot)
+    assert sorted(q.entities.tolist()) == sorted(expected)
+    assert np.array_equal(store.column("value")[q.rows[Slot]], np.array([expected[e] for e in q.entities.tolist()], np.int64).reshape(-1))

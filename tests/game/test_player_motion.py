@@ -1,0 +1,125 @@
+"""Players playing the motion database: transitions, inertialization, spots, queued hits."""
+
+import numpy as np
+import pytest
+
+from components.players import HIT, LINK, DrawnPose, HitPlan, PoseState
+from engine.ecs import Schedule, World
+from engine.motion import motion_db
+from game.config import load_motions
+from game.players import player_components
+from systems.player_motion import MotionTables, player_motion
+
+SPOTS = [(-4.0, -2.0), (-4.0, 2.0), (4.0, -2.0), (4.0, 2.0), (-8.0, 0.0), (8.0, 0.0)]
+
+
+@pytest.fixture(scope="module")
+def tables():
+    spec = load_motions()
+    return MotionTables(motion_db.build(spec), spec.playback, spec.transition)
+
+
+def six_players(tables, seed=0):
+    world = World(seed=seed)
+    world.resources["motion_tables"] = tables
+    ids = [world.spawn(player_components(tables, i % 2, np.array(s), 90.0 if s[0] < 0 else -90.0))
+           for i, s in enumerate(SPOTS)]
+    return world, ids, Schedule(("motion",)).add("motion", player_motion).bind(world)
+
+
+def test_ten_thousand_ticks_without_a_jump_a_nan_or_a_walk_off(tables):
+    db = tables.db
+    joints = len(db.joint_names)
+    # The most each joint moves in one frame inside the clips' link sections.
+    link_step = np.zeros(joints)
+    for a, b in zip(db.link_first, db.link_last):
+        step = np.linalg.norm(np.diff(db.positions[a:b + 1], axis=0), axis=2).max(axis=0)
+        link_step = np.maximum(link_step, step)
+    world, ids, bound = six_players(tables)
+    spots = np.array(SPOTS)
+    prev = world.column(DrawnPose, "joints")[:, :joints].copy()
+    worst = np.zeros(joints)
+    farthest = 0.0
+    jumps = 0
+    last_link = world.column(PoseState, "link").copy()
+    for _ in range(10_000):
+        bound.run_tick()
+        now = world.column(DrawnPose, "joints")[:, :joints]
+        assert np.all(np.isfinite(now))
+        worst = np.maximum(worst, np.linalg.norm(now - prev, axis=2).max(axis=0))
+        farthest = max(farthest, float(np.hypot(now[:, tables.root, 0] - spots[:, 0],
+                                                now[:, tables.root, 2] - spots[:, 1]).max()))
+        jumps += int(np.sum(world.column(PoseState, "link") != last_link))
+        last_link = world.column(PoseState, "link").copy()
+        prev = now.copy()
+    assert jumps > 100  # the players really do take transitions
+    assert np.all(worst <= 1.5 * link_step), db.joint_names[int(np.argmax(worst / link_step))]
+    assert farthest <= tables.playback.spot_radius
+
+
+def test_a_queued_hit_meets_its_planned_contact_point(tables):
+    db = tables.db
+    world, ids, bound = six_players(tables)
+    for _ in range(50):
+        bound.run_tick()
+    hit = int(np.flatnonzero(db.hit_clip == db.clip_names.index("10_03"))[0])
+    clip = int(db.hit_clip[hit])
+    facing, stand = 60.0, (-4.0, -2.0)
+    window = db.hit_window(hit, facing, stand)  # what the planner uses
+    sb_first = int(db.hit_S_B_first[hit])
+    root_ground = db.positions[sb_first, tables.root] * np.array([1, 0, 1])
+    first = max(int(db.clip_start[clip]), int(db.hit_first[hit]) - tables.playback.hit_pre_roll_frames)
+    yaw = facing - float(db.clip_forward_yaw[clip])
+    start = world.tick + 10
+    world.insert(ids[0], HitPlan, start_tick=start, first=first, last=int(db.hit_last[hit]),
+                 free_from=int(db.hit_S_B_last[hit]), yaw=yaw,
+                 facing=yaw + float(np.rad2deg(np.arctan2(*db.facing[first]))), pivot=root_ground,
+                 anchor=(stand[0], 0.0, stand[1]))
+    contact = int(db.hit_F_S[hit])  # the frame the planner would launch from
+    arrive = start + (contact - first)
+    while world.tick <= arrive:
+        bound.run_tick()
+        if world.tick == start + 1:
+            assert world.get(ids[0], PoseState, "mode") == HIT
+    toe = world.get(ids[0], DrawnPose, "joints")[int(db.hit_bone[hit])]
+    assert np.linalg.norm(toe - window.positions[contact - sb_first]) < 0.02
+    for _ in range(int(db.hit_last[hit]) - contact + 2):
+        bound.run_tick()
+    assert world.get(ids[0], PoseState, "mode") == LINK
+
+
+def test_players_are_deterministic(tables):
+    hashes = []
+    for _ in range(2):
+        world, _, bound = six_players(tables, seed=3)
+        for _ in range(600):
+            bound.run_tick()
+        hashes.append(world.state_hash())
+    assert hashes[0] == hashes[1]
+
+
+def test_the_shown_skeleton_keeps_its_bone_lengths():
+    """Blends stretch the played pose a little; the shown one stays rigid (player_motion puts
+    its bones back to length, and foot_lock's leg IK keeps thigh and shin lengths)."""
+    from components.players import DrawnPose
+    from game.match import DEFAULT_USER_MOTION, Match
+    from game.user_motion import load_user_motion
+
+    match = Match(seed=2)
+    load_user_motion(match.inputs, DEFAULT_USER_MOTION, match.spec, 1.0 / match.world.dt)
+    bones = match.world.resources["motion_tables"]
+    child = np.flatnonzero(bones.parents >= 0)
+    n = bones.parents.shape[0]
+    worst_shown = worst_played = 0.0
+    for _ in range(900):
+        match.step()
+        for field in ("joints", "played"):
+            pose = match.world.column(DrawnPose, field)[:, :n]
+            length = np.linalg.norm(pose[:, child] - pose[:, bones.parents[child]], axis=2)
+            miss = float(np.abs(length - bones.bone_lengths[child]).max())
+            if field == "joints":
+                worst_shown = max(worst_shown, miss)
+            else:
+                worst_played = max(worst_played, miss)
+    assert worst_played > 0.002          # what the blends do to the played pose
+    assert worst_shown < 1e-9

@@ -1,0 +1,159 @@
+"""A whole rally on the real data: contacts, timing, smooth poses, the ball never loose."""
+
+import numpy as np
+import pytest
+
+from components.ball import Ball
+from components.body import Position
+from components.passes import PendingPass
+from components.players import LINK, DrawnPose, Player, PoseState
+from game.match import DEFAULT_USER_MOTION, Match
+from game.user_motion import load_user_motion
+
+
+@pytest.fixture(scope="module")
+def long_rally():
+    match = Match(seed=7)
+    load_user_motion(match.inputs, DEFAULT_USER_MOTION, match.spec, 1.0 / match.world.dt)
+    db = match.db
+    joints = len(db.joint_names)
+    link_step = np.zeros(joints)
+    for a, b in zip(db.link_first, db.link_last):
+        link_step = np.maximum(link_step, np.linalg.norm(np.diff(db.positions[a:b + 1], axis=0), axis=2).max(axis=0))
+    w = match.world
+    prev = w.column(DrawnPose, "joints")[:, :joints].copy()
+    prev_frame = w.column(PoseState, "frame").copy()
+    worst = np.zeros(joints)
+    loose = []
+    finite = True
+    feet = w.resources["foot_tables"]
+    toes = feet.legs[:, 3]
+    slide = {"joints": [], "played": []}   # planted toes' speeds: as shown, and as the motion played them
+    spots = w.column(Player, "spot").copy()
+    root = match.db.joint_names.index("Hips")
+    stray = {"link": 0.0, "any": 0.0}      # the farthest a root got from its spot
+    before = {k: w.column(DrawnPose, k)[:, :joints].copy() for k in slide}
+    for _ in range(10_000):
+        match.step()
+        now = w.column(DrawnPose, "joints")[:, :joints]
+        frame_now = w.column(PoseState, "frame")
+        planted = feet.planted[frame_now] & feet.planted[prev_frame]
+        away = np.linalg.norm(w.column(DrawnPose, "played")[:, root][:, [0, 2]] - spots, axis=1)
+        stray["any"] = max(stray["any"], float(away.max()))
+        in_link = w.column(PoseState, "mode") == LINK
+        if in_link.any():
+            stray["link"] = max(stray["link"], float(away[in_link].max()))
+        for k in slide:
+            pose = w.column(DrawnPose, k)[:, :joints]
+            speed = np.linalg.norm((pose[:, toes] - before[k][:, toes])[..., [0, 2]], axis=2) / w.dt
+            slide[k] += speed[planted].tolist()
+            before[k] = pose.copy()
+        frame, mode = w.column(PoseState, "frame"), w.column(PoseState, "mode")
+        finite &= bool(np.all(np.isfinite(now))) and bool(np.all(np.isfinite(w.column(Position, "value"))))
+        # At a transition (the frame does not just advance) or in link motion; inside a hit the
+        # clip's own kick is played, with its own (faster) limbs.
+        checked = (frame != prev_frame + 1) | (mode == LINK)
+        if checked.any():
+            step = np.linalg.norm(now - prev, axis=2)[checked].max(axis=0)
+            worst = np.maximum(worst, step)
+        prev, prev_frame = now.copy(), frame.copy()
+        in_flight = bool(w.get(match.ball, Ball, "in_flight"))
+        held = any(t > w.tick - 1 for t in w.column(PendingPass, "launch_tick").tolist())
+        if not (in_flight or held):
+            loose.append(w.tick)
+    return match, worst, link_step, loose, finite, {k: np.array(v) for k, v in slide.items()}, stray
+
+
+def test_every_pass_meets_its_receiver(long_rally):
+    match = long_rally[0]
+    arrived = [p for p in match.passes if p["contact_error"] is not None]
+    assert len(arrived) >= 25
+    assert max(abs(p["contact_error"]) for p in arrived) <= 0.02          # within 2 cm of the hit bone
+    assert all(p["hit_frame_error"] == 0 for p in arrived)                # its hit frame, on the arrival tick
+    assert all(p["arrived_tick"] == p["arrival_tick"] for p in arrived)
+    assert {p["class"] for p in arrived} == {"toss", "pass", "attack"}    # the tactics use every class
+    assert {p["foot"] for p in arrived} == {"left", "right"}
+
+
+def test_the_users_kicks_pick_the_clips_of_the_users_player(long_rally):
+    match = long_rally[0]
+    user_passes = [p for p in match.passes if p["D_m"] is not None]
+    assert len(user_passes) >= 2
+    assert all(p["passer"] == match.sport.rally.user_player for p in user_passes)
+    kicked = {k["clip"] for k in match.user_kicks}
+    assert {p["clip"] for p in user_passes} <= kicked
+
+
+def test_ten_thousand_ticks_of_smooth_poses_and_a_ball_that_is_never_loose(long_rally):
+    match, worst, link_step, loose, finite = long_rally[:5]
+    assert finite
+    assert np.all(worst <= 1.5 * link_step), match.db.joint_names[int(np.argmax(worst / link_step))]
+    assert loose == []
+
+
+def test_winners_score_for_the_attacking_side_who_then_serve(long_rally):
+    match = long_rally[0]
+    teams = [p.team for p in match.sport.players]
+    winners = [p for p in match.passes if p["point_to"] is not None]
+    assert winners, "no attack was a winner in 10,000 ticks"
+    score, rallies = match.score()
+    assert rallies == len(winners)
+    assert score == [sum(p["point_to"] == t for p in winners) for t in (0, 1)]
+    for w in winners:
+        assert w["class"] == "attack" and w["point_to"] == teams[w["passer"]] != teams[w["receiver"]]
+        assert w["contact_error"] is None                        # nobody played it
+        after = [p for p in match.passes if p["launch_tick"] > w["arrival_tick"]]
+        if after:                                                # the next serve is the scorers'
+            assert teams[after[0]["passer"]] == w["point_to"]
+            assert after[0]["launch_tick"] >= w["arrival_tick"] + match.sport.rally.restart_delay_seconds * 120
+
+
+def test_planted_feet_stay_put(long_rally):
+    """Where the clip has a foot planted, the foot shown hardly moves, although the motion
+    played (steered to keep players on their spots and turned to their hits) drags it."""
+    slide = long_rally[5]
+    shown, played = slide["joints"], slide["played"]
+    assert shown.shape[0] > 10_000
+    assert np.median(played) > 0.3                       # what the locks have to hold against
+    assert np.median(shown) < 0.05                       # m/s: a planted foot is still
+    assert np.percentile(shown, 75) < 0.6 * np.percentile(played, 75)
+
+
+def test_players_keep_to_their_spots(long_rally):
+    """No root ever farther than spot_radius from its home spot: between hits, through a
+    hit's run-up (the planner moves the stand) and after the contact (held)."""
+    match, stray = long_rally[0], long_rally[6]
+    radius = match.spec.playback.spot_radius
+    assert stray["link"] <= radius + 1e-6
+    assert stray["any"] <= radius + 1e-6
+
+
+def test_a_receiver_watches_the_ball_come_then_turns_to_its_kick():
+    from components.players import HitPlan
+    from engine.motion.placement import yaw_degrees
+    from engine.motion.pose_features import facing_from_hips
+
+    match = Match(seed=3)
+    load_user_motion(match.inputs, DEFAULT_USER_MOTION, match.spec, 1.0 / match.world.dt)
+    w, db = match.world, match.db
+    lh, rh = db.joint_names.index("LeftUpLeg"), db.joint_names.index("RightUpLeg")
+    lead = int(round(match.spec.playback.face_hit_seconds / w.dt))
+    gap = lambda a, b: abs((a - b + 180.0) % 360.0 - 180.0)  # noqa: E731
+    watched, turned, apart = [], [], []
+    for _ in range(4000):
+        match.step()
+        for e in match.players:
+            start = int(w.get(e, HitPlan, "start_tick"))
+            if start < 0:
+                continue
+            pose = w.get(e, DrawnPose, "joints")
+            yaw = float(yaw_degrees(facing_from_hips(pose[lh][None], pose[rh][None])[0]))
+            if start - w.tick == lead + 1 and w.get(e, HitPlan, "watch") != w.get(e, HitPlan, "facing"):
+                watched.append(gap(yaw, float(w.get(e, HitPlan, "watch"))))
+                apart.append(gap(float(w.get(e, HitPlan, "watch")), float(w.get(e, HitPlan, "facing"))))
+            if start - w.tick == 1:
+                turned.append(gap(yaw, float(w.get(e, HitPlan, "facing"))))
+    assert len(watched) >= 5 and len(turned) >= 5
+    assert np.median(apart) > 30.0            # the ball comes from elsewhere than the kick goes
+    assert np.median(watched) < 20.0          # facing the player the ball comes from ...
+    assert np.median(turned) < 20.0           # ... then the way its own kick starts

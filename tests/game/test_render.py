@@ -1,0 +1,133 @@
+"""Real rendering through pyglet's headless EGL: pixel probes at projected positions."""
+
+import numpy as np
+import pytest
+
+from tests.support import run_cli
+
+pytestmark = pytest.mark.gl
+TICKS = 240
+
+
+def read_png(path) -> np.ndarray:
+    import pyglet.image
+
+    image = pyglet.image.load(str(path))
+    raw = image.get_image_data().get_data("RGB", image.width * 3)
+    return np.frombuffer(raw, np.uint8).reshape(image.height, image.width, 3)  # row 0 = bottom
+
+
+@pytest.fixture(scope="module")
+def rendered(tmp_path_factory):
+    from game.match import DEFAULT_USER_MOTION, Match
+    from game.play import HEIGHT, WIDTH, default_camera, snapshot_of
+    from game.user_motion import load_user_motion
+
+    shot = tmp_path_factory.mktemp("render") / "shot.png"
+    r = run_cli("play", "--headless", "--ticks", TICKS, "--seed", 4, "--screenshot", shot)
+    assert r.returncode == 0, r.stderr
+    pixels = read_png(shot).astype(int)
+    assert pixels.shape == (HEIGHT, WIDTH, 3)
+    match = Match(seed=4)  # the same run in this process gives the positions to probe
+    load_user_motion(match.inputs, DEFAULT_USER_MOTION, match.spec, 1.0 / match.world.dt)
+    match.run(TICKS)
+    return pixels, match, snapshot_of(match), default_camera(match)
+
+
+def patch(pixels, camera, point, radius=2):
+    from game.play import HEIGHT, WIDTH
+
+    x, y = np.round(camera.project(point, WIDTH, HEIGHT)[0]).astype(int)
+    return pixels[y - radius:y + radius + 1, x - radius:x + radius + 1].reshape(-1, 3)
+
+
+def test_the_ball_and_every_player_are_drawn_where_the_simulation_puts_them(rendered):
+    from game.play import BALL_COLOUR
+
+    pixels, match, state, camera = rendered
+    ball = patch(pixels, camera, state["ball"])
+    assert (np.abs(ball - np.array(BALL_COLOUR)).sum(axis=1) < 90).any()        # white, lit
+    pelvis = match.db.joint_names.index("Hips")
+    for joints, team in zip(state["joints"], state["teams"]):
+        colour = np.array(match.teams.teams[team].colour)
+        body = patch(pixels, camera, joints[pelvis], 3)
+        dominant = int(np.argmax(colour))                                         # shading keeps the hue
+        assert (body.argmax(axis=1) == dominant).any() and (body[:, dominant] > 60).any()
+
+
+def test_the_court_net_and_background(rendered):
+    from game.play import HEIGHT, SKY
+
+    pixels, match, state, camera = rendered
+    court = match.sport.court
+    free = np.array([match.sport.physics.net_x - court.length / 2 + 0.6, 0.0, court.width / 2 - 0.6])
+    surface = patch(pixels, camera, free).mean(axis=0)
+    assert np.abs(surface - np.array(court.surface)).max() < 40                    # the sand, lit from above
+    post = patch(pixels, camera, [match.sport.physics.net_x, 1.0, court.width / 2 + 0.3], 1)
+    assert post.max() < 90                                                         # a dark net post
+    sky = pixels[HEIGHT - 140, 640]
+    assert np.abs(sky - np.array(SKY) * 255).max() < 8
+
+
+def test_headless_frames_every_k(tmp_path):
+    out = run_cli("play", "--headless", "--ticks", 30, "--frames", tmp_path, "--every", 10)
+    assert out.returncode == 0, out.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["frame_000010.png", "frame_000020.png", "frame_000030.png"]
+
+
+def test_play_without_display_names_the_flag():
+    import os
+
+    env_backup = {k: os.environ.pop(k) for k in ("DISPLAY", "WAYLAND_DISPLAY", "PYGLET_HEADLESS") if k in os.environ}
+    try:
+        r = run_cli("play", "--ticks", 1)
+    finally:
+        os.environ.update(env_backup)
+    assert r.returncode == 2
+    assert "--headless" in r.stderr
+
+
+def test_keys_drive_the_game_through_its_input_queue():
+    import argparse
+
+    import pyglet
+
+    from components.user import UserStream
+    from game.play import Game, _open_window
+
+    pyglet_mod, window = _open_window(True)
+    key = pyglet.window.key
+    args = argparse.Namespace(seed=0, sport=None, teams=None, sensor=None)
+    try:
+        game = Game(pyglet_mod, args)
+        game.advance(5)
+        assert game.match.world.tick == 0                           # nothing runs before the first frame
+        game.draw(1.0)
+        game.advance(5)
+        assert game.match.world.tick == 5
+        game.key(key.SPACE)
+        game.advance(5)
+        assert game.match.world.tick == 5 and game.paused           # paused: no ticks
+        game.key(key.P)
+        game.key(key._3)
+        game.key(key.BRACKETRIGHT)
+        game.key(key.L)                                             # right foot, attack, +45 degrees
+        game.advance(1)
+        kick = game.match.user_kicks[-1]
+        assert kick["foot"] == "right" and kick["direction"] == 45.0 and kick["start_tick"] == -1
+        game.key(key.TAB)
+        game.advance(1)
+        w = game.match.world
+        assert [e for e in game.match.players if w.has(e, UserStream)] == [game.match.players[1]]
+        yaw = game.camera.yaw
+        game.key(key.LEFT)
+        assert game.camera.yaw == pytest.approx((yaw - 10) % 360)
+        for k in (key.T, key.H):
+            game.key(k)
+        game.draw(0.5)                                              # the flight, the help panel
+        assert game.show_flight and game.panel == "help"
+        game.key(key.R)
+        assert game.match.world.tick == 0 and game.match.user_kicks == [] and not game.shown
+        assert game.key(key.ESCAPE) is False
+    finally:
+        window.close()

@@ -1,0 +1,119 @@
+"""The user's kick, cut online out of a stream made from the real clips, picks the hit clip."""
+
+import numpy as np
+import pytest
+
+from components.user import USER_WINDOW_FRAMES
+from engine.motion import motion_db
+from engine.motion.kick_matching import match_kick
+from engine.motion.online_hits import DetectorState, OnlineHitDetector
+from game.config import load_motions
+
+
+@pytest.fixture(scope="module")
+def setup():
+    spec = load_motions()
+    return spec, motion_db.build(spec)
+
+
+def stream_of(db, clip_name, rate=30.0, scale=1.0, turn=0.0, shift=(0.0, 0.0, 0.0)):
+    """(times, joints) of a clip as a sensor would send it: `rate` Hz, a body `scale` times
+    the subject's, turned `turn` degrees about the vertical and moved by `shift`."""
+    clip = db.clip_names.index(clip_name)
+    frames = db.clip_frames(clip)
+    cols = [db.joint_names.index(j) for j in load_motions().user_joints]
+    pos = db.positions[frames][:, cols] * scale
+    a = np.deg2rad(turn)
+    rot = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
+    pos = pos @ rot.T + np.array(shift)
+    step = 120.0 / rate
+    keep = np.arange(0, pos.shape[0], step).astype(int)
+    return keep / 120.0, pos[keep]
+
+
+CALIBRATION_SECONDS = 0.8  # the CMU kicks with a stance stand still for longer than this
+
+
+def detect(spec, db, times, joints, forward_yaw=0.0):
+    feet = (db.joint_names.index("LeftToeBase_End"), db.joint_names.index("RightToeBase_End"))
+    det = OnlineHitDetector(spec.hit, 120.0, spec.motion_samples, db.leg_length(feet, int(CALIBRATION_SECONDS * 120)),
+                            CALIBRATION_SECONDS, DetectorState(USER_WINDOW_FRAMES, forward_yaw))
+    kicks = []
+    for t, j in zip(times, joints):
+        kicks += det.push(t, j)
+    return det, kicks
+
+
+def match(spec, db, kick):
+    return match_kick(db, kick.features, spec.matching, spec.mirror_prefixes)
+
+
+# The kicks that start with a stance (10_03 starts running, so there is nothing to calibrate on).
+STANCE_KICKS = ("10_01", "10_02", "10_05", "10_06")
+
+
+@pytest.mark.parametrize("clip", STANCE_KICKS)
+@pytest.mark.parametrize("mirrored", [False, True])
+def test_a_kick_played_as_the_user_matches_a_clip_of_its_foot(setup, clip, mirrored):
+    spec, db = setup
+    name = clip + ("_mirror" if mirrored else "")
+    foot = "left" if mirrored else "right"
+    _, kicks = detect(spec, db, *stream_of(db, name, scale=1.15, shift=(2.0, 0.0, -1.0)))
+    assert [k.foot for k in kicks] == [foot]
+    m = match(spec, db, kicks[0])
+    assert bool(db.clip_mirrored[m.clip]) == mirrored
+    assert db.joint_names[db.hit_bone[m.hit]].startswith("Left" if mirrored else "Right")
+    # 10_06's follow-through peak sits on the F_H threshold: a percent of size estimate
+    # decides whether it joins the section, and the kick then reads closest to 10_05.
+    if clip != "10_06":
+        assert db.clip_names[m.clip] == name
+
+
+@pytest.mark.parametrize("scale", [0.8, 1.3])
+def test_matching_works_for_any_body_size(setup, scale):
+    spec, db = setup
+    for clip in STANCE_KICKS:
+        _, base = detect(spec, db, *stream_of(db, clip))
+        _, sized = detect(spec, db, *stream_of(db, clip, scale=scale))
+        assert match(spec, db, sized[0]).hit == match(spec, db, base[0]).hit
+        assert sized[0].features.v_max == pytest.approx(base[0].features.v_max, rel=1e-9)
+        assert np.allclose(sized[0].features.motion, base[0].features.motion, atol=1e-9)
+
+
+def test_the_section_is_cut_online_around_the_fastest_frame_and_reported_promptly(setup):
+    spec, db = setup
+    _, kicks = detect(spec, db, *stream_of(db, "10_02", rate=120.0))
+    (kick,) = kicks
+    fastest = 351 - 1  # the data README's fastest frame of 10_02, on a grid that starts at frame 1
+    assert kick.first_frame <= fastest <= kick.last_frame
+    assert kick.final_frame == kick.last_frame + 1  # the tick after the section ends
+    # Offline and online cut the same section: the database's own S_H of 10_02.
+    clip = db.clip_names.index("10_02")
+    hit = int(np.flatnonzero(db.hit_clip == clip)[0])
+    start = int(db.clip_start[clip])
+    assert (kick.first_frame, kick.last_frame) == (db.hit_first[hit] - start, db.hit_last[hit] - start)
+
+
+def test_the_same_kick_turned_by_90_degrees_matches_the_90_degree_variant(setup):
+    spec, db = setup
+    _, straight = detect(spec, db, *stream_of(db, "10_02"))
+    _, turned = detect(spec, db, *stream_of(db, "10_02", turn=90.0))
+    a, b = match(spec, db, straight[0]), match(spec, db, turned[0])
+    assert a.clip == b.clip and a.hit == b.hit
+    assert (db.variant_direction[b.variant] - db.variant_direction[a.variant]) % 360 == 90
+
+
+def test_garbage_samples_are_dropped_and_counted(setup):
+    spec, db = setup
+    times, joints = stream_of(db, "10_02")
+    noisy_t, noisy_j = [], []
+    for i, (t, j) in enumerate(zip(times, joints)):
+        noisy_t.append(t)
+        noisy_j.append(j)
+        if i % 25 == 7:
+            noisy_t += [t + 0.001, t - 0.5]  # a NaN frame, then one from the past
+            noisy_j += [np.full_like(j, np.nan), j]
+    det, kicks = detect(spec, db, np.array(noisy_t), np.array(noisy_j))
+    assert det.s.rejected == 2 * len([i for i in range(len(times)) if i % 25 == 7])
+    assert [k.foot for k in kicks] == ["right"]
+    assert db.clip_names[match(spec, db, kicks[0]).clip] == "10_02"
