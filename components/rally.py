@@ -1,10 +1,32 @@
-"""A rally: who kicks next, from where and when, and what was planned."""
+"""A rally: who kicks next, from where and when, and what was planned; and the sport's
+rally rules, the resource its planner reads."""
+
+from dataclasses import dataclass
+from enum import IntEnum
 
 import numpy as np
 
 from engine.ecs import Component, Event, Field
 
 SERVE, PLAY = 0, 1  # Rally.state: waiting to serve (also after a dead ball), ball in play
+
+
+class KickClass(IntEnum):
+    """The tactics' kick classes: rows of the motion database's class table, slowest first."""
+    TOSS = 0
+    PASS = 1
+    ATTACK = 2
+
+
+@dataclass(frozen=True)
+class RallyRules:
+    """The sport's rally, as its planner reads it (a resource, from the sport file)."""
+    order: tuple[int, ...]                  # player numbers: each kicks to the next, cyclically
+    serve_delay_seconds: float              # the server holds the ball this long first
+    restart_delay_seconds: float            # after a dead ball or a point
+    near_distance: float                    # m: a nearer teammate gets a toss, a farther one a pass
+    winner_chance: float                    # the chance an attack is not returned
+    max_launch_speed: tuple[float, ...]     # m/s per KickClass: the fastest launch each may give
 
 
 class Rally(Component):

@@ -2,10 +2,28 @@
 
 import numpy as np
 
-from engine.ecs import Component, Event, Field
+from engine.ecs import Component, Event, Field, Input
 
 USER_JOINTS = 5          # root, left hip, right hip, left foot, right foot (engine.online_hits.JOINTS)
 USER_WINDOW_FRAMES = 480  # the most of the resampled stream kept (4 s at 120 Hz)
+
+
+class UserJoints(Input):
+    """A user sensor sample (systems/user_ingest)."""
+    t = Field(np.float64)                          # seconds since the stream's first sample
+    joints = Field(np.float64, (USER_JOINTS, 3))   # root, left hip, right hip, left foot, right foot (m, Y up)
+
+
+class KeyKick(Input):
+    """A typed kick (systems/keyboard_kicks)."""
+    foot = Field(np.int64)             # 0 left, 1 right
+    direction = Field(np.float64)      # degrees from the user's forward
+    kick_class = Field(np.int64)       # a KickClass
+
+
+class Control(Input):
+    """The player the user drives (systems/user_control)."""
+    player = Field(np.int64)           # its number in the user's match
 
 
 class UserStream(Component):

@@ -31,10 +31,10 @@ class SceneRecorder:
         """The drawn poses and the ball now (call after each tick)."""
         w, m = self.match.world, self.match
         n = len(m.db.joint_names)
-        self.joints.append(np.stack([w.get(e, DrawnPose, "joints")[:n] for e in self.players]))
-        x, y, z = w.get(m.ball, Position, "value")
+        self.joints.append(np.stack([w.get(e, DrawnPose.joints)[:n] for e in self.players]))
+        x, y, z = w.get(m.ball, Position.value)
         self.ball.append((w.tick, round(w.tick * w.dt, 9), float(x), float(y), float(z),
-                          int(bool(w.get(m.ball, Ball, "in_flight")))))
+                          int(bool(w.get(m.ball, Ball.in_flight)))))
 
     def write(self, folder: str | os.PathLike) -> list[str]:
         out = Path(folder)

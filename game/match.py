@@ -11,16 +11,15 @@ from components.ball import Ball, BallArrived
 from components.body import Position, Velocity
 from components.rally import SERVE, PassPlanned, PlayerNumber, Rally
 from components.user import KickChoice, UserKickDetected, UserStream
-from engine.ecs import NULL, World
+from engine.ecs import NULL, InputQueue, World
 from engine.motion import motion_db
 from engine.motion.motion_db import side_of
+from engine.motion.motion_tables import MotionTables
 from game.config import DATA_DIR, TEAMS_FILE, load_engine, load_motions, load_sport, load_teams
 from game.errors import DataError
 from game.players import player_components
-from game.schedule import input_queue, match_schedule
-from systems.foot_lock import FootTables
-from systems.player_motion import MotionTables
-from systems.user_ingest import KickMatcher
+from game.plugins import match_plugins
+from game.schedule import match_schedule
 
 DEFAULT_USER_MOTION = DATA_DIR / "user" / "default_kicks.rec"
 
@@ -36,7 +35,7 @@ class Match:
         self.teams = load_teams(teams_file or TEAMS_FILE, self.sport)
         self.names = self.teams.names_for(self.sport)
         if teams_file is None:
-            self.user_player = self.sport.rally.user_player   # the sport's own choice
+            self.user_player = self.sport.user_player   # the sport's own choice
         elif self.teams.user in self.names:
             self.user_player = self.names.index(self.teams.user)
         else:
@@ -44,20 +43,18 @@ class Match:
                             f"(its players: {', '.join(self.names)})")
         self.spec = load_motions(self.sport.motions)
         self.db, _, _ = motion_db.cached(self.spec)
-        missing = {"toss", "pass", "attack"} - set(self.db.class_names)
-        if missing:
-            raise DataError(f"{self.spec.source}: classes: the tactics need {', '.join(sorted(missing))}")
         self.world = World(seed=seed, dt=1.0 / self.engine.clock.tick_hz)
         w = self.world
-        w.resources.update(sport=self.sport, ball_physics=self.sport.physics,
-                           motion_tables=MotionTables(self.db, self.spec.playback, self.spec.transition),
-                           kick_matcher=KickMatcher(self.db, self.spec),
-                           foot_tables=FootTables(self.db, self.spec.foot_lock, float(self.db.clip_fps[0])))
+        plugins = match_plugins(self.sport, self.db, self.spec)
+        for plugin in plugins:
+            w.add_plugin(plugin)
         for k in range(matches):
             self._spawn_match(k)
         self.match, self.ball, self.players = self.matches[0]
-        self.inputs = input_queue()
-        self._bound = match_schedule().bind(w)
+        self.inputs = InputQueue(tuple(c for p in plugins for c in p.inputs))
+        schedule = match_schedule()
+        schedule.check_plugins(plugins)
+        self._bound = schedule.bind(w)
         self.passes: list[dict] = []
         self.user_kicks: list[dict] = []
         self._by_pass: dict[int, dict] = {}
@@ -65,7 +62,7 @@ class Match:
     def _spawn_match(self, k: int) -> None:
         """Match k's players, ball and rally, its court moved k * MATCH_SPACING along the net;
         the user drives a player of match 0 only."""
-        w, tables = self.world, self.world.resources["motion_tables"]
+        w, tables = self.world, self.world.resource(MotionTables)
         shift = np.array([0.0, k * MATCH_SPACING])
         match = w.spawn()
         first = np.array(self.sport.players[0].spot) + shift
@@ -101,7 +98,7 @@ class Match:
 
     def score(self) -> tuple[list[int], int]:
         """(points of teams 0 and 1, rallies played to a point) of the first match."""
-        return self.world.get(self.match, Rally, "score").tolist(), int(self.world.get(self.match, Rally, "rallies"))
+        return self.world.get(self.match, Rally.score).tolist(), int(self.world.get(self.match, Rally.rallies))
 
     def _note_events(self) -> None:
         """The report of what happened; read after the tick, never by the simulation."""
@@ -111,9 +108,9 @@ class Match:
             hit = int(planned["hit"][i])
             entry = {
                 "passer": int(planned["passer"][i]), "receiver": int(planned["receiver"][i]),
-                "clip": db.clip_names[int(db.hit_clip[hit])], "hit": hit, "variant": int(planned["variant"][i]),
-                "direction": float(db.variant_direction[int(planned["variant"][i])]),
-                "foot": side_of(db.joint_names[int(db.hit_bone[hit])], self.spec.mirror_prefixes),
+                "clip": db.clip_names[int(db.hits.clip[hit])], "hit": hit, "variant": int(planned["variant"][i]),
+                "direction": float(db.variants.direction[int(planned["variant"][i])]),
+                "foot": side_of(db.joint_names[int(db.hits.bone[hit])], self.spec.mirror_prefixes),
                 "class": db.class_names[int(planned["kick_class"][i])],
                 "D_m": None if np.isnan(planned["d_m"][i]) else float(planned["d_m"][i]),
                 "launch_tick": int(planned["launch_tick"][i]), "arrival_tick": int(planned["arrival_tick"][i]),
@@ -137,6 +134,6 @@ class Match:
                 "start_tick": int(kicks["first_frame"][i]), "end_tick": int(kicks["last_frame"][i]),
                 "detected_tick": int(kicks["tick"][i]), "v_max": float(kicks["v_max"][i]),
                 "foot": "left" if kicks["foot"][i] == 0 else "right",
-                "clip": db.clip_names[int(db.hit_clip[hit])], "hit": hit, "variant": int(kicks["variant"][i]),
-                "direction": float(db.variant_direction[int(kicks["variant"][i])]), "D_m": float(kicks["d_m"][i]),
+                "clip": db.clip_names[int(db.hits.clip[hit])], "hit": hit, "variant": int(kicks["variant"][i]),
+                "direction": float(db.variants.direction[int(kicks["variant"][i])]), "D_m": float(kicks["d_m"][i]),
             })

@@ -100,4 +100,4 @@ def db_report(motions: str | None, force: bool) -> dict:
     return {"cache": str(path), "built_now": built, "seconds": round(seconds, 3),
             "build_seconds": round(db.build_seconds, 3), "bytes_in_memory": db.nbytes(),
             "bytes_on_disk": path.stat().st_size, **db.counts(),
-            "classes": {name: int(np.sum(db.hit_class == i)) for i, name in enumerate(db.class_names)}}
+            "classes": {name: int(np.sum(db.hits.kick_class == i)) for i, name in enumerate(db.class_names)}}

@@ -6,17 +6,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from components.rally import KickClass
 from engine.ball.ballistics import fly, sample_path
 from engine.ball.pass_planning import ball_centre, choose, solve_nearest_time
-from engine.ball.trajectory import Rule, SolveFailure, Trajectory, solve
+from engine.ball.trajectory import SolveFailure, Trajectory, solve
 from engine.motion import motion_db
 from engine.motion.placement import yaw_degrees
 from game.config import load_engine, load_motions, load_sport
 from game.errors import UsageError
 from game.figures import pyplot, save_figure
-
-RULES = {"bounce_fraction": Rule.BOUNCE_FRACTION, "least_speed": Rule.LEAST_SPEED,
-         "hit_direction": Rule.HIT_DIRECTION}
 
 
 class Unreachable(Exception):
@@ -34,13 +32,13 @@ class PassRequest:
 
 
 def _solve(sport, dt, p0, target, ticks, bounces, limit, direction):
-    t = sport.trajectory
-    return solve(p0, target, ticks * dt, bounces, sport.physics, limit, RULES[t.rule], t.bounce_fraction, direction)
+    f = sport.flight
+    return solve(p0, target, ticks * dt, bounces, sport.physics, limit, f.rule, f.bounce_fraction, direction)
 
 
 def _tick_range(sport, dt) -> tuple[int, int]:
-    return (max(1, int(np.ceil(sport.trajectory.min_flight_seconds / dt))),
-            int(np.floor(sport.trajectory.max_flight_seconds / dt)))
+    return (max(1, int(np.ceil(sport.flight.min_flight_seconds / dt))),
+            int(np.floor(sport.flight.max_flight_seconds / dt)))
 
 
 def _best_time(sport, dt, p0, target, bounces, limit, direction):
@@ -60,10 +58,11 @@ def _best_time(sport, dt, p0, target, bounces, limit, direction):
 def plan(req: PassRequest, sport_file: str | None = None) -> dict:
     sport = load_sport(sport_file) if sport_file else load_sport()
     dt = 1.0 / load_engine().clock.tick_hz
-    if req.kick not in sport.kick_limits:
-        raise UsageError(f"--kick {req.kick}: the sport's kick classes are {', '.join(sport.kick_limits)}")
-    limit = sport.kick_limits[req.kick]
-    bounces = sport.trajectory.bounces if req.bounces is None else req.bounces
+    names = [k.name.lower() for k in KickClass]
+    if req.kick not in names:
+        raise UsageError(f"--kick {req.kick}: the sport's kick classes are {', '.join(names)}")
+    limit = sport.kick_limit(req.kick)
+    bounces = sport.flight.bounces if req.bounces is None else req.bounces
     p0, direction, passer = req.start, req.target - req.start, None
     ticks = None if req.time is None else max(1, round(req.time / dt))
     lo, hi = _tick_range(sport, dt)
@@ -73,9 +72,9 @@ def plan(req: PassRequest, sport_file: str | None = None) -> dict:
     if ticks is not None:
         result = _solve(sport, dt, p0, req.target, ticks, bounces, limit, direction)
     elif passer:  # Table 1 step 4: near the selected candidate's closest approach
-        t = sport.trajectory
+        t = sport.flight
         found = solve_nearest_time(p0, req.target, passer["closest_ticks"], lo, hi, dt, bounces, sport.physics,
-                                   limit, RULES[t.rule], t.bounce_fraction, direction)
+                                   limit, t.rule, t.bounce_fraction, direction)
         ticks, result = (None, found) if isinstance(found, SolveFailure) else found
     else:
         ticks, result = _best_time(sport, dt, p0, req.target, bounces, limit, direction)
@@ -107,24 +106,24 @@ def _passer_candidates(req: PassRequest, sport, dt) -> dict:
     if req.passer not in db.clip_names:
         raise UsageError(f"--passer {req.passer}: clips are {', '.join(db.clip_names)}")
     clip = db.clip_names.index(req.passer)
-    hits = np.flatnonzero(db.hit_clip == clip)
+    hits = np.flatnonzero(db.hits.clip == clip)
     if not hits.shape[0]:
         raise UsageError(f"--passer {req.passer}: that clip has no hit section")
     hit = int(hits[0])
     ahead = req.target - req.start
-    facing = float(yaw_degrees(ahead[[0, 2]])) - float(db.hit_kick_yaw[hit])
+    facing = float(yaw_degrees(ahead[[0, 2]])) - float(db.hits.kick_yaw[hit])
     window = db.hit_window(hit, facing, (0.0, 0.0))
-    f_s = int(db.hit_F_S[hit] - db.hit_S_B_first[hit])  # stand so the F_S contact is at --from
+    f_s = int(db.hits.F_S[hit] - db.hits.S_B_first[hit])  # stand so the F_S contact is at --from
     shift = req.start - window.positions[f_s]
     shift[1] = 0.0
     window = type(window)(window.positions + shift, window.velocities)
-    max_ticks = int(sport.trajectory.max_flight_seconds / dt)
+    max_ticks = int(sport.flight.max_flight_seconds / dt)
     best, ticks, miss = choose(window, req.target, sport.contact.gain, sport.physics, dt, max_ticks)
     r = sport.physics.radius
     curves = [sample_path(ball_centre(window.positions[i], window.velocities[i], r),
                           sport.contact.gain * window.velocities[i], sport.physics, dt, max_ticks)[0]
               for i in range(window.positions.shape[0])]
-    return {"clip": req.passer, "launch_frame": int(db.hit_S_B_first[hit] - db.clip_start[clip] + best),
+    return {"clip": req.passer, "launch_frame": int(db.hits.S_B_first[hit] - db.clip_start[clip] + best),
             "candidates": int(window.positions.shape[0]), "miss": float(miss), "closest_ticks": int(ticks),
             "launch_point": ball_centre(window.positions[best], window.velocities[best], r),
             "foot_velocity": window.velocities[best],

@@ -26,9 +26,9 @@ from components.body import Position
 from components.passes import PendingPass
 from components.players import DrawnPose, Player
 from components.rally import Rally
-from components.user import UserStream
+from components.user import Control, KeyKick, UserStream
 from engine.ball.ballistics import sample_path
-from engine.ecs import FixedStepClock
+from engine.ecs import FixedStepClock, Input
 from engine.motion.hit_analysis import find_hits
 from engine.motion.kinematics import central_velocity
 from engine.motion.online_hits import FEET
@@ -68,9 +68,9 @@ def snapshot_of(match: Match) -> dict:
     w = match.world
     q = w.query(Player, DrawnPose)
     joints = len(match.db.joint_names)
-    return {"players": q.entities.copy(), "teams": w.column(Player, "team")[q.rows[Player]].copy(),
-            "joints": w.column(DrawnPose, "joints")[q.rows[DrawnPose], :joints].copy(),
-            "ball": np.array(w.get(match.ball, Position, "value"), np.float64)}
+    return {"players": q.entities.copy(), "teams": w.column(Player.team)[q.rows[Player]].copy(),
+            "joints": w.column(DrawnPose.joints)[q.rows[DrawnPose], :joints].copy(),
+            "ball": np.array(w.get(match.ball, Position.value), np.float64)}
 
 
 def blend(before: dict, after: dict, fraction: float) -> dict:
@@ -147,8 +147,8 @@ def planned_flight(match: Match) -> np.ndarray:
     rows = q.rows[PendingPass]
     out = []
     for k in range(rows.shape[0]):
-        p0, v0 = w.column(PendingPass, "p0")[rows[k]], w.column(PendingPass, "v0")[rows[k]]
-        ticks = int(w.column(PendingPass, "arrival_tick")[rows[k]] - w.column(PendingPass, "launch_tick")[rows[k]])
+        p0, v0 = w.column(PendingPass.p0)[rows[k]], w.column(PendingPass.v0)[rows[k]]
+        ticks = int(w.column(PendingPass.arrival_tick)[rows[k]] - w.column(PendingPass.launch_tick)[rows[k]])
         path, _ = sample_path(p0, v0, match.sport.physics, w.dt, max(ticks, 1))
         out.append(r3d.polyline(path, np.array([1.0, 0.85, 0.2, 0.9])))
     return np.concatenate(out) if out else np.zeros((0, r3d.STRIDE), np.float32)
@@ -172,10 +172,10 @@ def user_curves(match: Match) -> PlotCurves | None:
     if not len(q):
         return None
     row = q.rows[UserStream][0]
-    count = int(w.column(UserStream, "count")[row])
+    count = int(w.column(UserStream.count)[row])
     if count < 3:
         return None
-    frames = w.column(UserStream, "frames")[row, max(0, count - PLOT_FRAMES):count]
+    frames = w.column(UserStream.frames)[row, max(0, count - PLOT_FRAMES):count]
     fps = 1.0 / w.dt
     best = None
     for foot, joint in FEET:  # the livelier foot is the one kicking
@@ -291,8 +291,8 @@ class Game:
             self.match.step()
             self.after = snapshot_of(self.match)
 
-    def push(self, channel: str, record) -> None:
-        self.match.inputs.push(channel, record, tick=self.match.world.tick)
+    def push(self, channel: type[Input], **values) -> None:
+        self.match.inputs.push(channel, tick=self.match.world.tick, **values)
 
     # -- drawing --------------------------------------------------------------------
     def draw(self, fraction: float) -> None:
@@ -323,7 +323,7 @@ class Game:
     def update_hud(self, curves: PlotCurves | None) -> None:
         m = self.match
         w = m.world
-        passes = int(w.get(m.match, Rally, "passes"))
+        passes = int(w.get(m.match, Rally.passes))
         (a, b), rallies = m.score()
         teams = m.teams.teams
         sides = sorted({p.team for p in m.sport.players})
@@ -331,7 +331,7 @@ class Game:
         head = f"{m.sport.name}: {score}   rally {rallies + 1}   pass {passes}   tick {w.tick}" + \
             ("   PAUSED" if self.paused else "")
         last = m.passes[-1] if m.passes else None
-        in_flight = bool(w.get(m.ball, Ball, "in_flight"))
+        in_flight = bool(w.get(m.ball, Ball.in_flight))
         if last is None:
             ball = "ball: waiting for the serve"
         else:
@@ -343,7 +343,7 @@ class Game:
         kick = m.user_kicks[-1] if m.user_kicks else None
         said = "last user kick: none yet"
         if kick:
-            klass = m.db.class_names[int(m.db.hit_class[kick["hit"]])]
+            klass = m.db.class_names[int(m.db.hits.kick_class[kick["hit"]])]
             said = (f"last user kick: {kick['foot']} foot, {klass}, {kick['v_max']:.1f} m/s -> "
                     f"{kick['clip']} at {kick['direction']:+.0f} deg, D_m {kick['D_m']:.2f}")
         for label, text in zip(self.lines, (head + "   " + ball, you, sensor_line(self.user), said)):
@@ -376,14 +376,14 @@ class Game:
         return True
 
     def kick(self, foot: int) -> None:
-        self.push("key_kick", [float(foot), self.kick_direction, float(self.kick_class)])
+        self.push(KeyKick, foot=foot, direction=self.kick_direction, kick_class=self.kick_class)
 
     def turn_kick(self, degrees: float) -> None:
         self.kick_direction = float(wrap_degrees(self.kick_direction + degrees))
 
     def next_player(self) -> None:
         self.controlled = (self.controlled + 1) % len(self.match.players)
-        self.push("control", [float(self.controlled)])
+        self.push(Control, player=self.controlled)
 
 
 def play(args) -> int:

@@ -5,14 +5,16 @@ from __future__ import annotations
 import numpy as np
 
 from components.players import LINK, MAX_JOINTS, DrawnPose, FootLock, HitPlan, Inertialization, Player, PoseState
-from systems.player_motion import MotionTables, choose_jump, place
+from engine.motion.motion_tables import MotionTables
+from engine.motion.placement import place
+from engine.motion.transitions import choose_jump
 
 
 def player_components(t: MotionTables, team: int, spot, home_yaw: float) -> dict:
     db, root = t.db, t.root
     frame, link = int(t.link_first[0]), 0
     clip = int(np.searchsorted(db.clip_start, frame, side="right") - 1)
-    yaw = float(home_yaw) - float(db.clip_forward_yaw[clip])
+    yaw = float(home_yaw) - float(db.clips.forward_yaw[clip])
     pivot = np.array([t.positions[frame, root, 0], 0.0, t.positions[frame, root, 2]])
     anchor = np.array([spot[0], 0.0, spot[1]])
     joints = np.zeros((MAX_JOINTS, 3))

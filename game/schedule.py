@@ -1,34 +1,28 @@
 """The one place that shows what runs in a tick, and in which order.
 
-    input    outside input (sensor frames, keys) from the input queue into components
-    sensor   user joints into the runtime's frame
-    hit      online hit-section detection on the user's stream
-    plan     the ball holder's kick and the pass plan
-    motion   clip time, transitions, inertialization
-    ball     ball flight and contacts
-    rules    touches, points, spawning and expiry
-    extract  poses into render buffers
-A sync point (commands applied) follows every phase.
+    input    who the user drives (a Control record)
+    sensor   the user's joint samples: online S_H detection and the D_m match; typed kicks
+    plan     pending passes launched; on a serve or a launch, the next pass planned (Table 1)
+    motion   clip time, S_T jumps, queued hits, inertialization; then planted feet held
+    ball     the exact drag-and-bounce flight of every ball
+    rules    a pass that has arrived: its contact error, consumed
+A sync point (commands applied) follows every phase. The systems come from the plugins of
+game/plugins.py; Schedule.check_plugins keeps the two lists in agreement.
 """
 
 from engine.ecs import InputQueue, Schedule
+from game.plugins import USER_INPUTS
 from systems.ball_flight import ball_flight
 from systems.foot_lock import foot_lock
-from systems.keyboard_kicks import KEY_KICK_RECORD, keyboard_kicks
+from systems.keyboard_kicks import keyboard_kicks
 from systems.launch_passes import launch_passes
 from systems.pass_arrival import pass_arrival
 from systems.player_motion import player_motion
 from systems.rally import rally
-from systems.user_control import CONTROL_RECORD, user_control
-from systems.user_ingest import USER_RECORD, user_ingest
+from systems.user_control import user_control
+from systems.user_ingest import user_ingest
 
-PHASES = ("input", "sensor", "hit", "plan", "motion", "ball", "rules", "extract")
-
-INPUT_CHANNELS = {
-    "user_joints": ("<f8", (USER_RECORD,)),  # a user sensor sample: time, then 5 joints (systems/user_ingest)
-    "key_kick": ("<f8", (KEY_KICK_RECORD,)),  # a typed kick: foot, direction, class (systems/keyboard_kicks)
-    "control": ("<f8", (CONTROL_RECORD,)),    # the player the user drives (systems/user_control)
-}
+PHASES = ("input", "sensor", "plan", "motion", "ball", "rules")
 
 
 def match_schedule() -> Schedule:
@@ -43,4 +37,4 @@ def match_schedule() -> Schedule:
 
 
 def input_queue() -> InputQueue:
-    return InputQueue(INPUT_CHANNELS)
+    return InputQueue(USER_INPUTS)

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
+from components.user import UserJoints
+from engine.motion.kick_matching import KickMatcher
 from engine.sensors.body import BodyStream
 from engine.sensors.spec import SensorSpec, open_source, parse_spec
 from game.config import SensorConfig, load_sensors
@@ -54,7 +54,7 @@ class UserInput:
             return
         source = open_source(spec, config.source, record_capture, hid_opener, enumerate_fn)
         foot = source.recorded_spec.foot or config.strapped_foot
-        matcher = match.world.resources["kick_matcher"]
+        matcher = match.world.resource(KickMatcher)
         self.feed = BodyStream(source, config.body, foot, matcher.leg_length, match.spec.matching.calibration_seconds)
         self.live = spec.kind != "replay"
         self.description = sensor
@@ -67,7 +67,7 @@ class UserInput:
         tick = self.match.world.tick
         at = now if self.live else (tick - self._start_tick) * self.match.world.dt
         for t, joints in self.feed.poll(at):
-            self.match.inputs.push("user_joints", np.concatenate([[t], joints.reshape(-1)]), tick=tick)
+            self.match.inputs.push(UserJoints, tick=tick, t=t, joints=joints)
 
     @property
     def status(self):

@@ -1,8 +1,8 @@
 """The user's motion from files: a BVH played as if a sensor sent it, and the shipped
 default recording made from the real clips.
 
-A user stream is samples of the five joints of engine.online_hits.JOINTS; in the input
-queue each is one `user_joints` record [time, 15 coordinates], stamped with the first
+A user stream is samples of the five joints of engine.motion.online_hits.JOINTS; in the
+input queue each is one UserJoints record (its time and the joints), stamped with the first
 tick at which it has arrived (so a replay is fed exactly as a live sensor would be).
 """
 
@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from components.user import UserJoints
 from engine.ecs import InputQueue
 from engine.motion.bvh import read_bvh
 from engine.motion.kinematics import motion_positions
@@ -24,7 +25,7 @@ BLEND_SECONDS = 0.5       # between two clips of the default stream
 
 def push_stream(queue: InputQueue, times: np.ndarray, joints: np.ndarray, tick_hz: float) -> None:
     for t, j in zip(times, joints):
-        queue.push("user_joints", np.concatenate([[t], j.reshape(-1)]), tick=int(np.ceil(t * tick_hz - 1e-9)))
+        queue.push(UserJoints, tick=int(np.ceil(t * tick_hz - 1e-9)), t=t, joints=j)
 
 
 def bvh_stream(path, spec) -> tuple[np.ndarray, np.ndarray]:
@@ -43,7 +44,7 @@ def default_stream(db, spec) -> tuple[np.ndarray, np.ndarray]:
     """The shipped user: the kicks of DEFAULT_SEQUENCE one after another, each clip moved to
     start where the last ended and blended into it, sampled at DEFAULT_RATE."""
     cols = [db.joint_names.index(j) for j in spec.user_joints]
-    fps = float(db.clip_fps[0])
+    fps = float(db.clips.fps[0])
     pieces = []
     for name in DEFAULT_SEQUENCE:
         frames = db.clip_frames(db.clip_names.index(name))

@@ -10,7 +10,7 @@ import numpy as np
 
 from components.ball import Ball, BallBounced
 from components.body import Position, Velocity
-from engine.ball.ballistics import fly, free_step, phi
+from engine.ball.ballistics import BallPhysics, fly, free_step, phi
 from engine.ecs import system
 
 
@@ -53,15 +53,15 @@ def ball_flight_kernel(ball_rows, pos_rows, vel_rows, in_flight, pos, vel, phys,
     return m
 
 
-@system(reads=(Ball,), writes=(Position, Velocity), emits=(BallBounced,))
+@system(reads=(Ball,), writes=(Position, Velocity), emits=(BallBounced,), resources=(BallPhysics,))
 def ball_flight(ctx):
-    phys = ctx.resource("ball_physics")
+    phys = ctx.resource(BallPhysics)
     q = ctx.query(Ball, Position, Velocity)
     hit_match = np.empty(len(q), np.int64)
     hit_count = np.empty(len(q), np.int64)
-    pos = ctx.column(Position, "value")
-    m = ball_flight_kernel(q.rows[Ball], q.rows[Position], q.rows[Velocity], ctx.column(Ball, "in_flight"),
-                           pos, ctx.column(Velocity, "value"), phys, ctx.dt, q.aligned, hit_match, hit_count)
+    pos = ctx.column(Position.value)
+    m = ball_flight_kernel(q.rows[Ball], q.rows[Position], q.rows[Velocity], ctx.column(Ball.in_flight),
+                           pos, ctx.column(Velocity.value), phys, ctx.dt, q.aligned, hit_match, hit_count)
     if m:
         which = np.repeat(hit_match[:m], hit_count[:m])  # one event per bounce
         ctx.events(BallBounced).emit_many(ball=q.entities[which], tick=ctx.tick,

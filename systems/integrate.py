@@ -19,4 +19,4 @@ def integrate_kernel(pos_rows, vel_rows, pos, vel, dt, aligned):
 def integrate(ctx):
     q = ctx.query(Position, Velocity)
     integrate_kernel(q.rows[Position], q.rows[Velocity],
-                     ctx.column(Position, "value"), ctx.column(Velocity, "value"), ctx.dt, q.aligned)
+                     ctx.column(Position.value), ctx.column(Velocity.value), ctx.dt, q.aligned)

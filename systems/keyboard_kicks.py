@@ -1,41 +1,40 @@
 """Sensor phase: kicks typed on the keyboard, for a person with no sensor at all.
 
-Input channel `key_kick`: [foot (0 left, 1 right), direction in degrees from the user's
-forward, kick class (a row of the database's class table)]. The kick picks, among the
-database's hit sections of that foot and class, the one whose peak speed is the class's
-median, and the directional variant nearest the direction; the user's player plays it at
-its next touch (KickChoice), as it would a kick cut from a sensor, and it is announced
-(UserKickDetected, with no S_H: its frames are -1).
+Input channel KeyKick: the foot, the direction in degrees from the user's forward, and
+the kick class. The kick picks, among the database's hit sections of that foot and class,
+the one whose peak speed is the class's median, and the directional variant nearest the
+direction; the user's player plays it at its next touch (KickChoice), as it would a kick
+cut from a sensor, and it is announced (UserKickDetected, with no S_H: its frames are -1).
 """
 
 import numpy as np
 
-from components.user import KickChoice, UserKickDetected, UserStream
+from components.user import KeyKick, KickChoice, UserKickDetected, UserStream
 from engine.ecs import system
+from engine.motion.kick_matching import KickMatcher
 
-KEY_KICK_RECORD = 3
 
-
-@system(reads=(UserStream,), writes=(KickChoice,), emits=(UserKickDetected,), inputs=("key_kick",))
+@system(reads=(UserStream,), writes=(KickChoice,), emits=(UserKickDetected,), inputs=(KeyKick,),
+        resources=(KickMatcher,))
 def keyboard_kicks(ctx):
-    typed = ctx.inputs("key_kick")
+    typed = ctx.inputs(KeyKick)
     if not typed.shape[0]:
         return
-    q = ctx.query(UserStream, KickChoice)
-    if not len(q):
+    user = ctx.single(UserStream, KickChoice)
+    if user is None:
         return
-    user = int(q.entities[0])
-    k = ctx.resource("kick_matcher")
+    k = ctx.resource(KickMatcher)
     db = k.db
-    for foot, direction, kick_class in typed.tolist():
-        wanted = "left" if foot < 0.5 else "right"
-        rows = np.flatnonzero((k.hit_sides == wanted) & (db.hit_class == int(kick_class)))
+    for foot, direction, kick_class in zip(typed["foot"].tolist(), typed["direction"].tolist(),
+                                           typed["kick_class"].tolist()):
+        wanted = "left" if foot == 0 else "right"
+        rows = np.flatnonzero((k.hit_sides == wanted) & (db.hits.kick_class == kick_class))
         if not (np.isfinite(direction) and rows.shape[0]):
             continue  # a class this foot has no section of: nothing to play
-        speeds = db.hit_v_max[rows]
+        speeds = db.hits.v_max[rows]
         hit = int(rows[np.argmin(np.abs(speeds - np.median(speeds)))])
         choice = ctx.row_view(KickChoice, user)
         choice.hit, choice.d_m = hit, 0.0
         ctx.events(UserKickDetected).emit(player=user, tick=ctx.tick, first_frame=-1, last_frame=-1,
-                                          foot=0 if wanted == "left" else 1, v_max=float(db.hit_v_max[hit]),
-                                          hit=hit, variant=db.nearest_variant(int(db.hit_clip[hit]), direction), d_m=0.0)
+                                          foot=0 if wanted == "left" else 1, v_max=float(db.hits.v_max[hit]),
+                                          hit=hit, variant=db.nearest_variant(int(db.hits.clip[hit]), direction), d_m=0.0)

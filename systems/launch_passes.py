@@ -12,12 +12,12 @@ from engine.ecs import system
 def launch_passes(ctx):
     q = ctx.query(PendingPass)
     rows = q.rows[PendingPass]
-    due = np.flatnonzero(ctx.column(PendingPass, "launch_tick")[rows] == ctx.tick)
+    due = np.flatnonzero(ctx.column(PendingPass.launch_tick)[rows] == ctx.tick)
     if not due.shape[0]:
         return
-    balls = ctx.column(PendingPass, "ball")[rows[due]]
+    balls = ctx.column(PendingPass.ball)[rows[due]]
     ball_rows, pos_rows, vel_rows = (ctx.rows_of(c, balls) for c in (Ball, Position, Velocity))
-    ctx.column(Position, "value")[pos_rows] = ctx.column(PendingPass, "p0")[rows[due]]
-    ctx.column(Velocity, "value")[vel_rows] = ctx.column(PendingPass, "v0")[rows[due]]
-    ctx.column(Ball, "in_flight")[ball_rows] = True
+    ctx.column(Position.value)[pos_rows] = ctx.column(PendingPass.p0)[rows[due]]
+    ctx.column(Velocity.value)[vel_rows] = ctx.column(PendingPass.v0)[rows[due]]
+    ctx.column(Ball.in_flight)[ball_rows] = True
     ctx.events(PassLaunched).emit_many(pending_pass=q.entities[due], ball=balls, tick=ctx.tick)

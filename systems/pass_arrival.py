@@ -11,31 +11,33 @@ from components.ball import BallArrived
 from components.body import Position
 from components.passes import PendingPass
 from components.players import DrawnPose, PoseState
+from engine.ball.ballistics import BallPhysics
 from engine.ecs import system
 
 
-@system(reads=(PendingPass, Position, DrawnPose, PoseState), emits=(BallArrived,), commands=True)
+@system(reads=(PendingPass, Position, DrawnPose, PoseState), emits=(BallArrived,), resources=(BallPhysics,),
+        commands=True)
 def pass_arrival(ctx):
     q = ctx.query(PendingPass)
     rows = q.rows[PendingPass]
-    done = np.flatnonzero(ctx.column(PendingPass, "arrival_tick")[rows] == ctx.tick + 1)
+    done = np.flatnonzero(ctx.column(PendingPass.arrival_tick)[rows] == ctx.tick + 1)
     if not done.shape[0]:
         return
-    balls = ctx.column(PendingPass, "ball")[rows[done]]
+    balls = ctx.column(PendingPass.ball)[rows[done]]
     ball_rows = ctx.rows_of(Position, balls)
-    ball_at = ctx.column(Position, "value")[ball_rows]
-    error = np.linalg.norm(ball_at - ctx.column(PendingPass, "target")[rows[done]], axis=1)
+    ball_at = ctx.column(Position.value)[ball_rows]
+    error = np.linalg.norm(ball_at - ctx.column(PendingPass.target)[rows[done]], axis=1)
     contact = np.full(done.shape[0], np.nan)
     frame_error = np.zeros(done.shape[0], np.int64)
-    receivers = ctx.column(PendingPass, "receiver")[rows[done]]
-    joints = ctx.column(PendingPass, "receiver_joint")[rows[done]]
+    receivers = ctx.column(PendingPass.receiver)[rows[done]]
+    joints = ctx.column(PendingPass.receiver_joint)[rows[done]]
     has = np.flatnonzero(joints >= 0)
     if has.shape[0]:
         pose_rows = ctx.rows_of(DrawnPose, receivers[has])
-        bones = ctx.column(DrawnPose, "joints")[pose_rows, joints[has]]
-        contact[has] = np.linalg.norm(ball_at[has] - bones, axis=1) - ctx.resource("ball_physics").radius
-        shown = ctx.column(PoseState, "frame")[ctx.rows_of(PoseState, receivers[has])]
-        frame_error[has] = shown - ctx.column(PendingPass, "receiver_frame")[rows[done[has]]]
+        bones = ctx.column(DrawnPose.joints)[pose_rows, joints[has]]
+        contact[has] = np.linalg.norm(ball_at[has] - bones, axis=1) - ctx.resource(BallPhysics).radius
+        shown = ctx.column(PoseState.frame)[ctx.rows_of(PoseState, receivers[has])]
+        frame_error[has] = shown - ctx.column(PendingPass.receiver_frame)[rows[done[has]]]
     ctx.events(BallArrived).emit_many(pending_pass=q.entities[done], ball=balls, tick=ctx.tick + 1, error=error,
                                       contact_error=contact, frame_error=frame_error)
     ctx.commands.despawn(q.entities[done])

@@ -24,228 +24,160 @@ the pose played (DrawnPose.played), which the blends start from, is kept as blen
 import numba
 import numpy as np
 
-from components.players import HIT, LINK, MAX_JOINTS, DrawnPose, HitPlan, Inertialization, Player, PoseState
-from engine.ecs import SchemaError, system
-from engine.motion.inertialization import decay_offsets
+from components.players import HIT, LINK, DrawnPose, HitPlan, Inertialization, Player, PoseState
+from engine.ecs import system
+from engine.motion.inertialization import inertialize_transition, inertialize_update
 from engine.motion.kinematics import keep_bone_lengths
+from engine.motion.motion_tables import MotionTables
 from engine.motion.placement import heading_of, place, root_at, wrap_degrees
-from engine.motion.transitions import pose_distance
+from engine.motion.transitions import choose_jump, nearest_link_frame
 
 
 @numba.njit(cache=True)
-def choose_jump(link, frame, min_frames, link_last, t_from, t_to, t_cost, fallback_to, fallback_link):
-    """(from, to, next link) of the cheapest precomputed transition out of `link` that leaves
-    at least min_frames to play from `frame`. If none is that far ahead, the section's own
-    fallback: from its last frame to the frame of another link section nearest in D_p
-    (searched once, in MotionTables)."""
-    best, best_j = np.inf, -1
-    for j in range(t_cost.shape[1]):
-        if t_cost[link, j] < best and t_from[link, j] >= frame + min_frames:
-            best, best_j = t_cost[link, j], j
-    if best_j >= 0:
-        return t_from[link, best_j], t_to[link, best_j], best_j
-    return link_last[link], fallback_to[link], fallback_link[link]
-
-
-@numba.njit(cache=True)
-def nearest_link_frame(frame, exclude, link_first, link_last, feat_pos, feat_vel, w_p, w_v):
-    """(frame, link) of the link-section frame nearest in D_p to `frame`, outside link `exclude`."""
-    best, best_f, best_j = np.inf, link_first[0], 0
-    for j in range(link_first.shape[0]):
-        if j == exclude:
-            continue
-        for f in range(link_first[j], link_last[j] - 11):  # leave room to play before the next jump
-            d = pose_distance(feat_pos, feat_vel, frame, f, w_p, w_v)
-            if d < best:
-                best, best_f, best_j = d, f, j
-    return best_f, best_j
-
-
-@numba.njit(cache=True)
-def player_motion_kernel(rows_pl, rows_ps, rows_hp, rows_in, rows_dp, spot, st_frame, st_mode, st_link, st_last,
-                         st_from, st_to, st_jlink, st_yaw, st_pivot, st_anchor, hp_tick, hp_first, hp_last,
-                         hp_free, hp_facing, hp_watch, hp_yaw, hp_pivot, hp_anchor, off, off_v, drawn, drawn_v, shown_out,
-                         positions, facings,
-                         link_first, link_last, link_of_frame, t_from, t_to, t_cost, feat_pos, feat_vel, w_p, w_v,
-                         fallback_to, fallback_link, end_to, end_link, parents, bone_lengths,
-                         root, tick, dt, half_link, half_hit, return_speed, min_frames, turn_rate, approach_speed,
-                         spot_radius, face_hit_ticks):
+def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, drawn_pose, tables, params, tick, dt):
+    """One frame more for every player. The component arguments are each component's columns
+    in declared order (SystemContext.columns), `tables` is MotionTables.kernel_tables and
+    `params` the playback numbers (_params); each is unpacked by name first."""
+    rows_pl, rows_ps, rows_hp, rows_in, rows_dp = rows
+    _, spot, _ = player
+    frame, mode, link, segment_last, jump_from, jump_to, jump_link, yaw, pivot, anchor = pose_state
+    hp_start_tick, hp_first, hp_last, hp_free_from, hp_facing, hp_watch, hp_yaw, hp_pivot, hp_anchor = hit_plan
+    offset, offset_velocity = inertialization
+    shown_joints, played, played_velocity = drawn_pose
+    (positions, facings, link_first, link_last, link_of_frame, t_from, t_to, t_cost, feat_pos, feat_vel, w_p, w_v,
+     fallback_to, fallback_link, end_to, end_link, parents, bone_lengths, root) = tables
+    (half_link, half_hit, return_speed, min_frames, turn_rate, approach_speed, spot_radius, face_hit_ticks) = params
     joints = positions.shape[1]
     raw = np.empty((joints, 3))
-    nxt = np.empty((joints, 3))
     for i in range(rows_ps.shape[0]):
         ps, hp, it, dp = rows_ps[i], rows_hp[i], rows_in[i], rows_dp[i]
         switched = False
-        if hp_tick[hp] == tick:  # the queued hit section starts now
-            st_frame[ps], st_mode[ps], st_link[ps], st_last[ps] = hp_first[hp], HIT, -1, hp_last[hp]
-            st_yaw[ps] = hp_yaw[hp]
-            st_pivot[ps] = hp_pivot[hp]
-            st_anchor[ps] = hp_anchor[hp]
-            hp_tick[hp] = -1
+        if hp_start_tick[hp] == tick:  # the queued hit section starts now
+            frame[ps], mode[ps], link[ps], segment_last[ps] = hp_first[hp], HIT, -1, hp_last[hp]
+            yaw[ps] = hp_yaw[hp]
+            pivot[ps] = hp_pivot[hp]
+            anchor[ps] = hp_anchor[hp]
+            hp_start_tick[hp] = -1
             switched = True
-        elif st_mode[ps] == LINK and st_frame[ps] == st_from[ps]:  # take the transition S_T
-            jump(ps, st_to[ps], st_jlink[ps], st_frame, st_link, st_last, st_yaw, st_pivot, st_anchor, positions,
-                 facings, link_last, drawn[dp, root], root)
+        elif mode[ps] == LINK and frame[ps] == jump_from[ps]:  # take the transition S_T
+            jump(ps, jump_to[ps], jump_link[ps], frame, link, segment_last, yaw, pivot, anchor, positions,
+                 facings, link_last, played[dp, root], root)
             switched = True
         else:
-            st_frame[ps] += 1
-            if st_mode[ps] == HIT and st_frame[ps] > st_last[ps]:
-                k = link_of_frame[st_frame[ps]] if st_frame[ps] < link_of_frame.shape[0] else -1
+            frame[ps] += 1
+            if mode[ps] == HIT and frame[ps] > segment_last[ps]:
+                k = link_of_frame[frame[ps]] if frame[ps] < link_of_frame.shape[0] else -1
                 if k >= 0:  # the hit runs on into the link section after it
-                    st_mode[ps], st_link[ps], st_last[ps] = LINK, k, link_last[k]
+                    mode[ps], link[ps], segment_last[ps] = LINK, k, link_last[k]
                 else:  # a hit at its clip's end: on to the nearest link frame, by D_p
-                    to, k = end_to[st_frame[ps] - 1], end_link[st_frame[ps] - 1]
+                    to, k = end_to[frame[ps] - 1], end_link[frame[ps] - 1]
                     if to < 0:  # a segment that ends on no hit's last frame: search now
-                        to, k = nearest_link_frame(st_frame[ps] - 1, -1, link_first, link_last, feat_pos, feat_vel,
+                        to, k = nearest_link_frame(frame[ps] - 1, -1, link_first, link_last, feat_pos, feat_vel,
                                                    w_p, w_v)
-                    st_frame[ps] -= 1
-                    st_mode[ps] = LINK
-                    jump(ps, to, k, st_frame, st_link, st_last, st_yaw, st_pivot, st_anchor, positions, facings,
-                         link_last, drawn[dp, root], root)
+                    frame[ps] -= 1
+                    mode[ps] = LINK
+                    jump(ps, to, k, frame, link, segment_last, yaw, pivot, anchor, positions, facings,
+                         link_last, played[dp, root], root)
                     switched = True
-        if st_mode[ps] == LINK and (switched or st_frame[ps] == link_first[st_link[ps]] or st_from[ps] < st_frame[ps]):
-            st_from[ps], st_to[ps], st_jlink[ps] = choose_jump(st_link[ps], st_frame[ps], min_frames, link_last,
-                                                               t_from, t_to, t_cost, fallback_to, fallback_link)
-        f = st_frame[ps]
-        if st_mode[ps] == LINK and hp_tick[hp] >= 0:
-            facing = hp_facing[hp] if hp_tick[hp] - tick <= face_hit_ticks else hp_watch[hp]  # the ball, then the hit
-            turn_towards(st_yaw, st_anchor, ps, positions, facings, f, st_pivot[ps], facing, turn_rate * dt, root)
+        if mode[ps] == LINK and (switched or frame[ps] == link_first[link[ps]] or jump_from[ps] < frame[ps]):
+            jump_from[ps], jump_to[ps], jump_link[ps] = choose_jump(link[ps], frame[ps], min_frames, link_last,
+                                                                    t_from, t_to, t_cost, fallback_to, fallback_link)
+        f = frame[ps]
+        pl = rows_pl[i]
+        if mode[ps] == LINK and hp_start_tick[hp] >= 0:
+            # the ball, then the hit: face where it comes from until face_hit_ticks before the hit
+            facing = hp_facing[hp] if hp_start_tick[hp] - tick <= face_hit_ticks else hp_watch[hp]
+            turn_towards(yaw, anchor, ps, positions, facings, f, pivot[ps], facing, turn_rate * dt, root)
             tx, tz = root_at(positions, hp_first[hp], hp_yaw[hp], hp_pivot[hp], hp_anchor[hp], root)
-            approach(st_anchor, ps, positions, f, st_yaw[ps], st_pivot[ps], tx, tz, approach_speed * dt, root)
-        elif st_mode[ps] == LINK:
-            pl = rows_pl[i]
-            approach(st_anchor, ps, positions, f, st_yaw[ps], st_pivot[ps], spot[pl, 0], spot[pl, 1],
-                     return_speed * dt, root)
-        if st_mode[ps] == LINK or f > hp_free[hp]:  # held within the spot radius, but never before a contact
-            pl = rows_pl[i]
-            keep_within(st_anchor, ps, positions, f, st_yaw[ps], st_pivot[ps], spot[pl, 0], spot[pl, 1], spot_radius,
-                        root)
-        place(positions, f, st_yaw[ps], st_pivot[ps], st_anchor[ps], raw)
-        if switched:  # the old pose, carried on one tick, minus the new: the offset to decay
-            place(positions, min(f + 1, positions.shape[0] - 1), st_yaw[ps], st_pivot[ps], st_anchor[ps], nxt)
-            for j in range(joints):
-                for a in range(3):
-                    off[it, j, a] = drawn[dp, j, a] + drawn_v[dp, j, a] * dt - raw[j, a]
-                    off_v[it, j, a] = drawn_v[dp, j, a] - (nxt[j, a] - raw[j, a]) / dt
-        decay_offsets(off[it, :joints], off_v[it, :joints], half_hit if st_mode[ps] == HIT else half_link, dt)
+            approach(anchor, ps, positions, f, yaw[ps], pivot[ps], tx, tz, approach_speed * dt, root)
+        elif mode[ps] == LINK:
+            approach(anchor, ps, positions, f, yaw[ps], pivot[ps], spot[pl, 0], spot[pl, 1], return_speed * dt,
+                     root)
+        if mode[ps] == LINK or f > hp_free_from[hp]:  # held within the spot radius, but never before a contact
+            keep_within(anchor, ps, positions, f, yaw[ps], pivot[ps], spot[pl, 0], spot[pl, 1], spot_radius, root)
+        place(positions, f, yaw[ps], pivot[ps], anchor[ps], raw)
+        if switched:  # the old pose carried on one tick is the source; the new frame and the next, the destination
+            nxt = np.empty((joints, 3))
+            place(positions, min(f + 1, positions.shape[0] - 1), yaw[ps], pivot[ps], anchor[ps], nxt)
+            inertialize_transition(offset[it, :joints], offset_velocity[it, :joints],
+                                   played[dp, :joints] + played_velocity[dp, :joints] * dt,
+                                   played_velocity[dp, :joints], raw, (nxt - raw) / dt)
+        inertialize_update(offset[it, :joints], offset_velocity[it, :joints], half_hit if mode[ps] == HIT else half_link,
+                           dt)
         for j in range(joints):
             for a in range(3):
-                shown = raw[j, a] + off[it, j, a]
-                drawn_v[dp, j, a] = (shown - drawn[dp, j, a]) / dt
-                drawn[dp, j, a] = shown
+                blended = raw[j, a] + offset[it, j, a]
+                played_velocity[dp, j, a] = (blended - played[dp, j, a]) / dt
+                played[dp, j, a] = blended
         # What is shown: the root where it is played, every bone at its rest length from it
         # (systems after this one may adjust it further).
-        shown_out[dp, root] = drawn[dp, root]
-        keep_bone_lengths(shown_out[dp], drawn[dp], parents, bone_lengths)
+        shown_joints[dp, root] = played[dp, root]
+        keep_bone_lengths(shown_joints[dp], played[dp], parents, bone_lengths)
 
 
 @numba.njit(cache=True)
-def jump(ps, to, link, st_frame, st_link, st_last, st_yaw, st_pivot, st_anchor, positions, facings, link_last, here,
-         root):
-    """Land on frame `to` of link section `link`: keep the world facing (D_p matches poses in
-    their own root frames) and put the new frame's root where the player is."""
-    st_yaw[ps] += heading_of(facings, st_frame[ps]) - heading_of(facings, to)
-    st_frame[ps], st_link[ps], st_last[ps] = to, link, link_last[link]
-    st_pivot[ps, 0], st_pivot[ps, 1], st_pivot[ps, 2] = positions[to, root, 0], 0.0, positions[to, root, 2]
-    st_anchor[ps, 0], st_anchor[ps, 1], st_anchor[ps, 2] = here[0], 0.0, here[2]
+def jump(ps, to, to_link, frame, link, segment_last, yaw, pivot, anchor, positions, facings, link_last, here, root):
+    """Land on frame `to` of link section `to_link`: keep the world facing (D_p matches poses
+    in their own root frames) and put the new frame's root where the player is."""
+    yaw[ps] += heading_of(facings, frame[ps]) - heading_of(facings, to)
+    frame[ps], link[ps], segment_last[ps] = to, to_link, link_last[to_link]
+    pivot[ps, 0], pivot[ps, 1], pivot[ps, 2] = positions[to, root, 0], 0.0, positions[to, root, 2]
+    anchor[ps, 0], anchor[ps, 1], anchor[ps, 2] = here[0], 0.0, here[2]
 
 
 @numba.njit(cache=True)
-def turn_towards(st_yaw, st_anchor, ps, positions, facings, frame, pivot, target, max_step, root):
+def turn_towards(yaw, anchor, ps, positions, facings, frame, pivot, target, max_step, root):
     """Turn the played clip about the player's root by at most max_step degrees towards the
     world facing `target` (the clip's facing at `frame`, turned by yaw, is the current one)."""
-    now = st_yaw[ps] + heading_of(facings, frame)
+    now = yaw[ps] + heading_of(facings, frame)
     gap = wrap_degrees(target - now)
     step = min(max(gap, -max_step), max_step)
     if step == 0.0:
         return
-    rx, rz = root_at(positions, frame, st_yaw[ps], pivot, st_anchor[ps], root)  # the root, where it is drawn
+    rx, rz = root_at(positions, frame, yaw[ps], pivot, anchor[ps], root)  # the root, where it is drawn
     c2, s2 = np.cos(np.deg2rad(step)), np.sin(np.deg2rad(step))
-    ax, az = st_anchor[ps, 0] - rx, st_anchor[ps, 2] - rz
-    st_anchor[ps, 0], st_anchor[ps, 2] = rx + c2 * ax + s2 * az, rz - s2 * ax + c2 * az
-    st_yaw[ps] += step
+    ax, az = anchor[ps, 0] - rx, anchor[ps, 2] - rz
+    anchor[ps, 0], anchor[ps, 2] = rx + c2 * ax + s2 * az, rz - s2 * ax + c2 * az
+    yaw[ps] += step
 
 
 @numba.njit(cache=True)
-def approach(st_anchor, ps, positions, frame, yaw, pivot, tx, tz, max_step, root):
+def approach(anchor, ps, positions, frame, yaw, pivot, tx, tz, max_step, root):
     """Move the played clip by at most max_step so its root comes towards (tx, tz)."""
-    x, z = root_at(positions, frame, yaw, pivot, st_anchor[ps], root)
+    x, z = root_at(positions, frame, yaw, pivot, anchor[ps], root)
     dx, dz = tx - x, tz - z
     d = np.sqrt(dx * dx + dz * dz)
     if d > max_step:
         dx, dz = dx * max_step / d, dz * max_step / d
-    st_anchor[ps, 0] += dx
-    st_anchor[ps, 2] += dz
+    anchor[ps, 0] += dx
+    anchor[ps, 2] += dz
 
 
 @numba.njit(cache=True)
-def keep_within(st_anchor, ps, positions, frame, yaw, pivot, sx, sz, radius, root):
+def keep_within(anchor, ps, positions, frame, yaw, pivot, sx, sz, radius, root):
     """Move the played clip so its root is at most `radius` from the spot (sx, sz): the
     clip's own root motion stops at the edge (it walks on the spot there)."""
-    x, z = root_at(positions, frame, yaw, pivot, st_anchor[ps], root)
+    x, z = root_at(positions, frame, yaw, pivot, anchor[ps], root)
     dx, dz = x - sx, z - sz
     d = np.sqrt(dx * dx + dz * dz)
     if d > radius:
-        st_anchor[ps, 0] -= dx * (1.0 - radius / d)
-        st_anchor[ps, 2] -= dz * (1.0 - radius / d)
+        anchor[ps, 0] -= dx * (1.0 - radius / d)
+        anchor[ps, 2] -= dz * (1.0 - radius / d)
 
 
-class MotionTables:
-    """The database arrays the motion kernel reads, prepared once (a resource, not state)."""
-
-    def __init__(self, db, playback, weights):
-        if len(db.joint_names) > MAX_JOINTS:
-            raise SchemaError(f"the skeleton has {len(db.joint_names)} joints; players hold at most {MAX_JOINTS}")
-        self.db = db
-        self.playback = playback
-        self.weights = weights  # D_p's, for transitions found at run time
-        self.positions = np.ascontiguousarray(db.positions)
-        self.facings = np.ascontiguousarray(db.facing)
-        self.link_first = db.link_first.astype(np.int64)
-        self.link_last = db.link_last.astype(np.int64)
-        self.link_of_frame = np.full(db.positions.shape[0], -1, np.int64)
-        for k, (a, b) in enumerate(zip(self.link_first, self.link_last)):
-            self.link_of_frame[a:b + 1] = k
-        self.root = int(np.flatnonzero(db.skeleton_parents < 0)[0])
-        self.parents = db.skeleton_parents.astype(np.int64)
-        child = np.flatnonzero(self.parents >= 0)
-        self.bone_lengths = np.zeros(self.parents.shape[0])  # any frame of the rigid clips gives them
-        self.bone_lengths[child] = np.linalg.norm(db.positions[0, child] - db.positions[0, self.parents[child]], axis=1)
-        # The motion-matching searches the kernel would otherwise run mid-game (each a scan of
-        # every link frame by D_p), done once: from each link section's last frame, and from
-        # the last frame of each hit that ends its clip.
-        w_p, w_v = weights.position_weight, weights.velocity_weight
-        searches = [nearest_link_frame(int(last), k, self.link_first, self.link_last, db.feat_pos, db.feat_vel,
-                                       w_p, w_v) for k, last in enumerate(self.link_last)]
-        self.fallback_to = np.array([to for to, _ in searches], np.int64)
-        self.fallback_link = np.array([j for _, j in searches], np.int64)
-        frames = db.positions.shape[0]
-        self.end_to = np.full(frames, -1, np.int64)
-        self.end_link = np.full(frames, -1, np.int64)
-        for last in np.unique(db.hit_last).tolist():
-            if last + 1 >= frames or self.link_of_frame[last + 1] < 0:
-                self.end_to[last], self.end_link[last] = nearest_link_frame(
-                    int(last), -1, self.link_first, self.link_last, db.feat_pos, db.feat_vel, w_p, w_v)
-
-
-@system(reads=(Player,), writes=(PoseState, HitPlan, Inertialization, DrawnPose))
+@system(reads=(Player,), writes=(PoseState, HitPlan, Inertialization, DrawnPose), resources=(MotionTables,))
 def player_motion(ctx):
-    t: MotionTables = ctx.resource("motion_tables")
-    pb = t.playback
+    t = ctx.resource(MotionTables)
     q = ctx.query(Player, PoseState, HitPlan, Inertialization, DrawnPose)
     if not len(q):
         return
-    col = ctx.column
-    player_motion_kernel(
-        q.rows[Player], q.rows[PoseState], q.rows[HitPlan], q.rows[Inertialization], q.rows[DrawnPose],
-        col(Player, "spot"), *(col(PoseState, f) for f in (
-            "frame", "mode", "link", "segment_last", "jump_from", "jump_to", "jump_link", "yaw", "pivot", "anchor")),
-        *(col(HitPlan, f) for f in ("start_tick", "first", "last", "free_from", "facing", "watch", "yaw", "pivot",
-                                    "anchor")),
-        col(Inertialization, "offset"), col(Inertialization, "velocity"), col(DrawnPose, "played"),
-        col(DrawnPose, "velocity"), col(DrawnPose, "joints"), t.positions, t.facings, t.link_first, t.link_last, t.link_of_frame,
-        t.db.T_from, t.db.T_to, t.db.T_cost, t.db.feat_pos, t.db.feat_vel, t.weights.position_weight,
-        t.weights.velocity_weight, t.fallback_to, t.fallback_link, t.end_to, t.end_link, t.parents, t.bone_lengths,
-        t.root, ctx.tick, ctx.dt, pb.blend_half_life,
-        pb.hit_blend_half_life, pb.return_speed, pb.min_link_frames_played, pb.turn_rate, pb.approach_speed,
-        pb.spot_radius, int(round(pb.face_hit_seconds / ctx.dt)))
+    rows = tuple(q.rows[c] for c in (Player, PoseState, HitPlan, Inertialization, DrawnPose))
+    player_motion_kernel(rows, ctx.columns(Player), ctx.columns(PoseState), ctx.columns(HitPlan),
+                         ctx.columns(Inertialization), ctx.columns(DrawnPose), t.kernel_tables, _params(t.playback, ctx.dt),
+                         ctx.tick, ctx.dt)
+
+
+def _params(pb, dt: float) -> tuple:
+    """The playback numbers the kernel unpacks, in its order."""
+    return (pb.blend_half_life, pb.hit_blend_half_life, pb.return_speed, pb.min_link_frames_played, pb.turn_rate,
+            pb.approach_speed, pb.spot_radius, int(round(pb.face_hit_seconds / dt)))

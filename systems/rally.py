@@ -25,15 +25,14 @@ from components.ball import Ball, PassLaunched
 from components.body import Position, Velocity
 from components.passes import PendingPass
 from components.players import DrawnPose, HitPlan, Player
-from components.rally import PLAY, SERVE, PassPlanned, PlayerNumber, Rally
+from components.rally import PLAY, SERVE, KickClass, PassPlanned, PlayerNumber, Rally, RallyRules
 from components.user import KickChoice
-from engine.ball.pass_planning import ball_centre, choose, plan_pass, solve_nearest_time
-from engine.ball.trajectory import Rule, SolveFailure
+from engine.ball.ballistics import BallPhysics
+from engine.ball.pass_planning import ContactModel, ball_centre, choose, plan_pass, solve_nearest_time
+from engine.ball.trajectory import FlightChoice, SolveFailure
 from engine.ecs import system
+from engine.motion.motion_tables import MotionTables
 from engine.motion.placement import HitWindow, turn_on_ground, yaw_degrees
-
-RULES = {"bounce_fraction": Rule.BOUNCE_FRACTION, "least_speed": Rule.LEAST_SPEED,
-         "hit_direction": Rule.HIT_DIRECTION}
 
 
 class _Match:
@@ -43,8 +42,8 @@ class _Match:
     def __init__(self, ctx, match: int):
         q = ctx.query(PlayerNumber, Player, DrawnPose)
         rows = q.rows[PlayerNumber]
-        mine = np.flatnonzero(ctx.column(PlayerNumber, "match")[rows] == match)  # one match of many
-        nums = ctx.column(PlayerNumber, "number")[rows[mine]].tolist()
+        mine = np.flatnonzero(ctx.column(PlayerNumber.match)[rows] == match)  # one match of many
+        nums = ctx.column(PlayerNumber.number)[rows[mine]].tolist()
         self.entity = dict(zip(nums, q.entities[mine].tolist()))
         self._player_row = dict(zip(nums, q.rows[Player][mine].tolist()))
         self._pose_row = dict(zip(nums, q.rows[DrawnPose][mine].tolist()))
@@ -52,35 +51,34 @@ class _Match:
 
     def ground(self, number: int) -> np.ndarray:
         """The player's root on the ground, now."""
-        root = self.ctx.resource("motion_tables").root
-        p = self.ctx.column(DrawnPose, "joints")[self._pose_row[number], root]
+        root = self.ctx.resource(MotionTables).root
+        p = self.ctx.column(DrawnPose.joints)[self._pose_row[number], root]
         return np.array([p[0], 0.0, p[2]])
 
     def team(self, number: int) -> int:
-        return int(self.ctx.column(Player, "team")[self._player_row[number]])
+        return int(self.ctx.column(Player.team)[self._player_row[number]])
 
     def spot(self, number: int) -> np.ndarray:
-        return self.ctx.column(Player, "spot")[self._player_row[number]]
+        return self.ctx.column(Player.spot)[self._player_row[number]]
 
 
-def _kick_class(ctx, match: _Match, kicker: int, target: int) -> str:
-    rally = ctx.resource("sport").rally
+def _kick_class(ctx, match: _Match, kicker: int, target: int) -> KickClass:
     if match.team(kicker) != match.team(target):
-        return "attack"
-    near = np.linalg.norm(match.ground(target) - match.ground(kicker)) < rally.near_distance
-    return "toss" if near else "pass"
+        return KickClass.ATTACK
+    near = np.linalg.norm(match.ground(target) - match.ground(kicker)) < ctx.resource(RallyRules).near_distance
+    return KickClass.TOSS if near else KickClass.PASS
 
 
-def _choose_hit(ctx, match: _Match, kicker: int, target: int) -> tuple[int, str, float]:
+def _choose_hit(ctx, match: _Match, kicker: int, target: int) -> tuple[int, KickClass, float]:
     """(hit row, kick class, D_m or NaN): the user's matched kick, else the tactics'."""
-    db = ctx.resource("motion_tables").db
+    db = ctx.resource(MotionTables).db
     choice = ctx.row_view(KickChoice, match.entity[kicker])
     if choice.hit >= 0:
         hit, d_m = choice.hit, choice.d_m
         choice.hit = -1  # used once
-        return hit, db.class_names[int(db.hit_class[hit])], d_m
+        return hit, KickClass(int(db.hits.kick_class[hit])), d_m
     wanted = _kick_class(ctx, match, kicker, target)
-    rows = np.flatnonzero(db.hit_class == db.class_names.index(wanted))
+    rows = np.flatnonzero(db.hits.kick_class == wanted)
     return int(rows[ctx.rng.integers(rows.shape[0])]), wanted, float("nan")
 
 
@@ -88,8 +86,8 @@ def _segment_first(tables, hit: int) -> int:
     """The first frame a hit is played from: hit_pre_roll_frames before its S_H, inside its clip
     (the run-up of the kick), so the blend into it is over before the contact."""
     db = tables.db
-    clip_start = int(db.clip_start[int(db.hit_clip[hit])])
-    return max(clip_start, int(db.hit_first[hit]) - tables.playback.hit_pre_roll_frames)
+    clip_start = int(db.clip_start[int(db.hits.clip[hit])])
+    return max(clip_start, int(db.hits.first[hit]) - tables.playback.hit_pre_roll_frames)
 
 
 def _stand(tables, hit: int, facing: float, here: np.ndarray) -> np.ndarray:
@@ -97,34 +95,34 @@ def _stand(tables, hit: int, facing: float, here: np.ndarray) -> np.ndarray:
     root at `here` (the player's position now): the run-up then starts from where the
     player stands, instead of the player being thrown back to where it would have begun."""
     db, root = tables.db, tables.root
-    d = tables.positions[int(db.hit_S_B_first[hit]), root] - tables.positions[_segment_first(tables, hit), root]
+    d = tables.positions[int(db.hits.S_B_first[hit]), root] - tables.positions[_segment_first(tables, hit), root]
     return here + _turned(db, hit, facing, d[None])[0]
 
 
 def _turned(db, hit: int, facing: float, d: np.ndarray) -> np.ndarray:
     """Root displacements (n, 3) of a hit's clip as the hit played at `facing` places them."""
-    return turn_on_ground(d, facing - float(db.clip_forward_yaw[int(db.hit_clip[hit])]))
+    return turn_on_ground(d, facing - float(db.clips.forward_yaw[int(db.hits.clip[hit])]))
 
 
 def _facing(db, hit: int, frm: np.ndarray, to: np.ndarray) -> float:
     """The facing that sends this hit's kick from `frm` towards `to`, degrees."""
     d = to - frm
-    return float(yaw_degrees(d[[0, 2]])) - float(db.hit_kick_yaw[hit])
+    return float(yaw_degrees(d[[0, 2]])) - float(db.hits.kick_yaw[hit])
 
 
 def _queue_hit(ctx, match: _Match, number: int, hit: int, facing: float, stand: np.ndarray, contact_tick: int,
                contact_frame: int, ball_from: int | None = None) -> None:
     """Step 5: queue the player's hit so `contact_frame` is drawn at time contact_tick * dt.
     A receiver watches the player the ball comes from (ball_from) until it turns to its hit."""
-    t = ctx.resource("motion_tables")
+    t = ctx.resource(MotionTables)
     db = t.db
-    clip = int(db.hit_clip[hit])
+    clip = int(db.hits.clip[hit])
     first = _segment_first(t, hit)
-    sb_first = int(db.hit_S_B_first[hit])
+    sb_first = int(db.hits.S_B_first[hit])
     plan = ctx.row_view(HitPlan, match.entity[number])
     plan.start_tick = contact_tick - 1 - (contact_frame - first)
-    plan.first, plan.last, plan.free_from = first, int(db.hit_last[hit]), int(db.hit_S_B_last[hit])
-    plan.yaw = facing - float(db.clip_forward_yaw[clip])
+    plan.first, plan.last, plan.free_from = first, int(db.hits.last[hit]), int(db.hits.S_B_last[hit])
+    plan.yaw = facing - float(db.clips.forward_yaw[clip])
     start_facing = db.facing[first]  # the clip's own facing at the hit's first frame, turned by yaw
     plan.facing = plan.yaw + float(yaw_degrees(start_facing))
     plan.watch = plan.facing
@@ -136,19 +134,20 @@ def _queue_hit(ctx, match: _Match, number: int, hit: int, facing: float, stand: 
 
 
 def _variant(db, hit: int, facing: float) -> int:
-    return db.nearest_variant(int(db.hit_clip[hit]), facing)
+    return db.nearest_variant(int(db.hits.clip[hit]), facing)
 
 
 @system(reads=(Player, PlayerNumber, DrawnPose), writes=(Rally, HitPlan, KickChoice, Ball, Position, Velocity),
-        listens=(PassLaunched,), emits=(PassPlanned,), commands=True, rng=True)
+        listens=(PassLaunched,), emits=(PassPlanned,),
+        resources=(MotionTables, BallPhysics, ContactModel, FlightChoice, RallyRules), commands=True, rng=True)
 def rally(ctx):
     q = ctx.query(Rally)
     if not len(q):
         return
     rows = q.rows[Rally]
-    state, pending = ctx.column(Rally, "state")[rows], ctx.column(Rally, "pending")[rows]
-    serving = (state == SERVE) & (ctx.column(Rally, "serve_tick")[rows] == ctx.tick)
-    passing = (state == PLAY) & np.isin(pending, ctx.events(PassLaunched).current()["pending_pass"])
+    state, pending = ctx.column(Rally.state)[rows], ctx.column(Rally.pending)[rows]
+    serving = (state == SERVE) & (ctx.column(Rally.serve_tick)[rows] == ctx.tick)
+    passing = (state == PLAY) & np.isin(pending, ctx.read(PassLaunched)["pending_pass"])
     for i in np.flatnonzero(serving | passing).tolist():  # only the matches with a kick to plan
         match = int(q.entities[i])
         r = ctx.row_view(Rally, match)
@@ -158,16 +157,15 @@ def rally(ctx):
             _next_pass(ctx, match, r)
 
 
-def _limits(ctx):
-    sport = ctx.resource("sport")
-    dt = ctx.dt
-    return sport, max(1, int(np.ceil(sport.trajectory.min_flight_seconds / dt))), \
-        int(sport.trajectory.max_flight_seconds / dt)
+def _limits(ctx) -> tuple[int, int]:
+    """The fewest and most ticks a pass may fly."""
+    flight = ctx.resource(FlightChoice)
+    return max(1, int(np.ceil(flight.min_flight_seconds / ctx.dt))), int(flight.max_flight_seconds / ctx.dt)
 
 
 def _kicker(ctx, m: _Match, kicker: int, target: int):
     """A kicker's hit towards a target player: (hit, class, D_m, facing, stand, window)."""
-    tables = ctx.resource("motion_tables")
+    tables = ctx.resource(MotionTables)
     hit, kick_class, d_m = _choose_hit(ctx, m, kicker, target)
     here = m.ground(kicker)
     facing = _facing(tables.db, hit, here, m.ground(target))
@@ -179,14 +177,14 @@ def _keep_home(ctx, m: _Match, number: int, hit: int, facing: float, stand: np.n
     """The stand moved, where a hit's run-up would carry the player too far: within
     spot_radius of its home spot, and with the hit bone's whole S_B on its own side of the
     net (a ball's width from it). The player then starts its run-up from farther back."""
-    tables, physics = ctx.resource("motion_tables"), ctx.resource("ball_physics")
+    tables, physics = ctx.resource(MotionTables), ctx.resource(BallPhysics)
     spot = m.spot(number)
     home = np.array([spot[0], 0.0, spot[1]])
     # The root's path up to the contact (run-up and strike), from the stand, stays inside
     # spot_radius; after the contact player_motion holds the player inside.
     db, root = tables.db, tables.root
-    first, contact_end = _segment_first(tables, hit), int(db.hit_S_B_last[hit])
-    d = tables.positions[first:contact_end + 1, root] - tables.positions[int(db.hit_S_B_first[hit]), root]
+    first, contact_end = _segment_first(tables, hit), int(db.hits.S_B_last[hit])
+    d = tables.positions[first:contact_end + 1, root] - tables.positions[int(db.hits.S_B_first[hit]), root]
     path = _turned(db, hit, facing, d)
     radius = tables.playback.spot_radius
     for _ in range(4):  # move the stand towards home until the farthest root is inside
@@ -208,63 +206,66 @@ def _keep_home(ctx, m: _Match, number: int, hit: int, facing: float, stand: np.n
 def _receiver_side(ctx, m: _Match, r, receiver: int):
     """The receiver's hit (chosen for its own kick, towards the player after it), facing and
     window: step 3's input; the time it needs to swing; the point it aims at."""
-    order = ctx.resource("sport").rally.order
+    order = ctx.resource(RallyRules).order
     after = order[(r.turn + 2) % len(order)]
     hit, _, d_m, facing, stand, window = _kicker(ctx, m, receiver, after)
-    lead = int(ctx.resource("motion_tables").db.hit_S_B_last[hit]) - _segment_first(
-        ctx.resource("motion_tables"), hit) + 2
+    tables = ctx.resource(MotionTables)
+    lead = int(tables.db.hits.S_B_last[hit]) - _segment_first(tables, hit) + 2
     next_target = m.ground(after) + np.array([0.0, 0.5, 0.0])
     return (hit, d_m, facing, stand, window), lead, next_target
 
 
 def _serve(ctx, match: int, r) -> None:
-    db = ctx.resource("motion_tables").db
-    sport, min_ticks, max_ticks = _limits(ctx)
-    order = sport.rally.order
+    tables = ctx.resource(MotionTables)
+    db = tables.db
+    rules, flight, physics = ctx.resource(RallyRules), ctx.resource(FlightChoice), ctx.resource(BallPhysics)
+    min_ticks, max_ticks = _limits(ctx)
+    order = rules.order
     m = _Match(ctx, match)
     server, receiver = order[r.turn % len(order)], order[(r.turn + 1) % len(order)]
     s_hit, s_class, s_dm, s_facing, s_stand, s_window = _kicker(ctx, m, server, receiver)
     recv, lead, next_target = _receiver_side(ctx, m, r, receiver)
-    t = sport.trajectory
-    plan = plan_pass(s_window, recv[4], next_target, sport.contact.gain, sport.physics, ctx.dt, t.bounces,
-                     sport.kick_limits[s_class], max(min_ticks, lead), max_ticks, RULES[t.rule], t.bounce_fraction)
+    plan = plan_pass(s_window, recv[4], next_target, ctx.resource(ContactModel).gain, physics, ctx.dt, flight.bounces,
+                     rules.max_launch_speed[s_class], max(min_ticks, lead), max_ticks, flight.rule,
+                     flight.bounce_fraction)
     if isinstance(plan, SolveFailure):
-        r.serve_tick = ctx.tick + 1 + int(sport.rally.restart_delay_seconds / ctx.dt)
+        r.serve_tick = ctx.tick + 1 + int(rules.restart_delay_seconds / ctx.dt)
         return
-    s_contact = int(db.hit_S_B_first[s_hit]) + plan.launch_frame
-    wait = int(round(sport.rally.serve_delay_seconds / ctx.dt))  # the server holds the ball this long first
-    launch = ctx.tick + 2 + wait + (s_contact - _segment_first(ctx.resource("motion_tables"), s_hit))
+    s_contact = int(db.hits.S_B_first[s_hit]) + plan.launch_frame
+    wait = int(round(rules.serve_delay_seconds / ctx.dt))  # the server holds the ball this long first
+    launch = ctx.tick + 2 + wait + (s_contact - _segment_first(tables, s_hit))
     _queue_hit(ctx, m, server, s_hit, s_facing, s_stand, launch, s_contact)
     ball = ctx.rows_of(Ball, np.array([r.ball]))[0]
-    ctx.column(Ball, "in_flight")[ball] = False  # held by the server's pending hit
-    ctx.column(Position, "value")[ctx.rows_of(Position, np.array([r.ball]))[0]] = plan.trajectory.p0
-    ctx.column(Velocity, "value")[ctx.rows_of(Velocity, np.array([r.ball]))[0]] = 0.0
+    ctx.column(Ball.in_flight)[ball] = False  # held by the server's pending hit
+    ctx.column(Position.value)[ctx.rows_of(Position, np.array([r.ball]))[0]] = plan.trajectory.p0
+    ctx.column(Velocity.value)[ctx.rows_of(Velocity, np.array([r.ball]))[0]] = 0.0
     _commit(ctx, m, match, r, server, receiver, (s_hit, _variant(db, s_hit, s_facing), s_class, s_dm), recv,
             plan.receiver_frame, launch, plan.travel_ticks, plan.trajectory)
 
 
 def _next_pass(ctx, match: int, r) -> None:
-    db = ctx.resource("motion_tables").db
-    sport, min_ticks, max_ticks = _limits(ctx)
-    order = sport.rally.order
+    db = ctx.resource(MotionTables).db
+    rules, flight, phys = ctx.resource(RallyRules), ctx.resource(FlightChoice), ctx.resource(BallPhysics)
+    gain = ctx.resource(ContactModel).gain
+    min_ticks, max_ticks = _limits(ctx)
+    order = rules.order
     m = _Match(ctx, match)
     passer, receiver = order[r.turn % len(order)], order[(r.turn + 1) % len(order)]
-    kick_class = db.class_names[int(db.hit_class[r.next_hit])]  # chosen for this kick when it was received
+    kick_class = KickClass(int(db.hits.kick_class[r.next_hit]))  # chosen for this kick when it was received
     kick = (r.next_hit, r.next_variant, kick_class, r.next_dm)
     recv, lead, next_target = _receiver_side(ctx, m, r, receiver)
     r_window = recv[4]
-    phys, t = sport.physics, sport.trajectory
-    f_h2, _, _ = choose(r_window, next_target, sport.contact.gain, phys, ctx.dt, max_ticks)      # step 3
+    f_h2, _, _ = choose(r_window, next_target, gain, phys, ctx.dt, max_ticks)      # step 3
     p_h2 = ball_centre(r_window.positions[f_h2], r_window.velocities[f_h2], phys.radius)
     here = HitWindow(np.array([r.launch_bone]), np.array([r.launch_foot_velocity]))
-    _, ticks, _ = choose(here, p_h2, sport.contact.gain, phys, ctx.dt, max_ticks)
+    _, ticks, _ = choose(here, p_h2, gain, phys, ctx.dt, max_ticks)
     found = solve_nearest_time(np.array(r.launch_point), p_h2, ticks, max(min_ticks, lead), max_ticks, ctx.dt,
-                               t.bounces, phys, sport.kick_limits[kick_class], RULES[t.rule], t.bounce_fraction,
-                               np.array(r.launch_foot_velocity))                                  # step 4
+                               flight.bounces, phys, rules.max_launch_speed[kick_class], flight.rule,
+                               flight.bounce_fraction, np.array(r.launch_foot_velocity))   # step 4
     if isinstance(found, SolveFailure):
         r.state = SERVE  # a dead ball: the next serve is the receiver's
         r.turn = (r.turn + 1) % len(order)
-        r.serve_tick = ctx.tick + 1 + int(sport.rally.restart_delay_seconds / ctx.dt)
+        r.serve_tick = ctx.tick + 1 + int(rules.restart_delay_seconds / ctx.dt)
         return
     travel, trajectory = found
     _commit(ctx, m, match, r, passer, receiver, kick, recv, f_h2, r.launch_tick, travel, trajectory)
@@ -273,23 +274,23 @@ def _next_pass(ctx, match: int, r) -> None:
 def _commit(ctx, m, match, r, passer, receiver, kick, recv, receiver_row, launch, travel, trajectory) -> None:
     """Queue the receiver's hit (step 5), spawn the PendingPass, and note where the next pass
     leaves. kick = the passer's (hit, variant, class, D_m); recv = _receiver_side's."""
-    db = ctx.resource("motion_tables").db
+    db = ctx.resource(MotionTables).db
+    rules = ctx.resource(RallyRules)
     p_hit, p_variant, p_class, p_dm = kick
     r_hit, r_dm, r_facing, r_stand, r_window = recv
-    r_contact = int(db.hit_S_B_first[r_hit]) + receiver_row
+    r_contact = int(db.hits.S_B_first[r_hit]) + receiver_row
     arrival = launch + travel
-    sport = ctx.resource("sport")
     scorer = m.team(passer)
-    winner = m.team(receiver) != scorer and ctx.rng.random() < sport.rules.winner_chance
+    winner = m.team(receiver) != scorer and ctx.rng.random() < rules.winner_chance
     if not winner:
         _queue_hit(ctx, m, receiver, r_hit, r_facing, r_stand, arrival, r_contact, ball_from=passer)
     pending = ctx.commands.spawn({PendingPass: {
         "passer": m.entity[passer], "receiver": m.entity[receiver], "ball": r.ball, "launch_tick": launch,
         "arrival_tick": arrival, "p0": trajectory.p0, "v0": trajectory.v0, "target": trajectory.target,
-        "bounces": trajectory.bounces, "receiver_joint": -1 if winner else int(db.hit_bone[r_hit]),
+        "bounces": trajectory.bounces, "receiver_joint": -1 if winner else int(db.hits.bone[r_hit]),
         "receiver_frame": r_contact}})
     ctx.events(PassPlanned).emit(pending_pass=pending, match=match, passer=passer, receiver=receiver, hit=p_hit,
-                                 variant=p_variant, kick_class=db.class_names.index(p_class), d_m=p_dm,
+                                 variant=p_variant, kick_class=int(p_class), d_m=p_dm,
                                  launch_tick=launch, arrival_tick=arrival, bounces=trajectory.bounces,
                                  point_to=scorer if winner else -1)
     r.passes += 1
@@ -300,11 +301,11 @@ def _commit(ctx, m, match, r, passer, receiver, kick, recv, receiver_row, launch
         score = r.score
         score[scorer] += 1
         r.score, r.rallies, r.state = score, r.rallies + 1, SERVE
-        r.turn = _first_kick_of(m, sport.rally.order, scorer)
-        r.serve_tick = arrival + 1 + int(sport.rally.restart_delay_seconds / ctx.dt)
+        r.turn = _first_kick_of(m, rules.order, scorer)
+        r.serve_tick = arrival + 1 + int(rules.restart_delay_seconds / ctx.dt)
         return
     r.state, r.pending = PLAY, pending
-    r.turn = (r.turn + 1) % len(sport.rally.order)
+    r.turn = (r.turn + 1) % len(rules.order)
     r.launch_tick = arrival
     r.launch_point = trajectory.target
     r.launch_bone = r_window.positions[receiver_row]

@@ -76,6 +76,19 @@ def closest_candidate(contacts, foot_velocities, gain, target, phys, dt, max_ste
 
 
 @dataclass(frozen=True)
+class ContactModel:
+    """The foot-ball contact: how fast a ball leaves a foot (a resource, from the sport file)."""
+    restitution: float   # e of the foot-ball impact
+    foot_mass: float     # kg, the effective mass of the kicking foot
+    ball_mass: float     # kg
+
+    @property
+    def gain(self) -> float:
+        """Ball speed per unit of foot speed: (1 + e) M / (M + m)."""
+        return (1 + self.restitution) * self.foot_mass / (self.foot_mass + self.ball_mass)
+
+
+@dataclass(frozen=True)
 class PassPlan:
     launch_frame: int        # F_H1: row of the passer's window the ball leaves from
     receiver_frame: int      # F_H2: row of the receiver's window that meets it
@@ -123,7 +136,7 @@ def solve_nearest_time(p0, target, preferred: int, min_ticks: int, max_ticks: in
     status, ticks, v0, t1 = _nearest(p0, target, start, int(min_ticks), int(max_ticks), float(dt), int(bounces), phys,
                                      float(max_speed), int(rule), float(fraction),
                                      np.asarray(direction, np.float64), COARSE)
-    if status != 0:
+    if status != Status.OK:
         return SolveFailure(Status(status))
     return ticks, Trajectory(p0, v0, target, ticks * dt, int(bounces), t1)
 
@@ -132,7 +145,7 @@ def solve_nearest_time(p0, target, preferred: int, min_ticks: int, max_ticks: in
 def _nearest(p0, target, start, low, high, dt, bounces, phys, max_speed, rule, fraction, direction, coarse):
     """(status, ticks, v0, first bounce time) of solve_nearest_time's search: start, then
     start + k, start - k for k = coarse, 2 coarse, ... within [low, high]."""
-    failure = 0
+    failure = Status.OK
     k = 0
     while k < high - low + coarse:
         for side in range(2):
@@ -142,21 +155,21 @@ def _nearest(p0, target, start, low, high, dt, bounces, phys, max_speed, rule, f
             if ticks < low or ticks > high:
                 continue
             status, v0, t1 = solve_fast(p0, target, ticks * dt, bounces, phys, max_speed, rule, fraction, direction)
-            if status != 0:
-                if failure == 0:
+            if status != Status.OK:
+                if failure == Status.OK:
                     failure = status
-                if status == 3 or status == 5:  # below ground, not finite: no other time can help
+                if status == Status.BELOW_GROUND or status == Status.NOT_FINITE:  # no other time can help
                     return status, ticks, v0, t1
                 continue
             if k > coarse:  # refine between the last miss on this side and the hit
                 step = 1 if side == 0 else -1
                 for t in range(ticks - step * (coarse - 1), ticks, step):
                     s2, v2, t2 = solve_fast(p0, target, t * dt, bounces, phys, max_speed, rule, fraction, direction)
-                    if s2 == 0:
-                        return 0, t, v2, t2
-            return 0, ticks, v0, t1
+                    if s2 == Status.OK:
+                        return Status.OK, t, v2, t2
+            return Status.OK, ticks, v0, t1
         k += coarse
-    return (failure if failure != 0 else 6), start, np.zeros(3), -1.0
+    return (failure if failure != Status.OK else Status.BAD_TIME), start, np.zeros(3), -1.0
 
 
 COARSE = 6  # ticks between the flight times tried first

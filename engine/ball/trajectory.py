@@ -48,6 +48,17 @@ class Rule(IntEnum):
     HIT_DIRECTION = 2     # the launch closest in direction to a given vector (the hit bone's)
 
 
+@dataclass(frozen=True)
+class FlightChoice:
+    """Which exact flight a pass takes among those that meet its request, and how long it
+    may fly (a resource of the rally planner, from the sport file)."""
+    bounces: int                 # ground bounces on the way
+    rule: Rule                   # how the solver picks among the solutions
+    bounce_fraction: float       # for Rule.BOUNCE_FRACTION: the first bounce at this share of the flight
+    min_flight_seconds: float
+    max_flight_seconds: float
+
+
 MAX_BOUNCES = 8
 SCAN_SAMPLES = 96     # first-bounce times scanned for roots, over the flight ...
 SPIKE_SAMPLES = 32    # ... plus these in its first SPIKE_SPAN, log-spaced
@@ -116,13 +127,13 @@ def check_flight(p0, v0, target, T, n, phys, tolerance):
     v = v0.copy()
     bounces, net_hits = fly(p, v, phys, T, 4 * MAX_BOUNCES)
     if net_hits:
-        return 4
+        return Status.NET
     if bounces != n:
-        return 2
+        return Status.BAD_BOUNCES
     d = 0.0
     for a in range(3):
         d += (p[a] - target[a]) ** 2
-    return 0 if d <= tolerance * tolerance else 7
+    return Status.OK if d <= tolerance * tolerance else Status.NO_CONVERGENCE
 
 
 @numba.njit(cache=True)
@@ -130,7 +141,7 @@ def solve_fast(p0, target, T, n, phys, max_speed, rule, fraction, direction):
     """(status, v0, first bounce time) by the fast path; the rule picks among the roots."""
     v0 = np.zeros(3)
     status = _check_request(p0, target, T, n, phys)
-    if status != 0:
+    if status != Status.OK:
         return status, v0, -1.0
     if n == 0:
         v0, _ = _launch(p0, target, T, 0, 0.0, phys)
@@ -144,15 +155,15 @@ def solve_fast(p0, target, T, n, phys, max_speed, rule, fraction, direction):
         if not good:
             continue
         status = _finish(p0, cand, target, T, n, phys, max_speed)  # flown exactly before it counts
-        seen_net |= status == 4
-        seen_fast |= status == 1
-        if status == 0:
+        seen_net |= status == Status.NET
+        seen_fast |= status == Status.TOO_FAST
+        if status == Status.OK:
             score = _score(cand, t1 / T, rule, fraction, direction)
             if score < best_score:
                 best_score, best_t1, best_v0 = score, t1, cand
     if best_t1 < 0.0:
-        return (1 if seen_fast else (4 if seen_net else 2)), v0, -1.0
-    return 0, best_v0, best_t1
+        return (Status.TOO_FAST if seen_fast else (Status.NET if seen_net else Status.BAD_BOUNCES)), v0, -1.0
+    return Status.OK, best_v0, best_t1
 
 
 @numba.njit(cache=True)
@@ -254,9 +265,9 @@ def _refine(y0, y_target, a, b, r_a, T, n, phys):
 
 @numba.njit(cache=True)
 def _score(v0, fraction_at, rule, fraction, direction):
-    if rule == 0:
+    if rule == Rule.BOUNCE_FRACTION:
         return abs(fraction_at - fraction)
-    if rule == 1:
+    if rule == Rule.LEAST_SPEED:
         return np.sqrt(v0[0] ** 2 + v0[1] ** 2 + v0[2] ** 2)
     norm = np.sqrt(v0[0] ** 2 + v0[1] ** 2 + v0[2] ** 2) * np.sqrt(
         direction[0] ** 2 + direction[1] ** 2 + direction[2] ** 2)
@@ -267,25 +278,25 @@ def _score(v0, fraction_at, rule, fraction, direction):
 def _check_request(p0, target, T, n, phys):
     for a in range(3):
         if not (np.isfinite(p0[a]) and np.isfinite(target[a])):
-            return 5
+            return Status.NOT_FINITE
     if not np.isfinite(T):
-        return 5
+        return Status.NOT_FINITE
     if T <= 0.0:
-        return 6
+        return Status.BAD_TIME
     if n < 0 or n > MAX_BOUNCES:
-        return 2
+        return Status.BAD_BOUNCES
     if p0[1] < phys.radius or target[1] < phys.radius:
-        return 3
-    return 0
+        return Status.BELOW_GROUND
+    return Status.OK
 
 
 @numba.njit(cache=True)
 def _finish(p0, v0, target, T, n, phys, max_speed):
     for a in range(3):
         if not np.isfinite(v0[a]):
-            return 2
+            return Status.BAD_BOUNCES
     if np.sqrt(v0[0] ** 2 + v0[1] ** 2 + v0[2] ** 2) > max_speed:
-        return 1
+        return Status.TOO_FAST
     return check_flight(p0, v0, target, T, n, phys, 1e-6)
 
 
@@ -361,7 +372,7 @@ def conjugate_gradient(a, b, iterations, tol):
 def solve_reference(p0, target, T, n, phys, u_init, max_speed):
     """(status, v0) by damped Newton steps on the linearised end state, CG for each step."""
     status = _check_request(p0, target, T, n, phys)
-    if status != 0:
+    if status != Status.OK:
         return status, np.zeros(3)
     u = u_init.copy()
     for _ in range(40):
@@ -382,8 +393,8 @@ def solve_reference(p0, target, T, n, phys, u_init, max_speed):
                 break
             step *= 0.5
         else:
-            return 7, u
-    return 7, u
+            return Status.NO_CONVERGENCE, u
+    return Status.NO_CONVERGENCE, u
 
 
 @numba.njit(cache=True)
@@ -396,11 +407,11 @@ def solve_reference_all(p0, target, T, n, phys, max_speed, rule, fraction, direc
     closed form), so every branch has a start near it.
     """
     status = _check_request(p0, target, T, n, phys)
-    if status != 0:
+    if status != Status.OK:
         return status, np.zeros(3)
     free = BallPhysics(phys.gravity, 0.0, phys.restitution, phys.tangential_keep, phys.radius,
                        phys.net_x, phys.net_height, phys.net_restitution)
-    best, best_u, last = np.inf, np.zeros(3), 2
+    best, best_u, last = np.inf, np.zeros(3), Status.BAD_BOUNCES
     timed = SPIKE_SAMPLES + SCAN_SAMPLES + 1
     speeds = 32
     for j in range(timed + speeds):
@@ -412,8 +423,8 @@ def solve_reference_all(p0, target, T, n, phys, max_speed, rule, fraction, direc
             u, _ = _launch(p0, target, T, 0, 0.0, free)
             u[1] = -30.0 + 60.0 * (j - timed + 0.5) / speeds
         status, sol = solve_reference(p0, target, T, n, phys, u, max_speed)
-        if status != 0:
-            last = status if last == 2 else last
+        if status != Status.OK:
+            last = status if last == Status.BAD_BOUNCES else last
             continue
         t1 = time_to_height(p0[1], sol[1], phys, phys.radius, T) if n else -1.0
         score = _score(sol, t1 / T, rule, fraction, direction)
@@ -421,7 +432,7 @@ def solve_reference_all(p0, target, T, n, phys, max_speed, rule, fraction, direc
             best, best_u = score, sol
     if best == np.inf:
         return last, best_u
-    return 0, best_u
+    return Status.OK, best_u
 
 
 # -- the Python face ------------------------------------------------------------------
@@ -459,6 +470,6 @@ def solve(p0, target, travel_time: float, bounces: int, phys: BallPhysics, max_s
     target = np.asarray(target, np.float64)
     status, v0, t1 = solve_fast(p0, target, float(travel_time), int(bounces), phys, float(max_speed), int(rule),
                                 float(fraction), np.asarray(direction, np.float64))
-    if status != 0:
+    if status != Status.OK:
         return SolveFailure(Status(status))
     return Trajectory(p0, v0, target, float(travel_time), int(bounces), float(t1))

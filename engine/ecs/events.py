@@ -14,10 +14,11 @@ from __future__ import annotations
 import numpy as np
 
 from engine.ecs.errors import SchemaError
+from engine.ecs.schema import Event
 
 
 class _Buffer:
-    def __init__(self, event: type, capacity: int):
+    def __init__(self, event: type[Event], capacity: int):
         self.count = np.zeros(1, np.int64)
         self.columns = {f.name: np.zeros((capacity,) + f.shape, f.dtype) for f in event.fields}
         self.capacity = capacity
@@ -40,7 +41,7 @@ class _Buffer:
 
 
 class EventChannel:
-    def __init__(self, event: type, capacity: int = 16):
+    def __init__(self, event: type[Event], capacity: int = 16):
         self.event = event
         self._current = _Buffer(event, capacity)
         self._previous = _Buffer(event, capacity)

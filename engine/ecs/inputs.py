@@ -3,11 +3,13 @@
 Sensor frames and keys are pushed with the tick at which they take effect; the
 schedule drains one tick's worth before running it. Recording the queue to a file and
 loading that file later reproduces a run exactly, because the simulation sees nothing
-else from outside.
+else from outside. A channel is declared as an `Input` schema (engine.ecs.schema): its
+records are packed numpy records with named fields.
 
 Recording format (little-endian, streamable, flushed as it goes):
-    b"FVINPUT1\\n", then one JSON line {"channels": {name: [dtype, shape]}},
-    then records: int64 tick, uint16 channel number, uint32 byte count, payload.
+    b"FVINPUT2\\n", then one JSON line {"channels": {name: [[field, dtype, shape], ...]}},
+    then records: int64 tick, uint16 channel number (channels sorted by name), uint32 byte
+    count, the packed record.
 """
 
 from __future__ import annotations
@@ -15,12 +17,15 @@ from __future__ import annotations
 import json
 import os
 import struct
+from typing import BinaryIO
 
 import numpy as np
 
 from engine.ecs.errors import RecordingError, SchemaError
+from engine.ecs.schema import Input
 
-MAGIC = b"FVINPUT1\n"
+MAGIC = b"FVINPUT2\n"
+_OLDER = b"FVINPUT1\n"
 _RECORD = struct.Struct("<qHI")
 
 
@@ -46,55 +51,63 @@ def read_headed(path, magic: bytes, what: str) -> tuple[str, dict, bytes, int]:
 
 
 class InputQueue:
-    def __init__(self, channels: dict[str, tuple]):
-        """channels: name -> (dtype, per-record shape)."""
-        self.channels = {name: (np.dtype(dt), tuple(shape)) for name, (dt, shape) in sorted(channels.items())}
-        self._names = list(self.channels)
+    def __init__(self, channels: tuple[type[Input], ...]):
+        self.channels = tuple(sorted(channels, key=lambda c: c.__name__))
+        self._number = {c: i for i, c in enumerate(self.channels)}
+        self._by_name = {c.__name__: c for c in self.channels}
         self._pending: dict[int, list[tuple[int, np.ndarray]]] = {}
-        self._empty = {n: np.zeros((0,) + shape, dt) for n, (dt, shape) in self.channels.items()}
-        self._recording = None
+        self._empty = {c: np.zeros(0, c.record_dtype()) for c in self.channels}
+        self._recording: BinaryIO | None = None
         self.next_tick = 0  # the tick a live push lands on; the game loop keeps it current
 
-    def push(self, channel: str, data, tick: int | None = None) -> None:
-        dtype, shape = self._channel(channel)
-        arr = np.asarray(data, dtype)
-        if arr.shape != shape:
-            raise SchemaError(f"input {channel!r} takes records of shape {shape}, got {arr.shape}")
+    def push(self, channel: type[Input], tick: int | None = None, **values) -> None:
+        """Queue one record of `channel`, its fields given by name, for `tick` (default:
+        next_tick). A missing, unknown or misshapen field is a SchemaError."""
+        number = self._channel(channel)
+        record = np.zeros((), channel.record_dtype())
+        if set(values) != {f.name for f in channel.fields}:
+            raise SchemaError(f"input {channel.__name__} takes {[f.name for f in channel.fields]}, "
+                              f"got {sorted(values)}")
+        for f in channel.fields:
+            value = np.asarray(values[f.name], f.dtype)
+            if value.shape != f.shape:
+                raise SchemaError(f"input {channel.__name__}.{f.name} has shape {f.shape}, got {value.shape}")
+            record[f.name] = value
         tick = self.next_tick if tick is None else int(tick)
-        number = self._names.index(channel)
-        self._pending.setdefault(tick, []).append((number, arr))
+        self._pending.setdefault(tick, []).append((number, record))
 
-    def drain(self, tick: int) -> dict[str, np.ndarray]:
+    def drain(self, tick: int) -> dict[type[Input], np.ndarray]:
         """All records stamped `tick`, per channel, in arrival order; later ticks stay queued.
         A recording receives exactly what is drained: what entered the simulation."""
         records = self._pending.pop(tick, None)
         if not records:
             return self._empty
         if self._recording is not None:
-            for number, arr in records:
-                payload = arr.tobytes()
+            for number, record in records:
+                payload = record.tobytes()
                 self._recording.write(_RECORD.pack(tick, number, len(payload)) + payload)
             self._recording.flush()
         out = {}
-        for number, name in enumerate(self._names):
-            rows = [arr for n, arr in records if n == number]
-            out[name] = np.stack(rows) if rows else self._empty[name]
+        for number, channel in enumerate(self.channels):
+            rows = [r for n, r in records if n == number]
+            out[channel] = np.stack(rows) if rows else self._empty[channel]
         return out
 
     def pending_ticks(self) -> list[int]:
         return sorted(self._pending)
 
-    def _channel(self, channel: str):
+    def _channel(self, channel: type[Input]) -> int:
         try:
-            return self.channels[channel]
-        except KeyError:
-            raise SchemaError(f"no input channel {channel!r}; the channels are {', '.join(self._names)}") from None
+            return self._number[channel]
+        except (KeyError, TypeError):
+            names = ", ".join(c.__name__ for c in self.channels)
+            raise SchemaError(f"no input channel {getattr(channel, '__name__', channel)!r}; the channels are {names}") from None
 
     # -- recording and replay ------------------------------------------------------
     def record_to(self, path: str | os.PathLike) -> None:
         """From now on, append every drained record to `path` (a new file)."""
         f = open(path, "wb")
-        header = {"channels": {n: [dt.str, list(shape)] for n, (dt, shape) in self.channels.items()}}
+        header = {"channels": {c.__name__: c.describe() for c in self.channels}}
         f.write(MAGIC + json.dumps(header, sort_keys=True).encode() + b"\n")
         self._recording = f
 
@@ -104,30 +117,53 @@ class InputQueue:
             self._recording = None
 
     def load(self, path: str | os.PathLike, from_tick: int = 0) -> int:
-        """Queue every record of a recording stamped `from_tick` or later; returns how many."""
-        where, header, data, body = read_headed(path, MAGIC, "an input recording")
+        """Queue every record of a recording stamped `from_tick` or later; returns how many.
+
+        The recording's channels are matched by name and must have this game's fields; a
+        recording may hold fewer channels than the game declares (an older one, say)."""
         try:
-            saved = {n: (np.dtype(dt), tuple(shape)) for n, (dt, shape) in header["channels"].items()}
-        except (ValueError, KeyError, TypeError, AttributeError) as exc:
-            raise RecordingError(f"{where}: bad header ({exc})") from None
-        for name, layout in saved.items():  # older recordings may hold fewer channels
-            if self.channels.get(name) != layout:
-                raise RecordingError(f"{where}: recorded channel {name!r} {layout} is not one of {self._names}")
+            where, header, data, body = read_headed(path, MAGIC, "an input recording")
+        except RecordingError:
+            if _starts_with(path, _OLDER):
+                raise RecordingError(f"{os.fspath(path)}: an input recording of an older format (FVINPUT1: "
+                                     f"channels without field names); record it again") from None
+            raise
+        saved = header.get("channels")
+        if not isinstance(saved, dict):
+            raise RecordingError(f"{where}: bad header (no channels)")
         names = sorted(saved)
+        layouts = []
+        for name in names:
+            channel = self._by_name.get(name)
+            if channel is None:
+                raise RecordingError(f"{where}: recorded channel {name!r} is not one of "
+                                     f"{', '.join(self._by_name)}")
+            if saved[name] != channel.describe():
+                raise RecordingError(f"{where}: recorded channel {name} has fields {saved[name]}; this game's "
+                                     f"{name} has {channel.describe()}")
+            layouts.append((self._number[channel], channel.record_dtype()))
         pos, count = body, 0
         while pos < len(data):
             if pos + _RECORD.size > len(data):
                 raise RecordingError(f"{where}: truncated record header at byte {pos}")
             tick, number, nbytes = _RECORD.unpack_from(data, pos)
             pos += _RECORD.size
-            if number >= len(names):
+            if number >= len(layouts):
                 raise RecordingError(f"{where}: record at byte {pos - _RECORD.size} names channel {number}")
-            dtype, shape = saved[names[number]]
-            if nbytes != dtype.itemsize * int(np.prod(shape)) or pos + nbytes > len(data):
+            ours, dtype = layouts[number]
+            if nbytes != dtype.itemsize or pos + nbytes > len(data):
                 raise RecordingError(f"{where}: record at byte {pos - _RECORD.size} has a bad length {nbytes}")
             if tick >= from_tick:
-                arr = np.frombuffer(data, dtype, int(np.prod(shape)), pos).reshape(shape).copy()
-                self._pending.setdefault(tick, []).append((self._names.index(names[number]), arr))
+                record = np.frombuffer(data, dtype, 1, pos).reshape(()).copy()
+                self._pending.setdefault(tick, []).append((ours, record))
                 count += 1
             pos += nbytes
         return count
+
+
+def _starts_with(path, magic: bytes) -> bool:
+    try:
+        with open(path, "rb") as f:
+            return f.read(len(magic)) == magic
+    except OSError:
+        return False

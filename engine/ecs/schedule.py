@@ -1,122 +1,173 @@
-"""Systems and the schedule that runs them.
+"""Systems, plugins and the schedule that runs them.
 
 A system is a plain function of a `SystemContext`, declared with the data it touches::
 
     @system(reads=(Velocity,), writes=(Position,))
     def integrate(ctx):
         q = ctx.query(Position, Velocity)
-        _integrate_kernel(q.rows[Position], q.rows[Velocity],
-                          ctx.column(Position, "value"), ctx.column(Velocity, "value"), ctx.dt)
+        integrate_kernel(q.rows[Position], q.rows[Velocity], ctx.column(Position.value),
+                         ctx.column(Velocity.value), ctx.dt, q.aligned)
 
 The context refuses anything undeclared, and hands out read-only views of components a
-system only reads. A tick runs the phases in the schedule's fixed order, each phase's
-systems in the order they were added; after every phase the command buffer is applied
-(the sync point). Event buffers swap at the start of each tick (see engine.events).
+system only reads. Resources (constants built from data files) are keyed by their type
+and declared too; binding the schedule to a world fails at start-up when one is missing.
+A plugin groups a feature: the resources it provides and the systems it brings.
+
+A tick runs the phases in the schedule's fixed order, each phase's systems in the order
+they were added; after every phase the command buffer is applied (the sync point).
+Event buffers swap at the start of each tick (see engine.ecs.events); `ctx.read(E)` gives
+a listener the events it has not seen yet, wherever it sits relative to the emitters:
+the schedule resolves, once at bind time, which buffer that is.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import Any, TypeVar
 
 import numpy as np
 
 from engine.ecs.entity import describe, ids_alive
 from engine.ecs.errors import SchemaError, StaleEntityError
+from engine.ecs.schema import Component, Event, Field, Input
+
+R = TypeVar("R")
 
 
 @dataclass(frozen=True)
 class System:
     name: str
-    run: Callable
-    reads: frozenset = frozenset()
-    writes: frozenset = frozenset()
-    emits: frozenset = frozenset()
-    listens: frozenset = frozenset()
-    inputs: frozenset = frozenset()
+    run: Callable[[SystemContext], None]
+    reads: frozenset[type[Component]] = frozenset()
+    writes: frozenset[type[Component]] = frozenset()
+    emits: frozenset[type[Event]] = frozenset()
+    listens: frozenset[type[Event]] = frozenset()
+    inputs: frozenset[type[Input]] = frozenset()
+    resources: frozenset[type] = frozenset()
     commands: bool = False
     rng: bool = False
 
     def describe(self) -> str:
-        def names(items):
-            return ", ".join(sorted(getattr(i, "__name__", str(i)) for i in items)) or "-"
+        def names(items: Iterable[type]) -> str:
+            return ", ".join(sorted(i.__name__ for i in items)) or "-"
 
         extra = [w for w, on in (("commands", self.commands), ("rng", self.rng)) if on]
         return (f"{self.name}: reads {names(self.reads)}; writes {names(self.writes)}; "
                 f"emits {names(self.emits)}; listens {names(self.listens)}"
                 + (f"; inputs {names(self.inputs)}" if self.inputs else "")
+                + (f"; resources {names(self.resources)}" if self.resources else "")
                 + (f"; uses {', '.join(extra)}" if extra else ""))
 
 
-def system(*, reads=(), writes=(), emits=(), listens=(), inputs=(), commands=False, rng=False, name=None):
+def system(*, reads: Iterable[type[Component]] = (), writes: Iterable[type[Component]] = (),
+           emits: Iterable[type[Event]] = (), listens: Iterable[type[Event]] = (),
+           inputs: Iterable[type[Input]] = (), resources: Iterable[type] = (), commands: bool = False,
+           rng: bool = False, name: str | None = None) -> Callable[[Callable[[SystemContext], None]], System]:
     """Declare a system: the components it reads or writes, the events it emits or listens
-    to, the input channels it drains, and whether it records commands or draws random numbers."""
+    to, the input channels it drains, the resources (by type) it uses, and whether it
+    records commands or draws random numbers."""
 
-    def wrap(fn):
+    def wrap(fn: Callable[[SystemContext], None]) -> System:
         return System(name or fn.__name__, fn, frozenset(reads), frozenset(writes), frozenset(emits),
-                      frozenset(listens), frozenset(inputs), commands, rng)
+                      frozenset(listens), frozenset(inputs), frozenset(resources), commands, rng)
 
     return wrap
+
+
+@dataclass(frozen=True)
+class Plugin:
+    """A feature of the game (a Bevy plugin, a flecs module): the resources it provides,
+    the input channels it declares and the systems it brings. `World.add_plugin` inserts
+    the resources; the schedule says where each system runs."""
+
+    name: str
+    systems: tuple[System, ...]
+    resources: tuple[object, ...] = ()
+    inputs: tuple[type[Input], ...] = ()
 
 
 class SystemContext:
     """What one system may see of the world during a tick."""
 
-    __slots__ = ("world", "system", "_inputs", "_components", "_columns")
+    __slots__ = ("world", "system", "_inputs", "_components", "_columns", "_read_current")
 
-    def __init__(self, world, system: System):
+    def __init__(self, world: Any, system: System):
         self.world = world
         self.system = system
-        self._inputs: dict = {}
+        self._inputs: dict[type[Input], np.ndarray] = {}
         self._components = system.reads | system.writes
-        self._columns: dict = {}  # (component, field) -> (store, its version, the column): valid until a structural change
+        # field -> (store, its version, the column): valid until a structural change
+        self._columns: dict[Field, tuple[Any, int, np.ndarray]] = {}
+        # per listened event: are its unread events in the current buffer (else the previous)?
+        self._read_current: dict[type[Event], bool] = {}
 
     @property
     def dt(self) -> float:
-        return self.world.dt
+        return float(self.world.dt)
 
     @property
     def tick(self) -> int:
-        return self.world.tick
+        return int(self.world.tick)
 
     @property
     def rng(self) -> np.random.Generator:
         if not self.system.rng:
             raise SchemaError(f"system {self.system.name} draws random numbers but does not declare rng=True")
-        return self.world.rng
+        generator: np.random.Generator = self.world.rng
+        return generator
 
     @property
-    def commands(self):
+    def commands(self) -> Any:
         if not self.system.commands:
             raise SchemaError(f"system {self.system.name} records commands but does not declare commands=True")
         return self.world.commands
 
-    def resource(self, key):
-        try:
-            return self.world.resources[key]
-        except KeyError:
-            raise SchemaError(f"system {self.system.name} needs resource {key!r}, which the game did not set") from None
+    def resource(self, kind: type[R]) -> R:
+        """The world's resource of this type (declared in the system's resources)."""
+        if kind not in self.system.resources:
+            raise SchemaError(f"system {self.system.name} uses resource {kind.__name__} without declaring it")
+        value: R = self.world.resource(kind)
+        return value
 
-    def query(self, *components, without=()):
+    def query(self, *components: type[Component], without: tuple[type[Component], ...] = ()) -> Any:
         for c in components + tuple(without):
             self._check(c)
         return self.world.query(*components, without=without)
 
-    def column(self, component, field: str) -> np.ndarray:
-        cached = self._columns.get((component, field))
+    def single(self, *components: type[Component]) -> int | None:
+        """The one entity that has all `components`, or None if none has; more than one is
+        a SchemaError (the system was written for a single one: the user's player, say)."""
+        q = self.query(*components)
+        if len(q) > 1:
+            names = ", ".join(c.__name__ for c in components)
+            raise SchemaError(f"system {self.system.name} expects one entity with {names}, found {len(q)}")
+        return int(q.entities[0]) if len(q) else None
+
+    def column(self, field: Field) -> np.ndarray:
+        """A field's live column (`ctx.column(PendingPass.launch_tick)`); read-only unless written."""
+        cached = self._columns.get(field)
         if cached is not None and cached[1] == cached[0].version:
             return cached[2]
+        component = field.owner
+        if not (isinstance(component, type) and issubclass(component, Component)):
+            raise SchemaError(f"{field!r} is not a component's field")
         self._check(component)
         store = self.world.store(component)
-        col = store.column(field)
+        col: np.ndarray = store.column(field.name)
         if component not in self.system.writes:
             col = col.view()
             col.flags.writeable = False
-        self._columns[(component, field)] = (store, store.version, col)
+        self._columns[field] = (store, store.version, col)
         return col
 
-    def rows_of(self, component, ids: np.ndarray) -> np.ndarray:
+    def columns(self, component: type[Component]) -> tuple[np.ndarray, ...]:
+        """Every column of a component, in its declared field order (a kernel unpacks them by
+        those names: tests/test_kernel_columns.py checks that the order is kept)."""
+        return tuple(self.column(f) for f in component.fields)
+
+    def rows_of(self, component: type[Component], ids: np.ndarray) -> np.ndarray:
         """Rows of `component` for entity ids held in some field (a pass's ball, say).
 
         A stale id, or an entity without the component, raises StaleEntityError naming it.
@@ -137,32 +188,43 @@ class SystemContext:
             raise StaleEntityError(f"system {self.system.name}: {what}")
         return rows
 
-    def row_view(self, component, entity: int):
-        """One entity's row of a written component as attributes (see engine.storage.RowView)."""
+    def row_view(self, component: type[Component], entity: int) -> Any:
+        """One entity's row of a written component as attributes (see engine.ecs.storage.RowView)."""
         row = int(self.rows_of(component, np.array([entity], np.int64))[0])
         return self.store(component).row_view(row)
 
-    def store(self, component):
+    def store(self, component: type[Component]) -> Any:
         """The whole store, for systems that write entity ids or rows (writes only)."""
         if component not in self.system.writes:
             raise SchemaError(f"system {self.system.name} needs write access to {component.__name__}")
         return self.world.store(component)
 
-    def events(self, event):
-        if event not in self.system.emits and event not in self.system.listens:
-            raise SchemaError(f"system {self.system.name} uses event {event.__name__} without declaring it")
+    def events(self, event: type[Event]) -> Any:
+        """The channel to emit `event` on (declared in emits)."""
+        if event not in self.system.emits:
+            raise SchemaError(f"system {self.system.name} emits {event.__name__} without declaring it")
         return self.world.events(event)
 
-    def inputs(self, channel: str) -> np.ndarray:
-        """This tick's records on an input channel, stacked (rows in arrival order)."""
+    def read(self, event: type[Event]) -> dict[str, np.ndarray]:
+        """The `event` records this system has not seen yet (declared in listens): each
+        event is read exactly once, whichever side of its emitter the system runs on."""
+        if event not in self.system.listens:
+            raise SchemaError(f"system {self.system.name} reads {event.__name__} without declaring it")
+        channel = self.world.events(event)
+        views: dict[str, np.ndarray] = channel.current() if self._read_current[event] else channel.previous()
+        return views
+
+    def inputs(self, channel: type[Input]) -> np.ndarray:
+        """This tick's records on an input channel (a structured array, in arrival order)."""
         if channel not in self.system.inputs:
-            raise SchemaError(f"system {self.system.name} reads input {channel!r} without declaring it")
+            raise SchemaError(f"system {self.system.name} reads input {channel.__name__} without declaring it")
         batch = self._inputs.get(channel)
         if batch is None:
-            raise SchemaError(f"system {self.system.name} reads input {channel!r}, but no input queue declares it")
+            raise SchemaError(f"system {self.system.name} reads input {channel.__name__}, "
+                              f"but no input queue declares it")
         return batch
 
-    def _check(self, component):
+    def _check(self, component: type[Component]) -> None:
         if component not in self._components:
             raise SchemaError(
                 f"system {self.system.name} touches {component.__name__} without declaring it"
@@ -197,22 +259,46 @@ class Schedule:
             lines.extend("  " + s.describe() for s in self._systems[phase])
         return "\n".join(lines)
 
-    def bind(self, world) -> BoundSchedule:
+    def check_plugins(self, plugins: Iterable[Plugin]) -> None:
+        """Every plugin's systems are scheduled, and every scheduled system is some plugin's:
+        a feature is never half wired."""
+        brought = [s for plugin in plugins for s in plugin.systems]
+        scheduled = [s for _, s in self.systems()]
+        for s in brought:
+            if s not in scheduled:
+                raise SchemaError(f"system {s.name} is brought by a plugin but not scheduled")
+        for s in scheduled:
+            if s not in brought:
+                raise SchemaError(f"system {s.name} is scheduled but no plugin brings it")
+
+    def bind(self, world: Any) -> BoundSchedule:
         return BoundSchedule(self, world)
 
 
 class BoundSchedule:
-    """A schedule bound to one world: the contexts are built once, not every tick."""
+    """A schedule bound to one world: the contexts are built once, not every tick. Binding
+    checks that every declared resource is in the world and resolves every event read."""
 
-    def __init__(self, schedule: Schedule, world):
+    def __init__(self, schedule: Schedule, world: Any):
         self.schedule = schedule
         self.world = world
+        order = schedule.systems()
+        for _, s in order:
+            missing = sorted(r.__name__ for r in s.resources if r not in world.resources)
+            if missing:
+                raise SchemaError(f"system {s.name} needs resource {', '.join(missing)}, which no plugin provides")
         self._phases = [
             (phase, [SystemContext(world, s) for s in schedule._systems[phase]])
             for phase in schedule.phases
         ]
+        position = {s.name: i for i, (_, s) in enumerate(order)}
+        for _, contexts in self._phases:
+            for ctx in contexts:
+                for event in ctx.system.listens:
+                    ctx._read_current[event] = _reads_current(ctx.system, event, order, position)
 
-    def run_tick(self, inputs: dict[str, np.ndarray] | None = None, timings: dict | None = None) -> None:
+    def run_tick(self, inputs: dict[type[Input], np.ndarray] | None = None,
+                 timings: dict[str, float] | None = None) -> None:
         """One fixed step: swap event buffers, run every phase, sync after each, advance.
 
         `timings`, for profiling only, accumulates seconds per system name (and "sync");
@@ -238,3 +324,18 @@ class BoundSchedule:
                 if timings is not None:
                     timings["sync"] = timings.get("sync", 0.0) + time.perf_counter() - t0
         world.tick += 1
+
+
+def _reads_current(listener: System, event: type[Event], order: list[tuple[str, System]],
+                   position: dict[str, int]) -> bool:
+    """Whether a listener finds its unread `event`s in the current buffer (every emitter runs
+    before it in the tick) or the previous one (every emitter runs after it, or none is
+    scheduled: events emitted between ticks). Emitters on both sides are refused."""
+    here = position[listener.name]
+    emitters = [position[s.name] for _, s in order if event in s.emits and s is not listener]
+    before = [p for p in emitters if p < here]
+    if before and len(before) != len(emitters):
+        names = ", ".join(s.name for _, s in order if event in s.emits)
+        raise SchemaError(f"system {listener.name} listens to {event.__name__}, emitted both before and after "
+                          f"it ({names}): split the event or move a system")
+    return bool(before)

@@ -1,4 +1,4 @@
-"""Data declarations: components and events are small schemas of typed fields.
+"""Data declarations: components, events and input records are small schemas of typed fields.
 
 A declaration is a class whose attributes are `Field`s, in the order written::
 
@@ -6,52 +6,73 @@ A declaration is a class whose attributes are `Field`s, in the order written::
         value = Field(np.float64, (3,))   # metres, Y up
 
 The engine stores every field as one numpy column (struct of arrays). Declaring a
-new component or event is all it takes to use it; the engine is never edited.
+new component, event or input is all it takes to use it; the engine is never edited.
+A field is also the handle systems use for its column: `ctx.column(Position.value)`.
 """
 
 from __future__ import annotations
 
+from typing import overload
+
 import numpy as np
 
 _ALLOWED_KINDS = "biuf"  # bool, signed, unsigned, float: numba-friendly scalars only
+ANY = -1  # a Table field's dimension that its data sets (a clip's joint count, say)
 
 
 class Field:
     """One column of a component or event: a numpy dtype and a per-row shape."""
 
-    __slots__ = ("dtype", "shape", "name")
+    __slots__ = ("dtype", "shape", "name", "owner")
 
     def __init__(self, dtype, shape: tuple[int, ...] = ()):
         self.dtype = np.dtype(dtype)
         if self.dtype.kind not in _ALLOWED_KINDS:
             raise TypeError(f"field dtype {self.dtype} is not a bool, integer or float type")
         self.shape = tuple(int(s) for s in shape)
-        if any(s <= 0 for s in self.shape):
-            raise ValueError(f"field shape {self.shape} must be positive")
+        if any(s <= 0 and s != ANY for s in self.shape):
+            raise ValueError(f"field shape {self.shape} must be positive (or ANY, in a Table)")
         self.name = ""
+        self.owner: type | None = None  # the declaration it belongs to
 
-    def __set_name__(self, owner, name):
+    def __set_name__(self, owner: type, name: str) -> None:
         self.name = name
+        self.owner = owner
+
+    @overload
+    def __get__(self, instance: None, owner: type) -> Field: ...
+    @overload
+    def __get__(self, instance: object, owner: type) -> np.ndarray: ...
+
+    def __get__(self, instance: object, owner: type) -> Field | np.ndarray:
+        """On the declaration, the field (a handle); on a Table, its column (set per instance)."""
+        if instance is None:
+            return self
+        raise AttributeError(f"{owner.__name__}.{self.name} has no column on this instance")
 
     def describe(self) -> list:
         return [self.name, self.dtype.str, list(self.shape)]
 
     def __repr__(self):
-        return f"Field({self.dtype}, {self.shape})"
+        where = f"{self.owner.__name__}.{self.name}" if self.owner is not None else "Field"
+        return f"{where}({self.dtype}, {self.shape})"
 
 
 class _Schema:
     """Shared machinery of Component and Event: collects the Field attributes."""
 
     fields: tuple[Field, ...] = ()
-    _registry: dict[str, type] = {}
+    kind: str = ""
+    _registry: dict[str, type[_Schema]] = {}
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
         own = [v for v in vars(cls).values() if isinstance(v, Field)]
         cls.fields = tuple(getattr(cls, "fields", ())) + tuple(own)
         if cls.__module__ == __name__:
-            return  # Component and Event themselves
+            return  # Component, Event, Input and Table themselves
+        if cls.kind != "table" and any(ANY in f.shape for f in own):
+            raise TypeError(f"{cls.__name__}: only a Table's fields may have ANY dimensions")
         registry = _Schema._registry
         key = cls.schema_key()
         if key in registry and registry[key] is not cls:
@@ -86,9 +107,49 @@ class Event(_Schema):
     kind = "event"
 
 
-def declared(key: str) -> type:
+class Input(_Schema):
+    """Base of input-channel declarations: one record of outside input (a sensor sample, a
+    typed key), queued with the tick it takes effect on (engine.ecs.inputs)."""
+
+    kind = "input"
+
+    @classmethod
+    def record_dtype(cls) -> np.dtype:
+        """The packed numpy record of one input: the fields in order, no padding."""
+        return np.dtype([(f.name, f.dtype, f.shape) for f in cls.fields])
+
+
+def declared(key: str) -> type[_Schema]:
     """The component or event class registered under `kind:Name` (for restoring snapshots)."""
     try:
         return _Schema._registry[key]
     except KeyError:
         raise KeyError(f"no declaration named {key!r} is imported") from None
+
+
+class Table(_Schema):
+    """Base of constant tables (the motion database's clips, hits, links): one numpy column
+    per field, one row per record, read as attributes (`db.hits.S_B_first`). Built once,
+    from arrays checked against the declaration; not simulation state."""
+
+    kind = "table"
+
+    def __init__(self, **columns: np.ndarray):
+        names = [f.name for f in self.fields]
+        if sorted(columns) != sorted(names):
+            raise ValueError(f"{type(self).__name__} takes {names}, got {sorted(columns)}")
+        rows = None
+        for f in self.fields:
+            col = np.asarray(columns[f.name])
+            if col.dtype != f.dtype or col.ndim != 1 + len(f.shape) or any(
+                    want not in (ANY, got) for want, got in zip(f.shape, col.shape[1:])):
+                raise ValueError(f"{type(self).__name__}.{f.name}: expected {f.dtype} rows of {f.shape}, "
+                                 f"got {col.dtype} {col.shape}")
+            if rows is not None and col.shape[0] != rows:
+                raise ValueError(f"{type(self).__name__}.{f.name}: {col.shape[0]} rows, the others have {rows}")
+            rows = col.shape[0]
+            setattr(self, f.name, col)
+        self.rows = rows or 0
+
+    def __len__(self) -> int:
+        return self.rows

@@ -11,10 +11,11 @@ from __future__ import annotations
 import numpy as np
 
 from engine.ecs.errors import SchemaError
+from engine.ecs.schema import Component
 
 
 class ComponentStore:
-    def __init__(self, component: type, capacity: int = 16):
+    def __init__(self, component: type[Component], capacity: int = 16):
         self.component = component
         self.count = 0
         self.entities = np.full(capacity, -1, np.int64)

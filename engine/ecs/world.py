@@ -11,6 +11,7 @@ import hashlib
 import json
 import os
 import zipfile
+from typing import TypeVar
 
 import numpy as np
 
@@ -19,10 +20,12 @@ from engine.ecs.commands import CommandBuffer
 from engine.ecs.entity import EntityAllocator
 from engine.ecs.errors import SchemaError, SnapshotError
 from engine.ecs.events import EventChannel
-from engine.ecs.schema import Component, Event, declared
+from engine.ecs.schedule import Plugin
+from engine.ecs.schema import Component, Event, Field, declared
 from engine.ecs.storage import ComponentStore
 
 SNAPSHOT_FORMAT = "footvolley-engine-snapshot/1"
+R = TypeVar("R")
 
 
 class Query:
@@ -46,6 +49,9 @@ class Query:
 
 
 class World:
+    _stores: dict[type[Component], ComponentStore]
+    _channels: dict[type[Event], EventChannel]
+
     def __init__(self, seed: int = 0, dt: float = 1.0 / 120.0):
         self.seed = int(seed)
         self.dt = float(dt)
@@ -53,9 +59,9 @@ class World:
         self.rng = np.random.Generator(np.random.PCG64(self.seed))
         self.entities = EntityAllocator()
         self.commands = CommandBuffer(self)
-        self.resources: dict = {}  # constants derived from data files; not simulation state
-        self._stores: dict[type, ComponentStore] = {}
-        self._channels: dict[type, EventChannel] = {}
+        self.resources: dict[type, object] = {}  # by type: constants from data files, not simulation state
+        self._stores = {}
+        self._channels = {}
         self._queries: dict[tuple, Query] = {}
 
     @property
@@ -80,8 +86,32 @@ class World:
             channel = self._channels[event] = EventChannel(event)
         return channel
 
-    def column(self, component: type, field: str) -> np.ndarray:
-        return self.store(component).column(field)
+    def column(self, field: Field) -> np.ndarray:
+        """A field's live column, for tests and tools (systems go through their context)."""
+        if field.owner is None:
+            raise SchemaError(f"{field!r} belongs to no declaration")
+        return self.store(field.owner).column(field.name)
+
+    # -- resources -------------------------------------------------------------------
+    def insert_resource(self, value: object) -> None:
+        """Add a resource, keyed by its type; a second resource of one type is refused."""
+        kind = type(value)
+        if kind in self.resources:
+            raise SchemaError(f"the world already has a {kind.__name__} resource")
+        self.resources[kind] = value
+
+    def resource(self, kind: type[R]) -> R:
+        try:
+            value = self.resources[kind]
+        except KeyError:
+            raise SchemaError(f"the world has no {kind.__name__} resource") from None
+        assert isinstance(value, kind)
+        return value
+
+    def add_plugin(self, plugin: Plugin) -> None:
+        """Insert the resources a plugin provides (its systems are placed by the schedule)."""
+        for value in plugin.resources:
+            self.insert_resource(value)
 
     # -- immediate structural changes (outside a tick, or from the command buffer) ---
     def spawn(self, components: dict[type, dict] | None = None) -> int:
@@ -121,13 +151,16 @@ class World:
         slot = self.entities.index_of(entity)
         return self.store(component).row(slot) >= 0
 
-    def get(self, entity: int, component: type, field: str):
-        """One value, for tests and tools (systems use columns, not this)."""
-        store = self.store(component)
+    def get(self, entity: int, field: Field):
+        """One entity's value of a field (`world.get(e, Position.value)`), for tests and tools
+        (systems use columns, not this)."""
+        if field.owner is None:
+            raise SchemaError(f"{field!r} belongs to no declaration")
+        store = self.store(field.owner)
         row = store.row(self.entities.index_of(entity))
         if row < 0:
-            raise SchemaError(f"entity has no {component.__name__}")
-        return store.columns[field][row]
+            raise SchemaError(f"entity has no {field.owner.__name__}")
+        return store.columns[field.name][row]
 
     # -- queries ---------------------------------------------------------------------
     def query(self, *components: type, without: tuple = ()) -> Query:
@@ -252,7 +285,7 @@ class World:
             self.events(declared("event:" + owner)).load_state(parts)
 
 
-def _empty_event_state(event: type) -> dict[str, np.ndarray]:
+def _empty_event_state(event: type[Event]) -> dict[str, np.ndarray]:
     out = {}
     for tag in ("cur", "prev"):
         out[f"{tag}#count"] = np.zeros(1, np.int64)

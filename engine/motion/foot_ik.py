@@ -71,3 +71,68 @@ def two_bone(pose, hip, knee, ankle, gx, gy, gz, fx, fz, max_reach):
     pose[knee, 1] = hy + l1 * (c * uy + sn * by)
     pose[knee, 2] = hz + l1 * (c * uz + sn * bz)
     return hx + d * ux - ax, hy + d * uy - ay, hz + d * uz - az
+
+
+@numba.njit(cache=True)
+def lock_feet(pose, down, target, weight, locked, shown, legs, moves_with_ankle, step, max_reach, max_slip):
+    """One player's two feet for one tick, the lock's state machine and its IK.
+
+    pose (J, 3): the shown pose, changed in place; down (2,): the played frame has the foot
+    planted; target, weight, locked, shown: this player's FootLock row (per foot: the lock
+    point, its weight, whether it is held, and the toe as shown last tick); step: the
+    weight's change per tick (dt / blend_seconds).
+
+    Where the foot is planted, lock it at its shown toe position; ease the lock's weight in
+    or out; bend the leg so the toe goes to the lock, the foot moving rigidly with the ankle;
+    if the leg cannot reach, or the played foot has gone more than max_slip away, the lock
+    follows the foot (so letting go is never a jump)."""
+    for foot in range(2):
+        knee, ankle, toe = legs[foot, 1], legs[foot, 2], legs[foot, 3]
+        tg = target[foot]
+        if down[foot] and not locked[foot]:  # planted where it is seen, mid-blend or not
+            for a in range(3):
+                tg[a] = shown[foot, a] if weight[foot] > 0.0 else pose[toe, a]
+        locked[foot] = down[foot]
+        gx, gy, gz = tg[0] - pose[toe, 0], tg[1] - pose[toe, 1], tg[2] - pose[toe, 2]
+        far = np.sqrt(gx * gx + gy * gy + gz * gz)
+        if far > max_slip:  # a lock never strays far from the played foot
+            k = max_slip / far
+            gx, gy, gz = gx * k, gy * k, gz * k
+            tg[0], tg[1], tg[2] = pose[toe, 0] + gx, pose[toe, 1] + gy, pose[toe, 2] + gz
+        w = min(1.0, weight[foot] + step) if down[foot] else max(0.0, weight[foot] - step)
+        weight[foot] = w
+        if w > 0.0:
+            fx, fz = pose[toe, 0] - pose[ankle, 0], pose[toe, 2] - pose[ankle, 2]
+            fn = max(np.sqrt(fx * fx + fz * fz), 1e-9)
+            sx, sy, sz = two_bone(pose, legs[foot, 0], knee, ankle, pose[ankle, 0] + gx * w,
+                                  pose[ankle, 1] + gy * w, pose[ankle, 2] + gz * w, fx / fn, fz / fn, max_reach)
+            for j in range(moves_with_ankle.shape[1]):  # the skeleton's joints (a pose may hold more rows)
+                if moves_with_ankle[foot, j]:
+                    pose[j, 0] += sx
+                    pose[j, 1] += sy
+                    pose[j, 2] += sz
+            if down[foot]:  # out of reach: the lock gives way to where the foot could go
+                for a in range(3):
+                    tg[a] = pose[toe, a] + (tg[a] - pose[toe, a]) * (1.0 - w)
+        for a in range(3):
+            shown[foot, a] = pose[toe, a]
+
+
+class FootTables:
+    """Which database frames have each foot planted, and the legs' joints (a resource)."""
+
+    def __init__(self, db, params: FootLockParams, fps: float):
+        names = db.joint_names
+        self.legs = np.array([[names.index(n) for n in leg] for leg in params.legs], np.int64)
+        parents = db.skeleton_parents
+        self.moves_with_ankle = np.zeros((2, len(names)), np.bool_)
+        for foot in range(2):
+            for j in range(len(names)):  # the ankle and everything below it
+                k = j
+                while k >= 0 and k != self.legs[foot, 2]:
+                    k = int(parents[k])
+                self.moves_with_ankle[foot, j] = k >= 0
+        self.planted = np.ascontiguousarray(np.column_stack([
+            planted_frames(db.positions, int(self.legs[f, 3]), fps, params.contact_height, params.contact_speed)
+            for f in range(2)]))
+        self.params = params

@@ -7,7 +7,9 @@ and the offset decays to zero by an exact critically damped spring.
     x(t + dt) = e^{-y dt} (x + j dt)
     v(t + dt) = e^{-y dt} (v - y j dt)
 
-So the pose never jumps, and the offset has half gone after about one half-life.
+So the pose never jumps, and the offset has half gone after about one half-life. Two
+steps, as in spring.h: `inertialize_transition` when the played motion jumps (the offset
+becomes source minus destination), `inertialize_update` every tick (the offset decays).
 """
 
 from __future__ import annotations
@@ -19,7 +21,17 @@ LN2 = np.log(2.0)
 
 
 @numba.njit(cache=True)
-def decay_offsets(offset, velocity, half_life, dt):
+def inertialize_transition(offset, velocity, src_pos, src_vel, dst_pos, dst_vel):
+    """At a jump: the offsets that carry the source motion on from the destination's,
+    offset = src_pos - dst_pos and velocity = src_vel - dst_vel (joints (J, 3))."""
+    for j in range(offset.shape[0]):
+        for a in range(3):
+            offset[j, a] = src_pos[j, a] - dst_pos[j, a]
+            velocity[j, a] = src_vel[j, a] - dst_vel[j, a]
+
+
+@numba.njit(cache=True)
+def inertialize_update(offset, velocity, half_life, dt):
     """Decay position offsets and their velocities in place (any shape, same for both)."""
     y = 2.0 * LN2 / half_life
     e = np.exp(-y * dt)

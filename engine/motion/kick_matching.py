@@ -53,15 +53,15 @@ def kick_features(foot: str, foot_pos: np.ndarray, root_pos: np.ndarray, facing:
 
 def hit_sides(db: MotionDatabase, prefixes) -> np.ndarray:
     """The foot ("left" or "right") each hit section of the database kicks with."""
-    return np.array([side_of(db.joint_names[b], prefixes) for b in db.hit_bone])
+    return np.array([side_of(db.joint_names[b], prefixes) for b in db.hits.bone])
 
 
 def distances(db: MotionDatabase, kick: KickFeatures, w: MatchWeights, prefixes) -> tuple[np.ndarray, np.ndarray]:
     """(candidate hit rows, their D_m): every section kicked with the user's foot."""
     rows = np.flatnonzero(hit_sides(db, prefixes) == kick.foot)
-    d = (w.speed_weight * np.abs(db.hit_v_max[rows] - kick.v_max)
-         + w.motion_weight * np.linalg.norm(db.hit_motion[rows] - kick.motion, axis=2).sum(axis=1)
-         + w.timing_weight * np.abs(db.hit_timing[rows] - kick.timing).sum(axis=1))
+    d = (w.speed_weight * np.abs(db.hits.v_max[rows] - kick.v_max)
+         + w.motion_weight * np.linalg.norm(db.hits.motion[rows] - kick.motion, axis=2).sum(axis=1)
+         + w.timing_weight * np.abs(db.hits.timing[rows] - kick.timing).sum(axis=1))
     return rows, d
 
 
@@ -71,5 +71,18 @@ def match_kick(db: MotionDatabase, kick: KickFeatures, w: MatchWeights, prefixes
         return None
     best = int(np.argmin(d))  # ties: the first row, so the answer never depends on anything else
     hit = int(rows[best])
-    clip = int(db.hit_clip[hit])
+    clip = int(db.hits.clip[hit])
     return KickMatch(hit, db.nearest_variant(clip, kick.facing_yaw), clip, float(d[best]))
+
+
+class KickMatcher:
+    """What matching needs, prepared once (a resource): the database, its spec, the
+    database's leg length measured as a user's is (both feet, over the calibration time),
+    and the foot each hit section kicks with."""
+
+    def __init__(self, db, spec):
+        self.db, self.spec = db, spec
+        joints = [db.joint_names.index(j) for j in spec.user_joints]
+        frames = int(round(spec.matching.calibration_seconds * float(db.clips.fps[0])))
+        self.leg_length = db.leg_length((joints[3], joints[4]), frames)
+        self.hit_sides = hit_sides(db, spec.mirror_prefixes)

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from engine.ecs.atomic import atomic_path
+from engine.ecs.schema import ANY, Field, Table
 from engine.motion.bvh import Motion, Skeleton, read_bvh
 from engine.motion.errors import MotionError
 from engine.motion.foot_ik import FootLockParams
@@ -42,7 +43,7 @@ from engine.motion.placement import HitWindow, wrap_degrees, yaw_degrees
 from engine.motion.pose_features import pose_features
 from engine.motion.transitions import best_transitions
 
-FORMAT = "footvolley-motiondb/2"
+FORMAT = "footvolley-motiondb/3"
 
 
 @dataclass(frozen=True)
@@ -130,8 +131,59 @@ class MotionSpec:
         return len(self.classes) - 1
 
 
+class ClipTable(Table):
+    """One row per base clip: a source clip or its mirror, possibly time-scaled."""
+    mirrored = Field(np.bool_)
+    derived = Field(np.bool_)          # a time-scaled copy of another clip
+    speed = Field(np.float64)          # its time scale (1 for a source clip)
+    forward_yaw = Field(np.float64)    # degrees: the circular mean of its facings
+    hit_bone = Field(np.int64)         # -1 for a link-only clip
+    file_first = Field(np.int64)       # its first frame in its BVH file
+    fps = Field(np.float64)
+
+
+class HitTable(Table):
+    """One row per hit section S_H, with its S_B, F_S, speed, class and motion vector."""
+    clip = Field(np.int64)
+    first = Field(np.int64)            # S_H, database frames
+    last = Field(np.int64)
+    S_B_first = Field(np.int64)        # S_B: the downswing from F_H to F_S
+    S_B_last = Field(np.int64)
+    F_S = Field(np.int64)              # the speed peak's frame (the strike)
+    peak_frame = Field(np.int64)
+    v_max = Field(np.float64)          # m/s, the hit bone's peak speed over S_H
+    travel_time = Field(np.float64)    # s, the section's length
+    kick_class = Field(np.int64)       # a row of class_names
+    bone = Field(np.int64)             # the hit bone's joint
+    kick_yaw = Field(np.float64)       # degrees: the kick's direction from the clip's forward
+    motion = Field(np.float64, (ANY, 3))  # the motion vector's samples (D_m)
+    timing = Field(np.float64, (ANY,))    # their arc-length timing (D_m)
+
+
+class LinkTable(Table):
+    """One row per link section S_L."""
+    clip = Field(np.int64)
+    first = Field(np.int64)
+    last = Field(np.int64)
+
+
+class VariantTable(Table):
+    """One row per (base clip, direction): the yaw that turns the clip's forward to it."""
+    clip = Field(np.int64)
+    direction = Field(np.float64)      # degrees from +Z towards +X
+    yaw = Field(np.float64)
+
+
+_TABLES = (("clip_", "clips", ClipTable), ("hit_", "hits", HitTable), ("link_", "links", LinkTable),
+           ("variant_", "variants", VariantTable))
+
+
 @dataclass
 class MotionDatabase:
+    """The database: frame arrays (a row per frame of the concatenated base clips), typed
+    tables of clips, hit and link sections and variants, and the S_T table. `arrays` holds
+    everything flat, as the cache file stores it."""
+
     spec_key: str
     joint_names: list[str]
     channel_names: list[list[str]]
@@ -139,22 +191,36 @@ class MotionDatabase:
     arrays: dict[str, np.ndarray] = field(default_factory=dict)
     clip_names: list[str] = field(default_factory=list)
     build_seconds: float = 0.0
+    clips: ClipTable = field(init=False)
+    hits: HitTable = field(init=False)
+    links: LinkTable = field(init=False)
+    variants: VariantTable = field(init=False)
 
-    def __getattr__(self, name):
-        try:
-            return self.__dict__["arrays"][name]
-        except KeyError:
-            raise AttributeError(name) from None
+    def __post_init__(self) -> None:
+        a = self.arrays
+        for prefix, name, table in _TABLES:
+            setattr(self, name, table(**{f.name: a[prefix + f.name] for f in table.fields}))
+        self.values = a["values"]              # (frames, channels) BVH channel values
+        self.positions = a["positions"]        # (frames, joints, 3) m
+        self.feat_pos = a["feat_pos"]          # (frames, bones, 3) root-aligned pose features
+        self.feat_vel = a["feat_vel"]
+        self.facing = a["facing"]              # (frames, 2) unit ground facing
+        self.clip_start = a["clip_start"]      # (clips + 1,) each clip's first frame, then the end
+        self.F_H, self.F_S = a["F_H"], a["F_S"]
+        self.T_from, self.T_to, self.T_cost = a["T_from"], a["T_to"], a["T_cost"]  # S_T per pair of S_L
+        self.skeleton_parents = a["skeleton_parents"]
+        self.skeleton_offsets = a["skeleton_offsets"]
+        self.skeleton_is_end = a["skeleton_is_end"]
 
     def counts(self) -> dict[str, int]:
         return {
-            "clips": int(self.clip_mirrored.shape[0]),
-            "source_clips": int(np.sum(~self.clip_mirrored & ~self.clip_derived)),
-            "derived_clips": int(np.sum(self.clip_derived)),
-            "variants": int(self.variant_clip.shape[0]),
+            "clips": int(self.clips.mirrored.shape[0]),
+            "source_clips": int(np.sum(~self.clips.mirrored & ~self.clips.derived)),
+            "derived_clips": int(np.sum(self.clips.derived)),
+            "variants": int(self.variants.clip.shape[0]),
             "frames": int(self.values.shape[0]),
-            "hit_sections": int(self.hit_clip.shape[0]),
-            "link_sections": int(self.link_clip.shape[0]),
+            "hit_sections": int(self.hits.clip.shape[0]),
+            "link_sections": int(self.links.clip.shape[0]),
             "transitions": int(np.isfinite(self.T_cost).sum()),
         }
 
@@ -168,8 +234,8 @@ class MotionDatabase:
         """Median root-to-foot distance of both feet over the first `frames` frames of the
         first link section (a stance): the size user kicks are scaled to. A user is measured
         the same way over the same time while standing (engine.online_hits)."""
-        first = int(self.link_first[0])
-        last = min(int(self.link_last[0]), first + frames - 1)
+        first = int(self.links.first[0])
+        last = min(int(self.links.last[0]), first + frames - 1)
         root = int(np.flatnonzero(self.skeleton_parents < 0)[0])
         span = self.positions[first:last + 1]
         d = np.concatenate([np.linalg.norm(span[:, f] - span[:, root], axis=1) for f in feet])
@@ -181,7 +247,7 @@ class MotionDatabase:
 
     def motion(self, clip: int) -> Motion:
         """A base clip as a Motion (its channels as stored)."""
-        return Motion(self.skeleton(), 1.0 / float(self.clip_fps[clip]), self.values[self.clip_frames(clip)].copy(),
+        return Motion(self.skeleton(), 1.0 / float(self.clips.fps[clip]), self.values[self.clip_frames(clip)].copy(),
                       f"motiondb:{self.clip_names[clip]}")
 
     def placed(self, clip: int, frames: slice, joint: int, facing_yaw: float, stand_xz) -> tuple[np.ndarray, np.ndarray]:
@@ -192,10 +258,10 @@ class MotionDatabase:
         lo, hi = base.start + frames.start, base.start + frames.stop
         pad_lo, pad_hi = max(lo - 1, base.start), min(hi + 1, base.stop)
         pos = self.positions[pad_lo:pad_hi, joint]
-        vel = central_velocity(np.ascontiguousarray(pos), float(self.clip_fps[clip]))[lo - pad_lo:hi - pad_lo]
+        vel = central_velocity(np.ascontiguousarray(pos), float(self.clips.fps[clip]))[lo - pad_lo:hi - pad_lo]
         pos = pos[lo - pad_lo:hi - pad_lo]
         root = self.positions[lo, int(np.flatnonzero(self.skeleton_parents < 0)[0])]
-        yaw = np.deg2rad(facing_yaw - float(self.clip_forward_yaw[clip]))
+        yaw = np.deg2rad(facing_yaw - float(self.clips.forward_yaw[clip]))
         c, s = np.cos(yaw), np.sin(yaw)
         turn_y = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
         rel = pos - np.array([root[0], 0.0, root[2]])
@@ -204,26 +270,26 @@ class MotionDatabase:
 
     def nearest_variant(self, clip: int, direction: float) -> int:
         """The clip's directional variant whose direction is nearest `direction` (degrees)."""
-        rows = np.flatnonzero(self.variant_clip == clip)
-        gap = np.abs(wrap_degrees(self.variant_direction[rows] - direction))
+        rows = np.flatnonzero(self.variants.clip == clip)
+        gap = np.abs(wrap_degrees(self.variants.direction[rows] - direction))
         return int(rows[np.argmin(gap)])
 
     def hit_window(self, hit: int, facing_yaw: float, stand_xz):
         """The hit bone over a hit's S_B, placed in the world (see `placed`)."""
-        clip = int(self.hit_clip[hit])
+        clip = int(self.hits.clip[hit])
         start = int(self.clip_start[clip])
-        frames = slice(int(self.hit_S_B_first[hit]) - start, int(self.hit_S_B_last[hit]) - start + 1)
-        pos, vel = self.placed(clip, frames, int(self.hit_bone[hit]), facing_yaw, stand_xz)
+        frames = slice(int(self.hits.S_B_first[hit]) - start, int(self.hits.S_B_last[hit]) - start + 1)
+        pos, vel = self.placed(clip, frames, int(self.hits.bone[hit]), facing_yaw, stand_xz)
         return HitWindow(pos, vel)
 
     def variant_motion(self, variant: int) -> Motion:
         """A directional variant materialised: its clip turned by the variant's yaw about the
         clip's first root position."""
-        clip = int(self.variant_clip[variant])
+        clip = int(self.variants.clip[variant])
         m = self.motion(clip)
         sk = m.skeleton
         px, pz = (sk.channel_slices()[0].start + sk.channels[0].index(a) for a in ("Xposition", "Zposition"))
-        return turn(m, float(self.variant_yaw[variant]), (float(m.values[0, px]), float(m.values[0, pz])))
+        return turn(m, float(self.variants.yaw[variant]), (float(m.values[0, px]), float(m.values[0, pz])))
 
 
 # -- building -----------------------------------------------------------------------
@@ -376,7 +442,7 @@ def _hit_row(ci, start, h, pos, vel, facing, hit_bone, root, fps, forward, spec:
 
 
 _HIT_FIELDS = ("hit_clip", "hit_first", "hit_last", "hit_S_B_first", "hit_S_B_last", "hit_F_S", "hit_peak_frame",
-               "hit_v_max", "hit_travel_time", "hit_class", "hit_bone", "hit_kick_yaw")
+               "hit_v_max", "hit_travel_time", "hit_kick_class", "hit_bone", "hit_kick_yaw")
 _HIT_TYPES = (np.int64,) * 7 + (np.float64, np.float64, np.int64, np.int64, np.float64)
 
 

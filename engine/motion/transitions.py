@@ -61,3 +61,32 @@ def best_transitions(pos, vel, sections, window, stride, w_p, w_v):
                                      window, stride, w_p, w_v)
             frm[i, j], to[i, j], cost[i, j] = a, b, c
     return frm, to, cost
+
+
+@numba.njit(cache=True)
+def choose_jump(link, frame, min_frames, link_last, t_from, t_to, t_cost, fallback_to, fallback_link):
+    """(from, to, next link) of the cheapest precomputed transition out of `link` that leaves
+    at least min_frames to play from `frame`. If none is that far ahead, the section's own
+    fallback: from its last frame to the frame of another link section nearest in D_p
+    (searched once, in engine.motion.motion_tables)."""
+    best, best_j = np.inf, -1
+    for j in range(t_cost.shape[1]):
+        if t_cost[link, j] < best and t_from[link, j] >= frame + min_frames:
+            best, best_j = t_cost[link, j], j
+    if best_j >= 0:
+        return t_from[link, best_j], t_to[link, best_j], best_j
+    return link_last[link], fallback_to[link], fallback_link[link]
+
+
+@numba.njit(cache=True)
+def nearest_link_frame(frame, exclude, link_first, link_last, feat_pos, feat_vel, w_p, w_v):
+    """(frame, link) of the link-section frame nearest in D_p to `frame`, outside link `exclude`."""
+    best, best_f, best_j = np.inf, link_first[0], 0
+    for j in range(link_first.shape[0]):
+        if j == exclude:
+            continue
+        for f in range(link_first[j], link_last[j] - 11):  # leave room to play before the next jump
+            d = pose_distance(feat_pos, feat_vel, frame, f, w_p, w_v)
+            if d < best:
+                best, best_f, best_j = d, f, j
+    return best_f, best_j

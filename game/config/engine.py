@@ -28,7 +28,7 @@ def load_engine(path: str | Path = ENGINE_FILE) -> EngineConfig:
     clock = ClockConfig(
         tick_hz=t.number("tick_hz", 1, 10_000),
         max_frame_seconds=t.number("max_frame_seconds", 0, 10, low_open=True),
-        max_steps_per_frame=t.number("max_steps_per_frame", 1, 1000, integer=True),
+        max_steps_per_frame=t.integer("max_steps_per_frame", 1, 1000),
     )
     t.done()
     root.done()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from components.rally import KickClass
 from engine.motion.foot_ik import FootLockParams
 from engine.motion.hit_analysis import HitParams
 from engine.motion.motion_db import ClipSpec, MatchWeights, MotionSpec, Playback, TransitionParams
@@ -22,22 +23,24 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
     sk = root.table("skeleton")
     skeleton = {k: sk.string(k) for k in ("root", "left_hip", "right_hip")}
     pairs = sk._get("mirror_prefixes")
-    if not (isinstance(pairs, list) and all(isinstance(p, list) and len(p) == 2 and all(isinstance(x, str) and x for x in p)
-                                            for p in pairs)):
+    if not (isinstance(pairs, list) and all(isinstance(p, list) and len(p) == 2
+                                            and all(isinstance(x, str) and x for x in p) for p in pairs)):
         raise sk.error("mirror_prefixes", f"expected a list of [left, right] name prefixes, got {pairs!r}")
     bones = tuple(sk.strings("feature_bones"))
     default_bone = sk.string("default_hit_bone")
     user_joints = tuple(sk.strings("user_joints"))
     if len(user_joints) != 5:
-        raise sk.error("user_joints", f"expected 5 names (root, left hip, right hip, left foot, right foot), got {len(user_joints)}")
+        raise sk.error("user_joints", f"expected 5 names (root, left hip, right hip, left foot, right foot), "
+                                      f"got {len(user_joints)}")
     sk.done()
 
     clips = []
     for t in root.tables("clips"):
-        first, last = t.numbers("frames", 2, integer=True)
+        first, last = t.integers("frames", 2)
         if not 0 <= first <= last:
             raise t.error("frames", f"expected [first, last] with 0 <= first <= last, got {[first, last]}")
-        clips.append(ClipSpec(t.string("name"), str(t.file("file")), first, last, t.string("hit_bone", True) or None))
+        clips.append(ClipSpec(name=t.string("name"), path=str(t.file("file")), first=first, last=last,
+                              hit_bone=t.string("hit_bone", True) or None))
         t.done()
     by_name = {c.name: c for c in clips}
     for t in root.tables("derived", required=False):
@@ -45,11 +48,12 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
         if source not in by_name:
             raise t.error("from", f"no clip named {source!r}; clips are {', '.join(by_name)}")
         base = by_name[source]
-        first, last = t.numbers("frames", 2, integer=True)
+        first, last = t.integers("frames", 2)
         if not base.first <= first <= last <= base.last:
-            raise t.error("frames", f"expected a range inside {source}'s [{base.first}, {base.last}], got {[first, last]}")
-        clips.append(ClipSpec(t.string("name"), base.path, first, last, base.hit_bone,
-                              t.number("speed", 0.05, 1.0, low_open=True), source))
+            raise t.error("frames", f"expected a range inside {source}'s [{base.first}, {base.last}], "
+                                    f"got {[first, last]}")
+        clips.append(ClipSpec(name=t.string("name"), path=base.path, first=first, last=last, hit_bone=base.hit_bone,
+                              speed=t.number("speed", 0.05, 1.0, low_open=True), derived_from=source))
         t.done()
     names = [c.name for c in clips]
     if len(set(names)) != len(names):
@@ -61,12 +65,12 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
         speed_smoothing_frames=_odd(a, "speed_smoothing_frames"),
         height_threshold=a.number("height_threshold", -10, 10),
         min_peak_speed=a.number("min_peak_speed", 0, 100),
-        merge_peaks_frames=a.number("merge_peaks_frames", 0, 10_000, integer=True),
-        max_hit_gap_frames=a.number("max_hit_gap_frames", 1, 10_000, integer=True),
+        merge_peaks_frames=a.integer("merge_peaks_frames", 0, 10_000),
+        max_hit_gap_frames=a.integer("max_hit_gap_frames", 1, 10_000),
         descent_epsilon=a.number("descent_epsilon", 0, 1),
     )
-    samples = a.number("motion_samples", 2, 1000, integer=True)
-    min_link = a.number("min_link_frames", 1, 100_000, integer=True)
+    samples = a.integer("motion_samples", 2, 1000)
+    min_link = a.integer("min_link_frames", 1, 100_000)
     a.done()
 
     classes = []
@@ -75,27 +79,35 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
         t.done()
     if [c[1] for c in classes] != sorted(c[1] for c in classes):
         raise DataError(f"{root.path}: classes: max_speed must rise from one class to the next")
+    wanted = [k.name.lower() for k in KickClass]
+    if [c[0] for c in classes] != wanted:
+        raise DataError(f"{root.path}: classes: expected {', '.join(wanted)} (the tactics' kick classes, slowest "
+                        f"first), got {', '.join(c[0] for c in classes)}")
 
     d = root.table("directions")
     directions = tuple(float(x) for x in d.numbers("degrees"))
     d.done()
     tr = root.table("transitions")
-    window = tr.number("window_frames", 1, 10_000, integer=True)
-    transition = TransitionParams(window, tr.number("stride_frames", 1, 10_000, integer=True),
-                                  tr.number("position_weight", 0, 1e6), tr.number("velocity_weight", 0, 1e6))
+    window = tr.integer("window_frames", 1, 10_000)
+    transition = TransitionParams(window_frames=window, stride_frames=tr.integer("stride_frames", 1, 10_000),
+                                  position_weight=tr.number("position_weight", 0, 1e6),
+                                  velocity_weight=tr.number("velocity_weight", 0, 1e6))
     tr.done()
     mt = root.table("matching")
-    matching = MatchWeights(mt.number("speed_weight", 0, 1e6), mt.number("motion_weight", 0, 1e6),
-                            mt.number("timing_weight", 0, 1e6), mt.number("calibration_seconds", 0.1, 10))
+    matching = MatchWeights(speed_weight=mt.number("speed_weight", 0, 1e6),
+                            motion_weight=mt.number("motion_weight", 0, 1e6),
+                            timing_weight=mt.number("timing_weight", 0, 1e6),
+                            calibration_seconds=mt.number("calibration_seconds", 0.1, 10))
     mt.done()
     pb = root.table("playback")
-    playback = Playback(pb.number("blend_half_life", 0, 10, low_open=True),
-                        pb.number("hit_blend_half_life", 0, 10, low_open=True),
-                        pb.number("return_speed", 0, 100), pb.number("spot_radius", 0, 100),
-                        pb.number("min_link_frames_played", 1, 100_000, integer=True),
-                        pb.number("turn_rate", 0, 100_000), pb.number("approach_speed", 0, 100),
-                        pb.number("hit_pre_roll_frames", 0, 10_000, integer=True),
-                        pb.number("face_hit_seconds", 0, 60))
+    playback = Playback(blend_half_life=pb.number("blend_half_life", 0, 10, low_open=True),
+                        hit_blend_half_life=pb.number("hit_blend_half_life", 0, 10, low_open=True),
+                        return_speed=pb.number("return_speed", 0, 100), spot_radius=pb.number("spot_radius", 0, 100),
+                        min_link_frames_played=pb.integer("min_link_frames_played", 1, 100_000),
+                        turn_rate=pb.number("turn_rate", 0, 100_000),
+                        approach_speed=pb.number("approach_speed", 0, 100),
+                        hit_pre_roll_frames=pb.integer("hit_pre_roll_frames", 0, 10_000),
+                        face_hit_seconds=pb.number("face_hit_seconds", 0, 60))
     pb.done()
     fl = root.table("foot_lock")
     legs = []
@@ -104,21 +116,26 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
         if len(chain) != 4:
             raise fl.error(f"{side}_leg", f"expected 4 joint names (hip, knee, ankle, toe), got {chain}")
         legs.append(tuple(chain))
-    foot_lock = FootLockParams(tuple(legs), fl.number("contact_height", 0, 1), fl.number("contact_speed", 0, 100),
-                               fl.number("blend_seconds", 0, 10, low_open=True),
-                               fl.number("max_reach", 0, 1, low_open=True), fl.number("max_slip", 0, 10))
+    foot_lock = FootLockParams(legs=(legs[0], legs[1]), contact_height=fl.number("contact_height", 0, 1),
+                               contact_speed=fl.number("contact_speed", 0, 100),
+                               blend_seconds=fl.number("blend_seconds", 0, 10, low_open=True),
+                               max_reach=fl.number("max_reach", 0, 1, low_open=True),
+                               max_slip=fl.number("max_slip", 0, 10))
     fl.done()
     if min_link < window:
         raise DataError(f"{root.path}: analysis.min_link_frames ({min_link}) must be at least "
                         f"transitions.window_frames ({window})")
     root.done()
-    return MotionSpec(str(Path(path)), metres, skeleton["root"], skeleton["left_hip"], skeleton["right_hip"],
-                      tuple(tuple(p) for p in pairs), bones, default_bone, user_joints, tuple(clips), hit, samples, min_link,
-                      tuple(classes), directions, transition, matching, playback, foot_lock)
+    return MotionSpec(source=str(Path(path)), metres_per_unit=metres, root=skeleton["root"],
+                      left_hip=skeleton["left_hip"], right_hip=skeleton["right_hip"],
+                      mirror_prefixes=tuple((p[0], p[1]) for p in pairs), feature_bones=bones,
+                      default_hit_bone=default_bone, user_joints=user_joints, clips=tuple(clips), hit=hit,
+                      motion_samples=samples, min_link_frames=min_link, classes=tuple(classes), directions=directions,
+                      transition=transition, matching=matching, playback=playback, foot_lock=foot_lock)
 
 
 def _odd(t: Table, key: str) -> int:
-    value = t.number(key, 1, 999, integer=True)
+    value = t.integer(key, 1, 999)
     if value % 2 == 0:
         raise t.error(key, f"expected an odd number of frames, got {value}")
     return value

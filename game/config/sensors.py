@@ -30,8 +30,8 @@ def load_sensors(path: str | Path = SENSORS_FILE) -> SensorConfig:
     axis = imu.numbers("forward_axis", 3)
     if sum(a * a for a in axis) < 1e-6:
         raise imu.error("forward_axis", "expected a non-zero axis")
-    acc_range = jc.number("acc_range_g", integer=True)
-    gyro_range = jc.number("gyro_range_dps", integer=True)
+    acc_range = jc.integer("acc_range_g", 1, 64)
+    gyro_range = jc.integer("gyro_range_dps", 1, 10_000)
     if acc_range not in (2, 4, 8, 16):
         raise jc.error("acc_range_g", f"expected one of 2, 4, 8, 16, got {acc_range}")
     if gyro_range not in (250, 500, 1000, 2000):
@@ -39,15 +39,15 @@ def load_sensors(path: str | Path = SENSORS_FILE) -> SensorConfig:
     source = SourceSettings(
         reconnect_seconds=conn.number("reconnect_seconds", 0, 60, low_open=True),
         stall_seconds=conn.number("stall_seconds", 0, 60, low_open=True),
-        max_frame_bytes=conn.number("max_frame_bytes", 64, 1 << 20, integer=True),
-        min_confidence=sk.number("min_confidence", 0, 255, integer=True),
+        max_frame_bytes=conn.integer("max_frame_bytes", 64, 1 << 20),
+        min_confidence=sk.integer("min_confidence", 0, 255),
         imu_rate_hz=imu.number("imf1_rate_hz", 1, 10_000),
         mpu_lsb_per_g=imu.number("mpu_lsb_per_g", 0, 1e6, low_open=True),
         mpu_lsb_per_dps=imu.number("mpu_lsb_per_dps", 0, 1e6, low_open=True),
         mpu_rate_hz=imu.number("mpu_rate_hz", 1, 10_000),
         joycon_acc_range_g=acc_range, joycon_gyro_range_dps=gyro_range,
-        setup_timeout_ms=jc.number("setup_timeout_ms", 1, 10_000, integer=True),
-        setup_attempts=jc.number("setup_attempts", 1, 100, integer=True),
+        setup_timeout_ms=jc.integer("setup_timeout_ms", 1, 10_000),
+        setup_attempts=jc.integer("setup_attempts", 1, 100),
     )
     estimator = ImuKickParams(
         rest_gyro_dps=est.number("rest_gyro_dps", 0, 1000, low_open=True),
@@ -69,9 +69,9 @@ def load_sensors(path: str | Path = SENSORS_FILE) -> SensorConfig:
                         hip_width=body.number("hip_width", 0, 2, low_open=True),
                         hold_seconds=body.number("hold_seconds", 0, 5),
                         rest_rate_hz=body.number("rest_rate_hz", 1, 1000)),
-        skf1_baud=serial.number("skf1_baud", 1, 1e8, integer=True),
-        imu_baud=serial.number("imu_baud", 1, 1e8, integer=True),
-        skf1_udp_port=udp.number("skf1_port", 0, 65535, integer=True),
+        skf1_baud=serial.integer("skf1_baud", 1, 100_000_000),
+        imu_baud=serial.integer("imu_baud", 1, 100_000_000),
+        skf1_udp_port=udp.integer("skf1_port", 0, 65535),
         strapped_foot=imu.string("strapped_foot"),
     )
     if config.strapped_foot not in ("left", "right"):

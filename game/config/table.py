@@ -39,8 +39,15 @@ class Table:
             raise DataError(f"{self._where(key)}: missing")
         return self.values[key]
 
-    def number(self, key: str, low: float = -math.inf, high: float = math.inf, *, integer=False,
-               low_open=False) -> float:
+    def number(self, key: str, low: float = -math.inf, high: float = math.inf, *, low_open: bool = False) -> float:
+        """A number in [low, high] (or (low, high] with low_open), as a float."""
+        return float(self._numeric(key, low, high, integer=False, low_open=low_open))
+
+    def integer(self, key: str, low: int, high: int) -> int:
+        """An integer in [low, high] (a TOML integer: 3.0 is refused)."""
+        return int(self._numeric(key, low, high, integer=True, low_open=False))
+
+    def _numeric(self, key: str, low: float, high: float, *, integer: bool, low_open: bool) -> int | float:
         value = self._get(key)
         kind = "an integer" if integer else "a number"
         if isinstance(value, bool) or not isinstance(value, (int, float)) or (integer and not isinstance(value, int)):
@@ -48,7 +55,7 @@ class Table:
         if not math.isfinite(value) or value < low or value > high or (low_open and value == low):
             lo = "(" if low_open else "["
             raise DataError(f"{self._where(key)}: expected {kind} in {lo}{low}, {high}], got {value!r}")
-        return int(value) if integer else float(value)
+        return value
 
     def table(self, key: str) -> Table:
         value = self._get(key)
@@ -78,7 +85,15 @@ class Table:
             raise DataError(f"{self._where(key)}: expected a list of names, got {value!r}")
         return value
 
-    def numbers(self, key: str, length: int | None = None, *, integer=False) -> list:
+    def integers(self, key: str, length: int | None = None) -> list[int]:
+        """A list of integers (of `length` of them, if given)."""
+        return [int(v) for v in self._list(key, length, integer=True)]
+
+    def numbers(self, key: str, length: int | None = None) -> list[float]:
+        """A list of finite numbers (of `length` of them, if given), as floats."""
+        return [float(v) for v in self._list(key, length, integer=False)]
+
+    def _list(self, key: str, length: int | None, *, integer: bool) -> list[int | float]:
         value = self._get(key)
         ok = isinstance(value, list) and value and all(
             isinstance(v, int if integer else (int, float)) and not isinstance(v, bool) and math.isfinite(v)
@@ -96,7 +111,7 @@ class Table:
         return path
 
     def colour(self, key: str) -> tuple[int, int, int]:
-        values = self.numbers(key, 3, integer=True)
+        values = self.integers(key, 3)
         if not all(0 <= v <= 255 for v in values):
             raise self.error(key, f"expected three integers from 0 to 255, got {values}")
         return (values[0], values[1], values[2])

@@ -23,7 +23,7 @@ def setup():
 
 
 def first_hit(db, clip):
-    return int(np.flatnonzero(db.hit_clip == db.clip_names.index(clip))[0])
+    return int(np.flatnonzero(db.hits.clip == db.clip_names.index(clip))[0])
 
 
 def brute_force_choice(window, target, gain, phys, max_ticks):

@@ -42,11 +42,13 @@ def test_bad_flags_exit_with_status_2_and_one_message():
     assert not (ROOT / "x.snap").exists()
 
 
-def test_schedule_prints_phases_in_order():
+def test_schedule_prints_phases_in_order_with_each_system_s_resources():
     r = run_cli("schedule")
     assert r.returncode == 0
     phases = [line for line in r.stdout.splitlines() if line.startswith("[")]
-    assert phases == ["[input]", "[sensor]", "[hit]", "[plan]", "[motion]", "[ball]", "[rules]", "[extract]"]
+    assert phases == ["[input]", "[sensor]", "[plan]", "[motion]", "[ball]", "[rules]"]  # no phase without systems
+    rally = next(line for line in r.stdout.splitlines() if line.strip().startswith("rally:"))
+    assert "resources BallPhysics, ContactModel, FlightChoice, MotionTables, RallyRules" in rally
 
 
 def test_credits_carry_the_cmu_acknowledgement():

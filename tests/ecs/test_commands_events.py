@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from engine.ecs import Schedule, StaleEntityError, World, system
+from engine.ecs import Schedule, SchemaError, StaleEntityError, World, system
 from tests.support.declarations import Marker, Ping, Slot, Tagged
 
 
@@ -14,7 +14,7 @@ def test_commands_are_deferred_until_apply_and_run_in_order():
     world.commands.remove(e, Marker)
     world.commands.insert(e, Slot, value=6)  # overwrite after the spawn, in order
     assert world.commands.apply() == 4
-    assert world.get(e, Slot, "value") == 6
+    assert world.get(e, Slot.value) == 6
     assert not world.has(e, Marker)
 
 
@@ -39,7 +39,7 @@ def test_spawn_batch_through_commands():
     world = World()
     ids = world.commands.spawn_batch(3, {Slot: {"value": np.array([4, 5, 6])}})
     world.commands.apply()
-    assert [int(world.get(e, Slot, "value")) for e in ids] == [4, 5, 6]
+    assert [int(world.get(e, Slot.value)) for e in ids] == [4, 5, 6]
 
 
 def test_event_lifetime_is_the_emitting_tick_and_the_next():
@@ -51,19 +51,52 @@ def test_event_lifetime_is_the_emitting_tick_and_the_next():
             ctx.events(Ping).emit(source=42)
 
     @system(listens=(Ping,))
-    def late_reader(ctx):  # later in the order than the emitter: reads current()
-        seen.append(("late", ctx.tick, ctx.events(Ping).current()["source"].tolist()))
+    def late_reader(ctx):  # later in the order than the emitter
+        seen.append(("late", ctx.tick, ctx.read(Ping)["source"].tolist()))
 
     @system(listens=(Ping,))
-    def early_reader(ctx):  # earlier than the emitter: reads previous()
-        seen.append(("early", ctx.tick, ctx.events(Ping).previous()["source"].tolist()))
+    def early_reader(ctx):  # earlier than the emitter
+        seen.append(("early", ctx.tick, ctx.read(Ping)["source"].tolist()))
 
     world = World()
     bound = Schedule(("a", "b", "c")).add("a", early_reader).add("b", emitter).add("c", late_reader).bind(world)
     for _ in range(4):
         bound.run_tick()
+    # each reader sees the event exactly once, wherever it runs: the schedule resolves the buffer
     assert [s for s in seen if s[2]] == [("late", 1, [42]), ("early", 2, [42])]
     assert world.events(Ping).previous()["source"].shape == (0,)  # gone by tick 3
+
+
+def test_a_reader_between_two_emitters_of_one_event_is_refused():
+    @system(emits=(Ping,))
+    def first(ctx):
+        pass
+
+    @system(emits=(Ping,))
+    def second(ctx):
+        pass
+
+    @system(listens=(Ping,))
+    def between(ctx):
+        ctx.read(Ping)
+
+    with pytest.raises(SchemaError, match="between listens to Ping, emitted both before and after it"):
+        Schedule(("a",)).add("a", first, between, second).bind(World())
+
+
+def test_events_are_read_and_emitted_only_as_declared():
+    @system(emits=(Ping,))
+    def reads_what_it_emits(ctx):
+        ctx.read(Ping)
+
+    @system(listens=(Ping,))
+    def emits_what_it_reads(ctx):
+        ctx.events(Ping).emit(source=1)
+
+    for s, pattern in ((reads_what_it_emits, "reads Ping without declaring it"),
+                       (emits_what_it_reads, "emits Ping without declaring it")):
+        with pytest.raises(SchemaError, match=pattern):
+            Schedule(("a",)).add("a", s).bind(World()).run_tick()
 
 
 def test_kernel_style_bulk_emit_and_field_less_events():

@@ -22,9 +22,9 @@ def test_stale_id_fails_loudly_and_never_aliases_the_new_occupant():
     receiver = world.spawn({Slot: {"value": 7}})
     world.despawn(receiver)
     newcomer = world.spawn({Slot: {"value": 99}})
-    assert world.get(newcomer, Slot, "value") == 99
+    assert world.get(newcomer, Slot.value) == 99
     with pytest.raises(StaleEntityError, match="stale"):
-        world.get(receiver, Slot, "value")
+        world.get(receiver, Slot.value)
     with pytest.raises(StaleEntityError):
         world.insert(receiver, Position, value=(0, 0, 0))
     with pytest.raises(StaleEntityError):
@@ -70,5 +70,5 @@ def test_batch_spawn_reuses_free_slots_first_then_fresh_ones():
     batch = world.spawn_batch(3, {Slot: {"value": np.array([-1, -2, -3])}})
     assert [id_index(e) for e in batch] == [7, 2, 100]
     assert [id_generation(e) for e in batch] == [1, 1, 0]
-    assert [int(world.get(e, Slot, "value")) for e in batch] == [-1, -2, -3]
+    assert [int(world.get(e, Slot.value)) for e in batch] == [-1, -2, -3]
     assert world.store(Slot).count == 101

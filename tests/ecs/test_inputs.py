@@ -1,22 +1,23 @@
 import numpy as np
 import pytest
 
-from engine.ecs import InputQueue, RecordingError, SchemaError
+from engine.ecs import Field, Input, InputQueue, RecordingError, SchemaError
+from tests.support.declarations import Joints, Key
 
-CHANNELS = {"key": ("<i4", (2,)), "joints": ("<f8", (3, 3))}
+CHANNELS = (Key, Joints)
 
 
 def test_drain_returns_one_ticks_records_in_arrival_order():
     q = InputQueue(CHANNELS)
-    q.push("key", (1, 2), tick=5)
-    q.push("joints", np.ones((3, 3)), tick=5)
-    q.push("key", (3, 4), tick=5)
-    q.push("key", (9, 9), tick=6)
+    q.push(Key, tick=5, code=(1, 2))
+    q.push(Joints, tick=5, value=np.ones((3, 3)))
+    q.push(Key, tick=5, code=(3, 4))
+    q.push(Key, tick=6, code=(9, 9))
     batch = q.drain(5)
-    assert batch["key"].tolist() == [[1, 2], [3, 4]]
-    assert batch["joints"].shape == (1, 3, 3)
+    assert batch[Key]["code"].tolist() == [[1, 2], [3, 4]]
+    assert batch[Joints]["value"].shape == (1, 3, 3)
     assert q.pending_ticks() == [6]
-    assert q.drain(4)["key"].shape == (0, 2)
+    assert q.drain(4)[Key]["code"].shape == (0, 2)
 
 
 def test_recording_round_trip_and_partial_load(tmp_path):
@@ -24,22 +25,30 @@ def test_recording_round_trip_and_partial_load(tmp_path):
     q = InputQueue(CHANNELS)
     q.record_to(path)
     for t in range(10):
-        q.push("key", (t, -t), tick=t)
-    q.push("key", (99, 99), tick=50)  # never drained: never entered the simulation, so not recorded
+        q.push(Key, tick=t, code=(t, -t))
+    q.push(Key, tick=50, code=(99, 99))  # never drained: never entered the simulation, so not recorded
     for t in range(10):
         q.drain(t)
     q.close()
     replay = InputQueue(CHANNELS)
     assert replay.load(path, from_tick=4) == 6  # ticks 4..9; tick 50 was never drained
     assert replay.pending_ticks() == list(range(4, 10))
-    assert replay.drain(7)["key"].tolist() == [[7, -7]]
+    assert replay.drain(7)[Key]["code"].tolist() == [[7, -7]]
+
+
+class Key3(Input):  # a Key whose layout changed: three codes
+    code = Field(np.int32, (3,))
+
+
+class Extra(Input):
+    value = Field(np.float64)
 
 
 def test_bad_recordings_are_named_errors(tmp_path):
     path = tmp_path / "r.rec"
-    q = InputQueue(CHANNELS)
+    q = InputQueue((Key,))
     q.record_to(path)
-    q.push("key", (1, 1), tick=0)
+    q.push(Key, tick=0, code=(1, 1))
     q.drain(0)
     q.close()
     data = path.read_bytes()
@@ -49,17 +58,26 @@ def test_bad_recordings_are_named_errors(tmp_path):
     (tmp_path / "magic.rec").write_bytes(b"hello")
     with pytest.raises(RecordingError, match="bad magic"):
         InputQueue(CHANNELS).load(tmp_path / "magic.rec")
-    with pytest.raises(RecordingError, match="recorded channel 'key'"):
-        InputQueue(dict(CHANNELS, key=("<i4", (3,)))).load(path)
-    wider = InputQueue(dict(CHANNELS, extra=("<f8", (1,))))      # a newer game takes an older recording
-    assert wider.load(path) == 1 and wider.drain(0)["key"].tolist() == [[1, 1]]
+    renamed = data.replace(b'"Key"', b'"Key3"', 1)   # a channel this game has, with other fields
+    (tmp_path / "renamed.rec").write_bytes(renamed)
+    with pytest.raises(RecordingError, match=r"recorded channel Key3 has fields \[\['code', '<i4', \[2\]\]\]"):
+        InputQueue((Key3,)).load(tmp_path / "renamed.rec")
+    with pytest.raises(RecordingError, match="recorded channel 'Key' is not one of Extra"):
+        InputQueue((Extra,)).load(path)
+    wider = InputQueue((Key, Extra))      # a newer game takes an older recording
+    assert wider.load(path) == 1 and wider.drain(0)[Key]["code"].tolist() == [[1, 1]]
+    (tmp_path / "old.rec").write_bytes(b'FVINPUT1\n{"channels": {"key": ["<i4", [2]]}}\n')
+    with pytest.raises(RecordingError, match="old.rec: an input recording of an older format"):
+        InputQueue(CHANNELS).load(tmp_path / "old.rec")
     with pytest.raises(RecordingError, match="cannot read"):
         InputQueue(CHANNELS).load(tmp_path / "missing.rec")
 
 
-def test_push_checks_channel_and_shape():
+def test_push_checks_channel_fields_and_shape():
     q = InputQueue(CHANNELS)
-    with pytest.raises(SchemaError, match="no input channel 'mouse'"):
-        q.push("mouse", (0, 0))
-    with pytest.raises(SchemaError, match=r"shape \(2,\)"):
-        q.push("key", (1, 2, 3))
+    with pytest.raises(SchemaError, match="no input channel 'Extra'"):
+        q.push(Extra, value=1.0)
+    with pytest.raises(SchemaError, match=r"Key.code has shape \(2,\), got \(3,\)"):
+        q.push(Key, code=(1, 2, 3))
+    with pytest.raises(SchemaError, match=r"Key takes \['code'\], got \['cod'\]"):
+        q.push(Key, cod=(1, 2))

@@ -13,8 +13,8 @@ def test_query_intersects_components_and_excludes():
     marked = world.spawn({Position: {"value": (3, 0, 0)}, Velocity: {"value": (0, 3, 0)}, Marker: {}})
     q = world.query(Position, Velocity)
     assert sorted(q.entities.tolist()) == sorted([both, marked])
-    pos = world.column(Position, "value")
-    vel = world.column(Velocity, "value")
+    pos = world.column(Position.value)
+    vel = world.column(Velocity.value)
     for e, rp, rv in zip(q.entities.tolist(), q.rows[Position], q.rows[Velocity]):
         assert pos[rp, 0] == {both: 1, marked: 3}[e]
         assert vel[rv, 1] == {both: 1, marked: 3}[e]

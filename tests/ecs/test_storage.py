@@ -14,7 +14,7 @@ def test_swap_remove_keeps_rows_dense():
     assert store.count == 4
     assert sorted(store.column("value").tolist()) == [0, 2, 3, 4]
     assert store.column("value")[1] == 4  # the last row moved into the hole
-    assert world.get(ids[4], Slot, "value") == 4
+    assert world.get(ids[4], Slot.value) == 4
 
 
 def test_growth_preserves_values_and_multi_dimensional_fields():
@@ -22,8 +22,8 @@ def test_growth_preserves_values_and_multi_dimensional_fields():
     ids = [world.spawn({Pair: {"a": (v, -v), "flag": v % 2 == 0}}) for v in range(100)]
     assert world.store(Pair).capacity >= 100
     for v, e in enumerate(ids):
-        assert world.get(e, Pair, "a").tolist() == [v, -v]
-        assert bool(world.get(e, Pair, "flag")) == (v % 2 == 0)
+        assert world.get(e, Pair.a).tolist() == [v, -v]
+        assert bool(world.get(e, Pair.flag)) == (v % 2 == 0)
 
 
 @settings(max_examples=60, deadline=None)

@@ -46,7 +46,7 @@ def test_seed_and_user_input_each_change_the_run():
     first_user_pass = next(i for i, p in enumerate(base.passes) if p["D_m"] is not None)
     # The user's kick is chosen when a pass to the user's player is planned: the first such
     # pass after the kick is the first the user changes.
-    user, heard = base.sport.rally.user_player, base.user_kicks[0]["detected_tick"]
+    user, heard = base.sport.user_player, base.user_kicks[0]["detected_tick"]
     same = next(i for i, p in enumerate(base.passes) if p["receiver"] == user and p["arrival_tick"] > heard)
     assert quiet.passes[:same] == base.passes[:same]  # the same until the user's kick
     assert quiet.passes[same] != base.passes[same]

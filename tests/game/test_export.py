@@ -50,7 +50,7 @@ def test_ball_track_csv_and_json_agree_with_the_simulation(scene):
     with open(files[-2], newline="") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == TICKS and rows[0]["tick"] == "1" and rows[-1]["tick"] == str(TICKS)
-    last = match.world.get(match.ball, Position, "value")
+    last = match.world.get(match.ball, Position.value)
     assert [float(rows[-1][c]) for c in "xyz"] == pytest.approx(list(last))
     data = json.load(open(files[-1]))
     assert data["columns"] == list(rows[0]) and len(data["rows"]) == TICKS

@@ -14,12 +14,13 @@ from systems.ball_flight import ball_flight
 from systems.launch_passes import launch_passes
 from systems.pass_arrival import pass_arrival
 
-PHYS = BallPhysics(9.8, 0.2, 0.7, 0.75, 0.11, 0.0, 2.2, 0.2)
+PHYS = BallPhysics(gravity=9.8, drag=0.2, restitution=0.7, tangential_keep=0.75, radius=0.11, net_x=0.0,
+                   net_height=2.2, net_restitution=0.2)
 
 
 def ball_world():
     world = World(seed=1)
-    world.resources["ball_physics"] = PHYS
+    world.insert_resource(PHYS)
     ball = world.spawn({Ball: {"in_flight": False}, Position: {"value": (0, 0.11, 0)}, Velocity: {"value": (0, 0, 0)}})
     bound = (Schedule(("plan", "ball", "rules"))
              .add("plan", launch_passes).add("ball", ball_flight).add("rules", pass_arrival).bind(world))
@@ -56,7 +57,7 @@ def test_a_pending_pass_is_launched_flown_and_consumed(start, target, ticks, bou
         arrivals += list(zip(got["tick"].tolist(), got["error"].tolist()))
     assert arrivals and arrivals[0][0] == launch + ticks == world.tick  # on the planned tick
     assert arrivals[0][1] < 1e-3                                       # within a millimetre
-    assert np.linalg.norm(world.get(ball, Position, "value") - np.array(target)) < 1e-3
+    assert np.linalg.norm(world.get(ball, Position.value) - np.array(target)) < 1e-3
     assert len(bounce_ticks) == bounces
     assert not world.entities.is_alive(pending)  # consumed through the command buffer
 
@@ -78,7 +79,7 @@ def test_ball_system_over_many_balls_matches_one_by_one_flight(aligned):
     from engine.ball.ballistics import sample_path
 
     world = World()
-    world.resources["ball_physics"] = PHYS
+    world.insert_resource(PHYS)
     rng = np.random.default_rng(4)
     n = 500
     p0 = np.column_stack([rng.uniform(-8, 8, n), rng.uniform(0.2, 3, n), rng.uniform(-8, 8, n)])
@@ -87,7 +88,7 @@ def test_ball_system_over_many_balls_matches_one_by_one_flight(aligned):
                                 Velocity: {"value": v0}})
     if not aligned:  # the Velocity store's rows shuffled against the others': the kernel's other loop
         for e in ids[::3].tolist():
-            v = world.get(e, Velocity, "value").copy()
+            v = world.get(e, Velocity.value).copy()
             world.remove(e, Velocity)
             world.insert(e, Velocity, value=v)
     assert world.query(Ball, Position, Velocity).aligned == aligned
@@ -96,4 +97,4 @@ def test_ball_system_over_many_balls_matches_one_by_one_flight(aligned):
         bound.run_tick()
     for i in range(0, n, 50):
         path, _ = sample_path(p0[i], v0[i], PHYS, world.dt, 120)
-        assert np.abs(world.get(int(ids[i]), Position, "value") - path[-1]).max() < 1e-12
+        assert np.abs(world.get(int(ids[i]), Position.value) - path[-1]).max() < 1e-12

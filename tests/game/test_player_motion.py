@@ -3,12 +3,13 @@
 import numpy as np
 import pytest
 
-from components.players import HIT, LINK, DrawnPose, HitPlan, PoseState
+from components.players import HIT, LINK, MAX_JOINTS, DrawnPose, HitPlan, PoseState
 from engine.ecs import Schedule, World
 from engine.motion import motion_db
+from engine.motion.motion_tables import MotionTables
 from game.config import load_motions
 from game.players import player_components
-from systems.player_motion import MotionTables, player_motion
+from systems.player_motion import player_motion
 
 SPOTS = [(-4.0, -2.0), (-4.0, 2.0), (4.0, -2.0), (4.0, 2.0), (-8.0, 0.0), (8.0, 0.0)]
 
@@ -16,12 +17,12 @@ SPOTS = [(-4.0, -2.0), (-4.0, 2.0), (4.0, -2.0), (4.0, 2.0), (-8.0, 0.0), (8.0, 
 @pytest.fixture(scope="module")
 def tables():
     spec = load_motions()
-    return MotionTables(motion_db.build(spec), spec.playback, spec.transition)
+    return MotionTables(motion_db.build(spec), spec.playback, spec.transition, MAX_JOINTS)
 
 
 def six_players(tables, seed=0):
     world = World(seed=seed)
-    world.resources["motion_tables"] = tables
+    world.insert_resource(tables)
     ids = [world.spawn(player_components(tables, i % 2, np.array(s), 90.0 if s[0] < 0 else -90.0))
            for i, s in enumerate(SPOTS)]
     return world, ids, Schedule(("motion",)).add("motion", player_motion).bind(world)
@@ -32,25 +33,25 @@ def test_ten_thousand_ticks_without_a_jump_a_nan_or_a_walk_off(tables):
     joints = len(db.joint_names)
     # The most each joint moves in one frame inside the clips' link sections.
     link_step = np.zeros(joints)
-    for a, b in zip(db.link_first, db.link_last):
+    for a, b in zip(db.links.first, db.links.last):
         step = np.linalg.norm(np.diff(db.positions[a:b + 1], axis=0), axis=2).max(axis=0)
         link_step = np.maximum(link_step, step)
     world, ids, bound = six_players(tables)
     spots = np.array(SPOTS)
-    prev = world.column(DrawnPose, "joints")[:, :joints].copy()
+    prev = world.column(DrawnPose.joints)[:, :joints].copy()
     worst = np.zeros(joints)
     farthest = 0.0
     jumps = 0
-    last_link = world.column(PoseState, "link").copy()
+    last_link = world.column(PoseState.link).copy()
     for _ in range(10_000):
         bound.run_tick()
-        now = world.column(DrawnPose, "joints")[:, :joints]
+        now = world.column(DrawnPose.joints)[:, :joints]
         assert np.all(np.isfinite(now))
         worst = np.maximum(worst, np.linalg.norm(now - prev, axis=2).max(axis=0))
         farthest = max(farthest, float(np.hypot(now[:, tables.root, 0] - spots[:, 0],
                                                 now[:, tables.root, 2] - spots[:, 1]).max()))
-        jumps += int(np.sum(world.column(PoseState, "link") != last_link))
-        last_link = world.column(PoseState, "link").copy()
+        jumps += int(np.sum(world.column(PoseState.link) != last_link))
+        last_link = world.column(PoseState.link).copy()
         prev = now.copy()
     assert jumps > 100  # the players really do take transitions
     assert np.all(worst <= 1.5 * link_step), db.joint_names[int(np.argmax(worst / link_step))]
@@ -62,30 +63,30 @@ def test_a_queued_hit_meets_its_planned_contact_point(tables):
     world, ids, bound = six_players(tables)
     for _ in range(50):
         bound.run_tick()
-    hit = int(np.flatnonzero(db.hit_clip == db.clip_names.index("10_03"))[0])
-    clip = int(db.hit_clip[hit])
+    hit = int(np.flatnonzero(db.hits.clip == db.clip_names.index("10_03"))[0])
+    clip = int(db.hits.clip[hit])
     facing, stand = 60.0, (-4.0, -2.0)
     window = db.hit_window(hit, facing, stand)  # what the planner uses
-    sb_first = int(db.hit_S_B_first[hit])
+    sb_first = int(db.hits.S_B_first[hit])
     root_ground = db.positions[sb_first, tables.root] * np.array([1, 0, 1])
-    first = max(int(db.clip_start[clip]), int(db.hit_first[hit]) - tables.playback.hit_pre_roll_frames)
-    yaw = facing - float(db.clip_forward_yaw[clip])
+    first = max(int(db.clip_start[clip]), int(db.hits.first[hit]) - tables.playback.hit_pre_roll_frames)
+    yaw = facing - float(db.clips.forward_yaw[clip])
     start = world.tick + 10
-    world.insert(ids[0], HitPlan, start_tick=start, first=first, last=int(db.hit_last[hit]),
-                 free_from=int(db.hit_S_B_last[hit]), yaw=yaw,
+    world.insert(ids[0], HitPlan, start_tick=start, first=first, last=int(db.hits.last[hit]),
+                 free_from=int(db.hits.S_B_last[hit]), yaw=yaw,
                  facing=yaw + float(np.rad2deg(np.arctan2(*db.facing[first]))), pivot=root_ground,
                  anchor=(stand[0], 0.0, stand[1]))
-    contact = int(db.hit_F_S[hit])  # the frame the planner would launch from
+    contact = int(db.hits.F_S[hit])  # the frame the planner would launch from
     arrive = start + (contact - first)
     while world.tick <= arrive:
         bound.run_tick()
         if world.tick == start + 1:
-            assert world.get(ids[0], PoseState, "mode") == HIT
-    toe = world.get(ids[0], DrawnPose, "joints")[int(db.hit_bone[hit])]
+            assert world.get(ids[0], PoseState.mode) == HIT
+    toe = world.get(ids[0], DrawnPose.joints)[int(db.hits.bone[hit])]
     assert np.linalg.norm(toe - window.positions[contact - sb_first]) < 0.02
-    for _ in range(int(db.hit_last[hit]) - contact + 2):
+    for _ in range(int(db.hits.last[hit]) - contact + 2):
         bound.run_tick()
-    assert world.get(ids[0], PoseState, "mode") == LINK
+    assert world.get(ids[0], PoseState.mode) == LINK
 
 
 def test_players_are_deterministic(tables):
@@ -107,14 +108,14 @@ def test_the_shown_skeleton_keeps_its_bone_lengths():
 
     match = Match(seed=2)
     load_user_motion(match.inputs, DEFAULT_USER_MOTION, match.spec, 1.0 / match.world.dt)
-    bones = match.world.resources["motion_tables"]
+    bones = match.world.resource(MotionTables)
     child = np.flatnonzero(bones.parents >= 0)
     n = bones.parents.shape[0]
     worst_shown = worst_played = 0.0
     for _ in range(900):
         match.step()
         for field in ("joints", "played"):
-            pose = match.world.column(DrawnPose, field)[:, :n]
+            pose = match.world.column(getattr(DrawnPose, field))[:, :n]
             length = np.linalg.norm(pose[:, child] - pose[:, bones.parents[child]], axis=2)
             miss = float(np.abs(length - bones.bone_lengths[child]).max())
             if field == "joints":

@@ -7,6 +7,7 @@ from components.ball import Ball
 from components.body import Position
 from components.passes import PendingPass
 from components.players import LINK, DrawnPose, Player, PoseState
+from engine.motion.foot_ik import FootTables
 from game.match import DEFAULT_USER_MOTION, Match
 from game.user_motion import load_user_motion
 
@@ -18,38 +19,38 @@ def long_rally():
     db = match.db
     joints = len(db.joint_names)
     link_step = np.zeros(joints)
-    for a, b in zip(db.link_first, db.link_last):
+    for a, b in zip(db.links.first, db.links.last):
         link_step = np.maximum(link_step, np.linalg.norm(np.diff(db.positions[a:b + 1], axis=0), axis=2).max(axis=0))
     w = match.world
-    prev = w.column(DrawnPose, "joints")[:, :joints].copy()
-    prev_frame = w.column(PoseState, "frame").copy()
+    prev = w.column(DrawnPose.joints)[:, :joints].copy()
+    prev_frame = w.column(PoseState.frame).copy()
     worst = np.zeros(joints)
     loose = []
     finite = True
-    feet = w.resources["foot_tables"]
+    feet = w.resource(FootTables)
     toes = feet.legs[:, 3]
     slide = {"joints": [], "played": []}   # planted toes' speeds: as shown, and as the motion played them
-    spots = w.column(Player, "spot").copy()
+    spots = w.column(Player.spot).copy()
     root = match.db.joint_names.index("Hips")
     stray = {"link": 0.0, "any": 0.0}      # the farthest a root got from its spot
-    before = {k: w.column(DrawnPose, k)[:, :joints].copy() for k in slide}
+    before = {k: w.column(getattr(DrawnPose, k))[:, :joints].copy() for k in slide}
     for _ in range(10_000):
         match.step()
-        now = w.column(DrawnPose, "joints")[:, :joints]
-        frame_now = w.column(PoseState, "frame")
+        now = w.column(DrawnPose.joints)[:, :joints]
+        frame_now = w.column(PoseState.frame)
         planted = feet.planted[frame_now] & feet.planted[prev_frame]
-        away = np.linalg.norm(w.column(DrawnPose, "played")[:, root][:, [0, 2]] - spots, axis=1)
+        away = np.linalg.norm(w.column(DrawnPose.played)[:, root][:, [0, 2]] - spots, axis=1)
         stray["any"] = max(stray["any"], float(away.max()))
-        in_link = w.column(PoseState, "mode") == LINK
+        in_link = w.column(PoseState.mode) == LINK
         if in_link.any():
             stray["link"] = max(stray["link"], float(away[in_link].max()))
         for k in slide:
-            pose = w.column(DrawnPose, k)[:, :joints]
+            pose = w.column(getattr(DrawnPose, k))[:, :joints]
             speed = np.linalg.norm((pose[:, toes] - before[k][:, toes])[..., [0, 2]], axis=2) / w.dt
             slide[k] += speed[planted].tolist()
             before[k] = pose.copy()
-        frame, mode = w.column(PoseState, "frame"), w.column(PoseState, "mode")
-        finite &= bool(np.all(np.isfinite(now))) and bool(np.all(np.isfinite(w.column(Position, "value"))))
+        frame, mode = w.column(PoseState.frame), w.column(PoseState.mode)
+        finite &= bool(np.all(np.isfinite(now))) and bool(np.all(np.isfinite(w.column(Position.value))))
         # At a transition (the frame does not just advance) or in link motion; inside a hit the
         # clip's own kick is played, with its own (faster) limbs.
         checked = (frame != prev_frame + 1) | (mode == LINK)
@@ -57,8 +58,8 @@ def long_rally():
             step = np.linalg.norm(now - prev, axis=2)[checked].max(axis=0)
             worst = np.maximum(worst, step)
         prev, prev_frame = now.copy(), frame.copy()
-        in_flight = bool(w.get(match.ball, Ball, "in_flight"))
-        held = any(t > w.tick - 1 for t in w.column(PendingPass, "launch_tick").tolist())
+        in_flight = bool(w.get(match.ball, Ball.in_flight))
+        held = any(t > w.tick - 1 for t in w.column(PendingPass.launch_tick).tolist())
         if not (in_flight or held):
             loose.append(w.tick)
     return match, worst, link_step, loose, finite, {k: np.array(v) for k, v in slide.items()}, stray
@@ -79,7 +80,7 @@ def test_the_users_kicks_pick_the_clips_of_the_users_player(long_rally):
     match = long_rally[0]
     user_passes = [p for p in match.passes if p["D_m"] is not None]
     assert len(user_passes) >= 2
-    assert all(p["passer"] == match.sport.rally.user_player for p in user_passes)
+    assert all(p["passer"] == match.sport.user_player for p in user_passes)
     kicked = {k["clip"] for k in match.user_kicks}
     assert {p["clip"] for p in user_passes} <= kicked
 
@@ -143,16 +144,16 @@ def test_a_receiver_watches_the_ball_come_then_turns_to_its_kick():
     for _ in range(4000):
         match.step()
         for e in match.players:
-            start = int(w.get(e, HitPlan, "start_tick"))
+            start = int(w.get(e, HitPlan.start_tick))
             if start < 0:
                 continue
-            pose = w.get(e, DrawnPose, "joints")
+            pose = w.get(e, DrawnPose.joints)
             yaw = float(yaw_degrees(facing_from_hips(pose[lh][None], pose[rh][None])[0]))
-            if start - w.tick == lead + 1 and w.get(e, HitPlan, "watch") != w.get(e, HitPlan, "facing"):
-                watched.append(gap(yaw, float(w.get(e, HitPlan, "watch"))))
-                apart.append(gap(float(w.get(e, HitPlan, "watch")), float(w.get(e, HitPlan, "facing"))))
+            if start - w.tick == lead + 1 and w.get(e, HitPlan.watch) != w.get(e, HitPlan.facing):
+                watched.append(gap(yaw, float(w.get(e, HitPlan.watch))))
+                apart.append(gap(float(w.get(e, HitPlan.watch)), float(w.get(e, HitPlan.facing))))
             if start - w.tick == 1:
-                turned.append(gap(yaw, float(w.get(e, HitPlan, "facing"))))
+                turned.append(gap(yaw, float(w.get(e, HitPlan.facing))))
     assert len(watched) >= 5 and len(turned) >= 5
     assert np.median(apart) > 30.0            # the ball comes from elsewhere than the kick goes
     assert np.median(watched) < 20.0          # facing the player the ball comes from ...

@@ -32,7 +32,7 @@ def test_every_sport_plays_2000_ticks(path):
     teams = {p.team for p in match.sport.players}
     if len(teams) > 1:                                 # the ball crosses the net
         assert any(p["class"] == "attack" for p in match.passes)
-    joints = match.world.column(DrawnPose, "joints")
+    joints = match.world.column(DrawnPose.joints)
     assert np.isfinite(joints).all()
 
 

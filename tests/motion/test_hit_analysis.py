@@ -82,20 +82,20 @@ def test_real_kicks_have_an_S_H_around_the_fastest_frame(database, clip, mirrore
     db = database
     name = clip + ("_mirror" if mirrored else "")
     ci = db.clip_names.index(name)
-    start, first = int(db.clip_start[ci]), int(db.clip_file_first[ci])
-    rows = np.flatnonzero(db.hit_clip == ci)
+    start, first = int(db.clip_start[ci]), int(db.clips.file_first[ci])
+    rows = np.flatnonzero(db.hits.clip == ci)
     fastest = FASTEST[clip]
-    inside = [r for r in rows if db.hit_first[r] - start + first <= fastest <= db.hit_last[r] - start + first]
+    inside = [r for r in rows if db.hits.first[r] - start + first <= fastest <= db.hits.last[r] - start + first]
     assert len(inside) == 1, f"{name}: no single S_H holds frame {fastest}"
     r = inside[0]
-    s_b = (db.hit_S_B_first[r] - start + first, db.hit_S_B_last[r] - start + first)
+    s_b = (db.hits.S_B_first[r] - start + first, db.hits.S_B_last[r] - start + first)
     gap = 0 if s_b[0] <= fastest <= s_b[1] else min(abs(fastest - s_b[0]), abs(fastest - s_b[1]))
     assert gap <= NEXT_TO, f"{name}: S_B {s_b} is {gap} frames from {fastest}"
-    bone = db.joint_names[db.hit_bone[r]]
+    bone = db.joint_names[db.hits.bone[r]]
     assert bone == ("LeftToeBase_End" if mirrored else "RightToeBase_End")
 
 
 def test_the_walk_has_no_hit_and_one_link_section(database):
     ci = database.clip_names.index("10_04")
-    assert not np.any(database.hit_clip == ci)
-    assert int(np.sum(database.link_clip == ci)) == 1
+    assert not np.any(database.hits.clip == ci)
+    assert int(np.sum(database.links.clip == ci)) == 1

@@ -34,15 +34,15 @@ def test_counts_and_variants(db, spec):
     assert c["derived_clips"] == 2 * (len(spec.clips) - len(sources))
     # Every kick clip (source, derived and mirrored) has at least one hit section.
     kick_clips = {i for i, n in enumerate(db.clip_names) if not n.startswith("10_04")}
-    assert kick_clips <= set(db.hit_clip.tolist())
+    assert kick_clips <= set(db.hits.clip.tolist())
     # Each variant's yaw turns its clip's forward direction onto the variant's direction.
-    turned = (db.clip_forward_yaw[db.variant_clip] + db.variant_yaw - db.variant_direction + 180) % 360 - 180
+    turned = (db.clips.forward_yaw[db.variants.clip] + db.variants.yaw - db.variants.direction + 180) % 360 - 180
     assert np.allclose(turned, 0, atol=1e-9)
-    assert np.all(db.clip_derived[db.hit_clip[db.hit_class == 0]])  # every toss is a derived, slower kick
+    assert np.all(db.clips.derived[db.hits.clip[db.hits.kick_class == 0]])  # every toss is a derived, slower kick
 
 
 def test_classes_follow_the_speed_thresholds(db, spec):
-    for v, k in zip(db.hit_v_max, db.hit_class):
+    for v, k in zip(db.hits.v_max, db.hits.kick_class):
         top = spec.classes[k][1]
         low = spec.classes[k - 1][1] if k else 0.0
         assert low < v <= top
@@ -51,10 +51,10 @@ def test_classes_follow_the_speed_thresholds(db, spec):
 def test_transitions_are_the_brute_force_minimum(db, spec):
     tp = spec.transition
     rng = np.random.default_rng(0)
-    n = db.link_clip.shape[0]
+    n = db.links.clip.shape[0]
     for _ in range(6):
         i, j = rng.choice(n, 2, replace=False)
-        a0, a1, b0, b1 = db.link_first[i], db.link_last[i], db.link_first[j], db.link_last[j]
+        a0, a1, b0, b1 = db.links.first[i], db.links.last[i], db.links.first[j], db.links.last[j]
         best = np.inf
         for a in range(a0, a1 - tp.window_frames + 2, tp.stride_frames):
             for b in range(b0, b1 - tp.window_frames + 2, tp.stride_frames):
@@ -149,15 +149,15 @@ def test_analyze_bad_input_exits_2(tmp_path):
 def test_a_variant_kicks_towards_its_direction(db, spec):
     from engine.motion.placement import yaw_degrees
 
-    hit = int(np.flatnonzero(np.array(db.clip_names)[db.hit_clip] == "10_03")[0])
-    clip = int(db.hit_clip[hit])
-    peak = int(db.hit_peak_frame[hit] - db.clip_start[clip])
-    for v in np.flatnonzero(db.variant_clip == clip):
+    hit = int(np.flatnonzero(np.array(db.clip_names)[db.hits.clip] == "10_03")[0])
+    clip = int(db.hits.clip[hit])
+    peak = int(db.hits.peak_frame[hit] - db.clip_start[clip])
+    for v in np.flatnonzero(db.variants.clip == clip):
         m = db.variant_motion(int(v))
         pos, _ = motion_positions(m, spec.metres_per_unit)
         vel = central_velocity(pos, m.fps)
-        kick = float(yaw_degrees(vel[peak, db.hit_bone[hit], [0, 2]]))
-        expected = db.variant_direction[v] + db.hit_kick_yaw[hit]
+        kick = float(yaw_degrees(vel[peak, db.hits.bone[hit], [0, 2]]))
+        expected = db.variants.direction[v] + db.hits.kick_yaw[hit]
         assert abs((kick - expected + 180) % 360 - 180) < 1e-6
 
 

@@ -61,8 +61,8 @@ def test_a_kick_played_as_the_user_matches_a_clip_of_its_foot(setup, clip, mirro
     _, kicks = detect(spec, db, *stream_of(db, name, scale=1.15, shift=(2.0, 0.0, -1.0)))
     assert [k.foot for k in kicks] == [foot]
     m = match(spec, db, kicks[0])
-    assert bool(db.clip_mirrored[m.clip]) == mirrored
-    assert db.joint_names[db.hit_bone[m.hit]].startswith("Left" if mirrored else "Right")
+    assert bool(db.clips.mirrored[m.clip]) == mirrored
+    assert db.joint_names[db.hits.bone[m.hit]].startswith("Left" if mirrored else "Right")
     # 10_06's follow-through peak sits on the F_H threshold: a percent of size estimate
     # decides whether it joins the section, and the kick then reads closest to 10_05.
     if clip != "10_06":
@@ -89,9 +89,9 @@ def test_the_section_is_cut_online_around_the_fastest_frame_and_reported_promptl
     assert kick.final_frame == kick.last_frame + 1  # the tick after the section ends
     # Offline and online cut the same section: the database's own S_H of 10_02.
     clip = db.clip_names.index("10_02")
-    hit = int(np.flatnonzero(db.hit_clip == clip)[0])
+    hit = int(np.flatnonzero(db.hits.clip == clip)[0])
     start = int(db.clip_start[clip])
-    assert (kick.first_frame, kick.last_frame) == (db.hit_first[hit] - start, db.hit_last[hit] - start)
+    assert (kick.first_frame, kick.last_frame) == (db.hits.first[hit] - start, db.hits.last[hit] - start)
 
 
 def test_the_same_kick_turned_by_90_degrees_matches_the_90_degree_variant(setup):
@@ -100,7 +100,7 @@ def test_the_same_kick_turned_by_90_degrees_matches_the_90_degree_variant(setup)
     _, turned = detect(spec, db, *stream_of(db, "10_02", turn=90.0))
     a, b = match(spec, db, straight[0]), match(spec, db, turned[0])
     assert a.clip == b.clip and a.hit == b.hit
-    assert (db.variant_direction[b.variant] - db.variant_direction[a.variant]) % 360 == 90
+    assert (db.variants.direction[b.variant] - db.variants.direction[a.variant]) % 360 == 90
 
 
 def test_garbage_samples_are_dropped_and_counted(setup):

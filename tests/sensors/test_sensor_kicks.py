@@ -106,7 +106,7 @@ def check_kick(match, track, tolerance):
     assert k["foot"] == track.foot
     assert k["v_max"] == pytest.approx(track.v_max, rel=tolerance)
     assert angle_gap(k["direction"], track.direction) <= 45.0
-    assert match.db.clip_names[match.db.hit_clip[k["hit"]]].endswith("_mirror") == (track.foot == "left")
+    assert match.db.clip_names[match.db.hits.clip[k["hit"]]].endswith("_mirror") == (track.foot == "left")
 
 
 @pytest.mark.parametrize("clip, mirrored", [("10_01", False), ("10_06", True)])

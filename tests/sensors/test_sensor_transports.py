@@ -331,7 +331,7 @@ def test_joycon_set_up_never_blocks_and_gives_up_on_a_silent_device():
     source = joycon_source(device)
     now = 0.0
     timeout = SETTINGS.setup_timeout_ms / 1000
-    for attempt in range(SETTINGS.setup_attempts):
+    for _ in range(SETTINGS.setup_attempts):
         assert source.poll(now) == [] and source.status.connected
         now += timeout * 1.01
     assert source.poll(now) == [] and not source.status.connected

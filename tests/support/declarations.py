@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from engine.ecs import Component, Event, Field
+from engine.ecs import Component, Event, Field, Input
 
 
 class Slot(Component):
@@ -24,3 +24,11 @@ class Ping(Event):
 
 class Tagged(Event):
     """An event without fields."""
+
+
+class Key(Input):
+    code = Field(np.int32, (2,))
+
+
+class Joints(Input):
+    value = Field(np.float64, (3, 3))

@@ -1,39 +1,24 @@
-"""Ball flight and pass planning benchmarks; prints numbers. Run: .venv/bin/python tests/bench/bench_ball.py
+"""Ball flight and pass planning benchmarks; prints numbers. Run: .venv/bin/python -m benches.bench_ball (or ./run bench)
 
 One exact solve (aim <= 20 us), the whole Table 1 planning of one pass (all S_B candidates
 and the exact solve; aim <= 200 us), and the ball system over 1e5 balls (aim <= 5 ns per
 ball per tick).
 """
 
-import statistics
-import sys
-import time
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-
-from components.ball import Ball  # noqa: E402
-from components.body import Position, Velocity  # noqa: E402
-from engine.ball.pass_planning import plan_pass  # noqa: E402
-from engine.ball.trajectory import solve_fast, solve_reference_all  # noqa: E402
+from benches.timing import figure, per_call
+from components.ball import Ball
+from components.body import Position, Velocity
+from engine.ball.pass_planning import plan_pass
+from engine.ball.trajectory import solve_fast, solve_reference_all
 from engine.ecs import Schedule, World
-from engine.motion import motion_db  # noqa: E402
-from game.config import load_motions, load_sport  # noqa: E402
-from systems.ball_flight import ball_flight  # noqa: E402
+from engine.motion import motion_db
+from game.config import load_motions, load_sport
+from systems.ball_flight import ball_flight
 
 DT = 1 / 120
-
-
-def per_call(fn, inner, repeats=7):
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(inner):
-            fn()
-        times.append((time.perf_counter() - t0) / inner)
-    return min(times), statistics.median(times)
 
 
 def main():
@@ -47,26 +32,26 @@ def main():
         solve_fast(p0, t, T, 1, phys, 60.0, 0, 0.6, np.zeros(3))
     it = iter(requests * 1000)
     best, med = per_call(lambda: solve_fast(*next(it)[:2], 1.5, 1, phys, 60.0, 0, 0.6, np.zeros(3)), 500)
-    print(f"one exact solve, fast path (1 bounce): best {best * 1e6:.1f} us, median {med * 1e6:.1f} us")
+    figure("ball: one exact solve, fast path (1 bounce)", f"best {best * 1e6:.1f} us, median {med * 1e6:.1f} us", "20 us")
     p0, t, T = requests[0]
     solve_reference_all(p0, t, T, 1, phys, 60.0, 0, 0.6, np.zeros(3))
     best, med = per_call(lambda: solve_reference_all(p0, t, T, 1, phys, 60.0, 0, 0.6, np.zeros(3)), 20)
-    print(f"one exact solve, reference (multi-start Newton + CG, all roots): best {best * 1e3:.2f} ms, "
-          f"median {med * 1e3:.2f} ms")
+    figure("ball: one exact solve, reference (multi-start Newton + CG, all roots)",
+           f"best {best * 1e3:.2f} ms, median {med * 1e3:.2f} ms", "none (the paper's method, for reference)")
 
     db = motion_db.build(load_motions(sport.motions))
-    hit = lambda name: int(np.flatnonzero(db.hit_clip == db.clip_names.index(name))[0])  # noqa: E731
+    hit = lambda name: int(np.flatnonzero(db.hits.clip == db.clip_names.index(name))[0])  # noqa: E731
     passer = db.hit_window(hit("10_03"), 90.0, (-9.0, 0.0))
     receiver = db.hit_window(hit("10_06_mirror"), -90.0, (-2.0, 1.0))
     args = (passer, receiver, np.array([-9.0, 0.5, 3.0]), sport.contact.gain, phys, DT, 1, 20.0, 48, 480)
     plan = plan_pass(*args)
     best, med = per_call(lambda: plan_pass(*args), 100)
-    print(f"Table 1 for one pass ({passer.positions.shape[0]} + {receiver.positions.shape[0]} S_B candidates, "
-          f"exact solve at {plan.travel_ticks} ticks): best {best * 1e6:.0f} us, median {med * 1e6:.0f} us")
+    figure(f"ball: Table 1 for one pass ({passer.positions.shape[0]} + {receiver.positions.shape[0]} S_B candidates, "
+           f"exact solve at {plan.travel_ticks} ticks)", f"best {best * 1e6:.0f} us, median {med * 1e6:.0f} us", "200 us")
 
     n = 100_000
     world = World()
-    world.resources["ball_physics"] = sport.physics
+    world.insert_resource(sport.physics)
     world.spawn_batch(n, {Ball: {"in_flight": np.ones(n, bool)},
                           Position: {"value": np.column_stack([rng.uniform(-8, 8, n), rng.uniform(1, 4, n),
                                                                rng.uniform(-8, 8, n)])},
@@ -74,8 +59,8 @@ def main():
     bound = Schedule(("ball",)).add("ball", ball_flight).bind(world)
     bound.run_tick()
     best, med = per_call(bound.run_tick, 20)
-    print(f"ball system, {n:,} balls in flight (with bounces and the net): best {best / n * 1e9:.2f} ns, "
-          f"median {med / n * 1e9:.2f} ns per ball per tick")
+    figure(f"ball: ball system, {n:,} balls in flight (with bounces and the net)",
+           f"best {best / n * 1e9:.2f} ns, median {med / n * 1e9:.2f} ns per ball per tick", "5 ns")
 
 
 if __name__ == "__main__":

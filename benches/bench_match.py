@@ -1,19 +1,16 @@
-"""Whole-match benchmark; prints numbers. Run: .venv/bin/python tests/bench/bench_match.py
+"""Whole-match benchmark; prints numbers. Run: .venv/bin/python -m benches.bench_match (or ./run bench)
 
 One 6-player match tick, all systems, no rendering (aim <= 100 us), with the split per
 system; and 1,000 concurrent 6-player matches in one world (aim <= 8.3 ms per tick).
 """
 
 import statistics
-import sys
 import time
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-
-from game.config import DATA_DIR  # noqa: E402
-from game.match import DEFAULT_USER_MOTION, Match  # noqa: E402
-from game.user_motion import load_user_motion  # noqa: E402
+from benches.timing import figure
+from game.config import DATA_DIR
+from game.match import DEFAULT_USER_MOTION, Match
+from game.user_motion import load_user_motion
 
 SIX = DATA_DIR / "sports" / "paper_six.toml"
 
@@ -32,13 +29,14 @@ def run(matches: int, warm: int, ticks: int):
 
 def main():
     times, split, passes = run(1, 600, 6000)
-    print(f"one 6-player match, all systems: median {statistics.median(times) * 1e6:.0f} us, "
-          f"mean {statistics.mean(times) * 1e6:.0f} us, p99 {sorted(times)[int(0.99 * len(times))] * 1e6:.0f} us "
-          f"per tick ({passes} passes planned)")
+    figure(f"match: one 6-player match, all systems ({passes} passes planned)",
+           f"median {statistics.median(times) * 1e6:.0f} us, mean {statistics.mean(times) * 1e6:.0f} us, "
+           f"p99 {sorted(times)[int(0.99 * len(times))] * 1e6:.0f} us per tick", "mean 100 us")
     print("  per system (mean):", ", ".join(f"{k} {v * 1e6:.1f} us" for k, v in split.items()))
     times, split, passes = run(1000, 120, 120)
-    print(f"1,000 6-player matches in one world: median {statistics.median(times) * 1e3:.2f} ms, "
-          f"mean {statistics.mean(times) * 1e3:.2f} ms per tick ({passes} passes planned)")
+    figure(f"match: 1,000 6-player matches in one world ({passes} passes planned)",
+           f"median {statistics.median(times) * 1e3:.2f} ms, mean {statistics.mean(times) * 1e3:.2f} ms per tick",
+           "mean 8.3 ms")
     print("  per system (mean):", ", ".join(f"{k} {v * 1e3:.2f} ms" for k, v in split.items()))
 
 

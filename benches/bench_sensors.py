@@ -1,4 +1,4 @@
-"""Sensor ingest benchmark; prints numbers. Run: .venv/bin/python tests/bench/bench_sensors.py
+"""Sensor ingest benchmark; prints numbers. Run: .venv/bin/python -m benches.bench_sensors (or ./run bench)
 
 Per frame: decoding (bytes to samples) and ingesting (samples into the input queue) for
 each source kind; per IMU sample: the kick estimator. Then the latency from the frame that
@@ -6,44 +6,37 @@ completes a user's kick to the matched clip, in ticks, on the real clips played 
 30 Hz Kinect.
 """
 
-import statistics
-import sys
+import itertools
 import time
-from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT))
-
-from engine.sensors import dualshock, joycon, skeleton  # noqa: E402
-from engine.sensors.framing import cobs_encode  # noqa: E402
-from engine.sensors.imu import encode_imf1  # noqa: E402
-from engine.sensors.imu_kicks import ImuKickEstimator  # noqa: E402
-from engine.sensors.sources import DualShockSource, ImuSerialSource, JoyConSource, SkeletonSource  # noqa: E402
-from engine.sensors.transports import SerialTransport, UdpTransport  # noqa: E402
-from game.config import load_sensors  # noqa: E402
-from game.match import Match  # noqa: E402
-from game.schedule import input_queue  # noqa: E402
-from game.sensor_feed import SensorFeed  # noqa: E402
+from benches.timing import figure, per_call
+from components.user import UserJoints
+from engine.motion.kick_matching import KickMatcher
+from engine.sensors import dualshock, joycon, skeleton
+from engine.sensors.body import BodyStream
+from engine.sensors.framing import cobs_encode
+from engine.sensors.imu import encode_imf1
+from engine.sensors.imu_kicks import ImuKickEstimator
+from engine.sensors.sources import DualShockSource, ImuSerialSource, JoyConSource, SkeletonSource
+from engine.sensors.transports import SerialTransport, UdpTransport
+from game.config import load_sensors
+from game.match import Match
+from game.schedule import input_queue
 from tests.support.devices import (
-    DS4_CAL,  # noqa: E402
-    JOYCON_CAL,  # noqa: E402
+    DS4_CAL,
+    JOYCON_CAL,
 )
-from tests.support.synthetic import body_tracker_frames, imu_signal, imu_track, real_kick  # noqa: E402
+from tests.support.synthetic import body_tracker_frames, imu_signal, imu_track, real_kick
 
 CONFIG = load_sensors()
 
 
 def best_of(fn, n: int, repeats: int = 5) -> float:
-    """Microseconds per call, the median of `repeats` runs of n calls."""
-    runs = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for k in range(n):
-            fn(k)
-        runs.append((time.perf_counter() - t0) / n * 1e6)
-    return statistics.median(runs)
+    """Microseconds per call of fn(k), k = 0..n-1: the median of `repeats` runs of n calls."""
+    calls = itertools.cycle(range(n))
+    return per_call(lambda: fn(next(calls)), n, repeats)[1] * 1e6
 
 
 def skeleton_cost():
@@ -53,14 +46,14 @@ def skeleton_cost():
     source = SkeletonSource("bench", SerialTransport("loop://", 115200), CONFIG.source)
     decode = best_of(lambda k: source.decode(wire[k % len(wire)]), 2000, 1)  # times go on: one pass
     source = SkeletonSource("bench", SerialTransport("loop://", 115200), CONFIG.source)
-    feed = SensorFeed(source, CONFIG, "right", 0.9, 0.8)
+    feed = BodyStream(source, CONFIG.body, "right", 0.9, 0.8)
     queue = input_queue()
     samples = [source.decode(w) for w in wire]
     feed.leveller.floor = 0.0
 
     def ingest(k):
         for s in samples[k % len(samples)]:
-            queue.push("user_joints", np.concatenate([[s.t], s.joints.reshape(-1)]), tick=k)
+            queue.push(UserJoints, tick=k, t=s.t, joints=s.joints)
     push = best_of(ingest, len(samples), 5)
     udp = SkeletonSource("bench", UdpTransport("127.0.0.1", 0), CONFIG.source)
     datagrams = [skeleton.encode(f) for f in frames]
@@ -102,7 +95,7 @@ def kick_latency():
     frames = body_tracker_frames(kick, skeleton.KINECT_V2, jitter=0.0)
     match = Match(seed=0)
     source = SkeletonSource("bench", SerialTransport("loop://", 115200), CONFIG.source)
-    feed = SensorFeed(source, CONFIG, "right", match.world.resources["kick_matcher"].leg_length, 0.8)
+    feed = BodyStream(source, CONFIG.body, "right", match.world.resource(KickMatcher).leg_length, 0.8)
     arrivals, k, tick_costs = [], 0, []
     t0_device = frames[0].t_us * 1e-6
     while match.world.tick < 120 * 8 and k < len(frames):
@@ -112,8 +105,7 @@ def kick_latency():
             for s in samples:
                 timed = feed.leveller.push(s.t, s.joints)
                 for t, j in timed:
-                    match.inputs.push("user_joints", np.concatenate([[t - t0_device], j.reshape(-1)]),
-                                      tick=match.world.tick)
+                    match.inputs.push(UserJoints, tick=match.world.tick, t=t - t0_device, joints=j)
                     arrivals.append((t - t0_device, match.world.tick))
             k += 1
         before = len(match.user_kicks)
@@ -133,17 +125,17 @@ def kick_latency():
 
 def main():
     decode, udp_decode, push = skeleton_cost()
-    print(f"SKF1 Kinect v2 frame, serial (COBS + CRC + joints): decode {decode:.1f} us")
-    print(f"SKF1 Kinect v2 frame, UDP datagram:               decode {udp_decode:.1f} us")
-    print(f"one sample into the input queue:                  ingest {push:.1f} us")
+    figure("sensors: SKF1 Kinect v2 frame, serial (COBS + CRC + joints), decode", f"{decode:.1f} us", "20 us with ingest")
+    figure("sensors: SKF1 Kinect v2 frame, UDP datagram, decode", f"{udp_decode:.1f} us", "20 us with ingest")
+    figure("sensors: one sample into the input queue, ingest", f"{push:.1f} us", "20 us with decode")
     jc, pad, serial_imu, per_sample = imu_costs()
-    print(f"Joy-Con 0x30 report (3 samples):                  decode {jc:.1f} us")
-    print(f"DualShock 4 Bluetooth report (CRC-32):            decode {pad:.1f} us")
-    print(f"IMF1 serial frame (4 samples):                    decode {serial_imu:.1f} us")
-    print(f"IMU kick estimator, per sample:                   {per_sample:.1f} us")
+    figure("sensors: Joy-Con 0x30 report (3 samples), decode", f"{jc:.1f} us", "20 us with ingest")
+    figure("sensors: DualShock 4 Bluetooth report (CRC-32), decode", f"{pad:.1f} us", "20 us with ingest")
+    figure("sensors: IMF1 serial frame (4 samples), decode", f"{serial_imu:.1f} us", "20 us with ingest")
+    figure("sensors: IMU kick estimator, per sample", f"{per_sample:.1f} us", "none")
     latency, costs = kick_latency()
-    print(f"kick to matched clip: {latency} ticks after the deciding frame enters "
-          f"(the tick that matches costs {', '.join(f'{c * 1e3:.2f} ms' for c in costs)})")
+    figure("sensors: kick to matched clip, ticks after the deciding frame enters",
+           f"{latency} (the tick that matches costs {', '.join(f'{c * 1e3:.2f} ms' for c in costs)})", "1 tick")
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""Rendering benchmark; prints numbers. Run: .venv/bin/python tests/bench/bench_render.py
+"""Rendering benchmark; prints numbers. Run: .venv/bin/python -m benches.bench_render (or ./run bench)
 
 Frames per second of `play` at 1280x720 on this machine's software renderer (llvmpipe,
 headless EGL) with 12 players (two six-player matches in one world), simulation included
@@ -15,8 +15,10 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT))
+from benches.timing import figure
+from game.config import DATA_DIR
+
+ROOT = Path(__file__).resolve().parents[1]
 os.environ.setdefault("PYGLET_HEADLESS", "1")
 
 FRAMES = 240
@@ -26,7 +28,7 @@ def frames_per_second() -> tuple[float, float, float]:
     from game.play import Game, _open_window
 
     pyglet, window = _open_window(True)
-    args = argparse.Namespace(seed=0, sport=str(ROOT / "data/sports/paper_six.toml"), teams=None, sensor=None)
+    args = argparse.Namespace(seed=0, sport=str(DATA_DIR / "sports" / "paper_six.toml"), teams=None, sensor=None)
     game = Game(pyglet, args, matches=2)
     assert len(game.after["players"]) == 12
     gl = pyglet.gl
@@ -59,13 +61,14 @@ def first_frame_seconds(numba_cache: str, ticks: int = 0) -> float:
 
 def main():
     median_fps, mean_fps, sim_ms = frames_per_second()
-    print(f"1280x720, 12 players, llvmpipe: {median_fps:.0f} frames/s median, {mean_fps:.0f} mean "
-          f"(simulation {sim_ms:.2f} ms of each frame)")
+    figure("render: play, 1280x720, 12 players, llvmpipe, simulation included",
+           f"{median_fps:.0f} frames/s median, {mean_fps:.0f} mean (simulation {sim_ms:.2f} ms of each frame)", "60")
     with tempfile.TemporaryDirectory() as cold:
-        print(f"play to first frame, cold numba cache: {first_frame_seconds(cold):.2f} s")
+        figure("render: play to the first frame, cold numba cache", f"{first_frame_seconds(cold):.2f} s", "5 s")
     with tempfile.TemporaryDirectory() as cold:
-        print(f"play to the first simulated tick, cold numba cache: {first_frame_seconds(cold, 1):.2f} s")
-        print(f"play to first frame, warm numba cache: {first_frame_seconds(cold):.2f} s")
+        figure("render: play to the first simulated tick, cold numba cache", f"{first_frame_seconds(cold, 1):.2f} s",
+               "none (./run play compiles at set-up)")
+        figure("render: play to the first frame, warm numba cache", f"{first_frame_seconds(cold):.2f} s", "1.5 s")
 
 
 if __name__ == "__main__":

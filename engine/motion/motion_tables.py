@@ -1,0 +1,57 @@
+"""The motion database's arrays as the player-motion kernel reads them, prepared once (a
+resource, not state): link sections per frame, rest bone lengths, and the motion-matching
+searches by D_p that would otherwise run mid-game, done at start-up."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from engine.motion.errors import MotionError
+from engine.motion.motion_db import MotionDatabase, Playback, TransitionParams
+from engine.motion.transitions import nearest_link_frame
+
+
+class MotionTables:
+    """The database arrays the motion kernel reads, prepared once (a resource, not state)."""
+
+    KERNEL_TABLES = ("positions", "facings", "link_first", "link_last", "link_of_frame", "t_from", "t_to", "t_cost",
+                     "feat_pos", "feat_vel", "w_p", "w_v", "fallback_to", "fallback_link", "end_to", "end_link",
+                     "parents", "bone_lengths", "root")
+
+    def __init__(self, db: MotionDatabase, playback: Playback, weights: TransitionParams, max_joints: int):
+        if len(db.joint_names) > max_joints:
+            raise MotionError(f"the skeleton has {len(db.joint_names)} joints; players hold at most {max_joints}")
+        self.db = db
+        self.playback = playback
+        self.weights = weights  # D_p's, for transitions found at run time
+        self.positions = np.ascontiguousarray(db.positions)
+        self.facings = np.ascontiguousarray(db.facing)
+        self.link_first = db.links.first.astype(np.int64)
+        self.link_last = db.links.last.astype(np.int64)
+        self.link_of_frame = np.full(db.positions.shape[0], -1, np.int64)
+        for k, (a, b) in enumerate(zip(self.link_first, self.link_last)):
+            self.link_of_frame[a:b + 1] = k
+        self.root = int(np.flatnonzero(db.skeleton_parents < 0)[0])
+        self.parents = db.skeleton_parents.astype(np.int64)
+        child = np.flatnonzero(self.parents >= 0)
+        self.bone_lengths = np.zeros(self.parents.shape[0])  # any frame of the rigid clips gives them
+        self.bone_lengths[child] = np.linalg.norm(db.positions[0, child] - db.positions[0, self.parents[child]], axis=1)
+        # The motion-matching searches the kernel would otherwise run mid-game (each a scan of
+        # every link frame by D_p), done once: from each link section's last frame, and from
+        # the last frame of each hit that ends its clip.
+        w_p, w_v = weights.position_weight, weights.velocity_weight
+        searches = [nearest_link_frame(int(last), k, self.link_first, self.link_last, db.feat_pos, db.feat_vel,
+                                       w_p, w_v) for k, last in enumerate(self.link_last)]
+        self.fallback_to = np.array([to for to, _ in searches], np.int64)
+        self.fallback_link = np.array([j for _, j in searches], np.int64)
+        frames = db.positions.shape[0]
+        self.end_to = np.full(frames, -1, np.int64)
+        self.end_link = np.full(frames, -1, np.int64)
+        for last in np.unique(db.hits.last).tolist():
+            if last + 1 >= frames or self.link_of_frame[last + 1] < 0:
+                self.end_to[last], self.end_link[last] = nearest_link_frame(
+                    int(last), -1, self.link_first, self.link_last, db.feat_pos, db.feat_vel, w_p, w_v)
+        # The constant tables the kernel unpacks, in the order KERNEL_TABLES names them.
+        named = dict(vars(self), t_from=db.T_from, t_to=db.T_to, t_cost=db.T_cost, feat_pos=db.feat_pos,
+                     feat_vel=db.feat_vel, w_p=w_p, w_v=w_v)
+        self.kernel_tables = tuple(named[n] for n in self.KERNEL_TABLES)
