@@ -9,5 +9,5 @@
 
 Layers (tests/test_layers.py keeps them): `ecs` imports nothing else of ours; the others
 may import `ecs`, `linalg` and each other as listed in their own docstrings, and never
-`components`, `systems` or `game`.
+`components`, `systems` or `game`. Every numba kernel is compiled through `ecs.jit`.
 """

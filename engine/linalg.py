@@ -3,12 +3,13 @@ slower at 3x3). Shared by the kinematics, the ball's Jacobians and the IMU's att
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from engine.ecs.jit import kernel
 
-@numba.njit(cache=True)
-def axis_rotation(axis, degrees):
+
+@kernel
+def axis_rotation(axis: int, degrees: float) -> np.ndarray:
     r = np.eye(3)
     a = np.deg2rad(degrees)
     c, s = np.cos(a), np.sin(a)
@@ -20,8 +21,8 @@ def axis_rotation(axis, degrees):
     return r
 
 
-@numba.njit(cache=True)
-def matmul3(a, b):
+@kernel
+def matmul3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """3x3 product written out (numba's @ would need scipy's BLAS, and is slower at 3x3)."""
     out = np.empty((3, 3))
     for i in range(3):
@@ -30,8 +31,8 @@ def matmul3(a, b):
     return out
 
 
-@numba.njit(cache=True)
-def matvec3(a, v):
+@kernel
+def matvec3(a: np.ndarray, v: np.ndarray) -> np.ndarray:
     out = np.empty(3)
     for i in range(3):
         out[i] = a[i, 0] * v[0] + a[i, 1] * v[1] + a[i, 2] * v[2]
@@ -53,4 +54,5 @@ def rotations_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         axis = np.cross(a[k], [1.0, 0.0, 0.0] if abs(a[k, 0]) < 0.9 else [0.0, 1.0, 0.0])
         axis /= np.linalg.norm(axis)
         out[k] = 2.0 * np.outer(axis, axis) - np.eye(3)
-    return out
+    rotations: np.ndarray = out
+    return rotations

@@ -162,7 +162,7 @@ def cmd_simulate(args) -> int:
     snap_at = args.snapshot_at if args.snapshot_at is not None else end
     if args.snapshot and not start <= snap_at <= end:
         raise UsageError(f"--snapshot-at {snap_at}: outside the run's ticks {start}..{end}")
-    trace = [] if args.trace else None
+    trace: list[str] | None = [] if args.trace else None
     pace = RealTime(match.world.dt) if user is not None and user.live else None
     scene = SceneRecorder(match) if args.export else None
     try:

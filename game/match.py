@@ -4,6 +4,7 @@ the user's stream, and a record of what happened (for `simulate --json`)."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -57,7 +58,7 @@ class Match:
         self._bound = schedule.bind(w)
         self.passes: list[dict] = []
         self.user_kicks: list[dict] = []
-        self._by_pass: dict[int, dict] = {}
+        self._by_pass: dict[int, dict[str, Any]] = {}
 
     def _spawn_match(self, k: int) -> None:
         """Match k's players, ball and rally, its court moved k * MATCH_SPACING along the net;
@@ -106,7 +107,7 @@ class Match:
         planned = w.events(PassPlanned).current()
         for i in range(planned["pending_pass"].shape[0]):
             hit = int(planned["hit"][i])
-            entry = {
+            entry: dict[str, Any] = {
                 "passer": int(planned["passer"][i]), "receiver": int(planned["receiver"][i]),
                 "clip": db.clip_names[int(db.hits.clip[hit])], "hit": hit, "variant": int(planned["variant"][i]),
                 "direction": float(db.variants.direction[int(planned["variant"][i])]),
@@ -122,11 +123,11 @@ class Match:
         arrived = w.events(BallArrived).current()
         for pending, tick, err, frames in zip(arrived["pending_pass"].tolist(), arrived["tick"].tolist(),
                                               arrived["contact_error"].tolist(), arrived["frame_error"].tolist()):
-            entry = self._by_pass.get(pending)
-            if entry is not None:
-                entry["contact_error"] = None if np.isnan(err) else err   # None: a winner, nobody played it
-                entry["arrived_tick"] = tick
-                entry["hit_frame_error"] = frames
+            known = self._by_pass.get(pending)
+            if known is not None:
+                known["contact_error"] = None if np.isnan(err) else err   # None: a winner, nobody played it
+                known["arrived_tick"] = tick
+                known["hit_frame_error"] = frames
         kicks = w.events(UserKickDetected).current()
         for i in range(kicks["tick"].shape[0]):
             hit = int(kicks["hit"][i])

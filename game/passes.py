@@ -81,6 +81,7 @@ def plan(req: PassRequest, sport_file: str | None = None) -> dict:
     if isinstance(result, SolveFailure):
         raise Unreachable(f"no pass from {_fmt(p0)} to {_fmt(req.target)} with {bounces} bounce(s)"
                           f"{'' if req.time is None else f' in {req.time:g} s'}: {result}")
+    assert ticks is not None  # a flight was found, so it has a time
     path, _ = sample_path(result.p0, result.v0, sport.physics, dt, ticks)
     log = np.zeros((bounces + 1, 4))
     p, v = result.p0.copy(), result.v0.copy()

@@ -183,6 +183,7 @@ def user_curves(match: Match) -> PlotCurves | None:
         speed = np.linalg.norm(central_velocity(pos, fps), axis=1)
         if best is None or speed.max() > best[2].max():
             best = (foot, pos[:, 1].copy(), speed)
+    assert best is not None  # FEET names two feet
     foot, height, speed = best
     f_h, f_s, hits = find_hits(height, speed, match.spec.hit)
     return PlotCurves(foot, height, speed, f_h.tolist(), f_s.tolist(), [h.S_B for h in hits], [h.S_H for h in hits])
@@ -238,13 +239,16 @@ def _open_window(headless: bool):
 
     if headless:
         pyglet.options["headless"] = True
-    config = pyglet.gl.Config(major_version=3, minor_version=3, red_size=8, green_size=8, blue_size=8,
-                              alpha_size=8, depth_size=24, double_buffer=not headless)
+    # pyglet's base Config declares its platform hook abstract; the call gives the platform's own
+    config = pyglet.gl.Config(major_version=3, minor_version=3, red_size=8, green_size=8,  # type: ignore[abstract]
+                              blue_size=8, alpha_size=8, depth_size=24, double_buffer=not headless)
     return pyglet, pyglet.window.Window(WIDTH, HEIGHT, caption="footvolley", config=config, vsync=False)
 
 
 class Game:
     """The match, its user input, the view and the HUD; what the keys do."""
+
+    user: UserInput
 
     def __init__(self, pyglet, args, matches: int = 1):
         self.pyglet, self.args, self.matches = pyglet, args, matches
@@ -266,7 +270,7 @@ class Game:
 
     def restart(self) -> None:
         args = self.args
-        if getattr(self, "user", None) is not None:
+        if hasattr(self, "user"):  # a restart: the last match's input goes first
             self.user.close()
         self.match = Match(seed=args.seed, sport_file=args.sport, teams_file=args.teams, matches=self.matches)
         self.user = UserInput(self.match, args.sensor)

@@ -31,6 +31,8 @@ def record(sensor: str, out: str, seconds: float | None, frames: int | None, clo
         raise UsageError(f"--out {out}: no such folder {folder}")
     part = out + ".part"
     source = open_source(spec, config.source, record_to=part)
+    recorder = source.recorder
+    assert recorder is not None  # asked for with record_to
     replay = spec.kind == "replay"
     replay_step = 1.0 / load_engine().clock.tick_hz  # a capture re-recorded is stepped tick by tick
     start, now = clock(), 0.0
@@ -49,10 +51,10 @@ def record(sensor: str, out: str, seconds: float | None, frames: int | None, clo
         pass
     finally:
         source.close()
-        source.recorder.close()
+        recorder.close()
     os.replace(part, out)
     st = source.status
-    return {"out": out, "sensor": sensor, "seconds": now, "chunks": source.recorder.chunks, "frames": st.frames,
+    return {"out": out, "sensor": sensor, "seconds": now, "chunks": recorder.chunks, "frames": st.frames,
             "dropped": st.dropped, "drops": dict(sorted(st.drops.items())), "connected": st.connected or st.frames > 0}
 
 

@@ -65,7 +65,7 @@ class UserInput:
         if self.feed is None:
             return
         tick = self.match.world.tick
-        at = now if self.live else (tick - self._start_tick) * self.match.world.dt
+        at = (tick - self._start_tick) * self.match.world.dt if now is None or not self.live else now
         for t, joints in self.feed.poll(at):
             self.match.inputs.push(UserJoints, tick=tick, t=t, joints=joints)
 

@@ -45,7 +45,7 @@ def default_stream(db, spec) -> tuple[np.ndarray, np.ndarray]:
     start where the last ended and blended into it, sampled at DEFAULT_RATE."""
     cols = [db.joint_names.index(j) for j in spec.user_joints]
     fps = float(db.clips.fps[0])
-    pieces = []
+    pieces: list[np.ndarray] = []
     for name in DEFAULT_SEQUENCE:
         frames = db.clip_frames(db.clip_names.index(name))
         piece = db.positions[frames][:, cols].copy()

@@ -5,16 +5,16 @@ planner integrate with); a tick with a contact inside is flown event by event, s
 land exactly where and when the planner computed them.
 """
 
-import numba
 import numpy as np
 
 from components.ball import Ball, BallBounced
 from components.body import Position, Velocity
 from engine.ball.ballistics import BallPhysics, fly, free_step, phi
 from engine.ecs import system
+from engine.ecs.jit import kernel
 
 
-@numba.njit(cache=True)
+@kernel
 def ball_flight_kernel(ball_rows, pos_rows, vel_rows, in_flight, pos, vel, phys, dt, aligned, hit_match, hit_count):
     """Advance the in-flight balls. Returns m: matches hit_match[:m] bounced hit_count[:m] times.
 

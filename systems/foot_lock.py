@@ -3,14 +3,14 @@
 them to their next hit moves the whole body; without this it would drag the planted foot
 along."""
 
-import numba
 
 from components.players import DrawnPose, FootLock, PoseState
 from engine.ecs import system
+from engine.ecs.jit import kernel
 from engine.motion.foot_ik import FootTables, lock_feet
 
 
-@numba.njit(cache=True)
+@kernel
 def foot_lock_kernel(rows_ps, rows_dp, rows_fl, frame, shown_joints, target, weight, locked, shown, planted, legs,
                      moves_with_ankle, step, max_reach, max_slip):
     for i in range(rows_ps.shape[0]):

@@ -1,12 +1,12 @@
 """Explicit position update, p += v dt, for everything that has a Position and a Velocity."""
 
-import numba
 
 from components.body import Position, Velocity
 from engine.ecs import system
+from engine.ecs.jit import kernel
 
 
-@numba.njit(cache=True)
+@kernel
 def integrate_kernel(pos_rows, vel_rows, pos, vel, dt, aligned):
     for i in range(pos_rows.shape[0]):
         p, v = (i, i) if aligned else (pos_rows[i], vel_rows[i])

@@ -21,11 +21,11 @@ Blending positions lets bones stretch a little while an offset decays: the pose 
 the pose played (DrawnPose.played), which the blends start from, is kept as blended.
 """
 
-import numba
 import numpy as np
 
 from components.players import HIT, LINK, DrawnPose, HitPlan, Inertialization, Player, PoseState
 from engine.ecs import system
+from engine.ecs.jit import kernel
 from engine.motion.inertialization import inertialize_transition, inertialize_update
 from engine.motion.kinematics import keep_bone_lengths
 from engine.motion.motion_tables import MotionTables
@@ -33,7 +33,7 @@ from engine.motion.placement import heading_of, place, root_at, wrap_degrees
 from engine.motion.transitions import choose_jump, nearest_link_frame
 
 
-@numba.njit(cache=True)
+@kernel
 def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, drawn_pose, tables, params, tick, dt):
     """One frame more for every player. The component arguments are each component's columns
     in declared order (SystemContext.columns), `tables` is MotionTables.kernel_tables and
@@ -115,7 +115,7 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, dr
         keep_bone_lengths(shown_joints[dp], played[dp], parents, bone_lengths)
 
 
-@numba.njit(cache=True)
+@kernel
 def jump(ps, to, to_link, frame, link, segment_last, yaw, pivot, anchor, positions, facings, link_last, here, root):
     """Land on frame `to` of link section `to_link`: keep the world facing (D_p matches poses
     in their own root frames) and put the new frame's root where the player is."""
@@ -125,7 +125,7 @@ def jump(ps, to, to_link, frame, link, segment_last, yaw, pivot, anchor, positio
     anchor[ps, 0], anchor[ps, 1], anchor[ps, 2] = here[0], 0.0, here[2]
 
 
-@numba.njit(cache=True)
+@kernel
 def turn_towards(yaw, anchor, ps, positions, facings, frame, pivot, target, max_step, root):
     """Turn the played clip about the player's root by at most max_step degrees towards the
     world facing `target` (the clip's facing at `frame`, turned by yaw, is the current one)."""
@@ -141,7 +141,7 @@ def turn_towards(yaw, anchor, ps, positions, facings, frame, pivot, target, max_
     yaw[ps] += step
 
 
-@numba.njit(cache=True)
+@kernel
 def approach(anchor, ps, positions, frame, yaw, pivot, tx, tz, max_step, root):
     """Move the played clip by at most max_step so its root comes towards (tx, tz)."""
     x, z = root_at(positions, frame, yaw, pivot, anchor[ps], root)
@@ -153,7 +153,7 @@ def approach(anchor, ps, positions, frame, yaw, pivot, tx, tz, max_step, root):
     anchor[ps, 2] += dz
 
 
-@numba.njit(cache=True)
+@kernel
 def keep_within(anchor, ps, positions, frame, yaw, pivot, sx, sz, radius, root):
     """Move the played clip so its root is at most `radius` from the spot (sx, sz): the
     clip's own root motion stops at the edge (it walks on the spot there)."""

@@ -14,7 +14,7 @@ OURS = ("engine", "components", "systems", "game")
 # (package prefix, what its modules may import of ours); the longest matching prefix rules.
 ALLOWED = {
     "engine.ecs": ("engine.ecs",),
-    "engine.linalg": (),
+    "engine.linalg": ("engine.ecs",),
     "engine.motion": ("engine.ecs", "engine.linalg", "engine.motion"),
     "engine.ball": ("engine.ecs", "engine.linalg", "engine.ball", "engine.motion.placement"),
     "engine.sensors": ("engine.ecs", "engine.linalg", "engine.sensors"),
@@ -101,3 +101,15 @@ def test_the_walk_catches_an_upward_import(source, module):
 ])
 def test_the_walk_accepts_what_the_layers_allow(source, module):
     assert violations(source, module) == []
+
+
+def test_kernels_are_compiled_in_one_place_and_never_with_fastmath():
+    """Every numba kernel goes through engine.ecs.jit (cache on, fastmath off): a kernel
+    that rounds differently per machine would break the state hash across machines."""
+    compiled_elsewhere = []
+    for path in sorted(p for top in OURS for p in (ROOT / top).rglob("*.py")):
+        text = path.read_text()
+        if path != ROOT / "engine" / "ecs" / "jit.py" and ("numba.njit" in text or "@njit" in text or "@jit" in text):
+            compiled_elsewhere.append(str(path.relative_to(ROOT)))
+        assert "fastmath" not in text.replace("never fastmath", ""), path
+    assert compiled_elsewhere == []

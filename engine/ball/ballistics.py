@@ -17,8 +17,9 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-import numba
 import numpy as np
+
+from engine.ecs.jit import kernel
 
 NO_LOG = np.zeros((0, 4))  # the default `log` of fly: record nothing
 # A bounce leaving the ground slower than this ends the bouncing: the ball rolls. It is a
@@ -37,16 +38,16 @@ class BallPhysics(NamedTuple):
     net_restitution: float
 
 
-@numba.njit(cache=True)
-def phi(k, t):
+@kernel
+def phi(k: float, t: float) -> float:
     """(1 - e^{-kt}) / k, and its k -> 0 limit t, without cancellation."""
     if k == 0.0:
         return t
-    return -np.expm1(-k * t) / k
+    return float(-np.expm1(-k * t) / k)
 
 
-@numba.njit(cache=True)
-def axis_step(p0, v0, accel, k, t, decay, ph):
+@kernel
+def axis_step(p0: float, v0: float, accel: float, k: float, t: float, decay: float, ph: float) -> tuple[float, float]:
     """One axis after t seconds under constant acceleration `accel` and drag k, given
     decay = e^{-kt} and ph = phi(k, t) (a stepper computes those once per tick)."""
     if k == 0.0:
@@ -55,33 +56,33 @@ def axis_step(p0, v0, accel, k, t, decay, ph):
     return p0 + v_inf * t + (v0 - v_inf) * ph, v_inf + (v0 - v_inf) * decay
 
 
-@numba.njit(cache=True)
-def fly_axis(p0, v0, accel, k, t):
+@kernel
+def fly_axis(p0: float, v0: float, accel: float, k: float, t: float) -> tuple[float, float]:
     """One axis after t seconds (no contacts)."""
     return axis_step(p0, v0, accel, k, t, np.exp(-k * t), phi(k, t))
 
 
-@numba.njit(cache=True)
-def fly_y(y0, vy0, phys, t):
+@kernel
+def fly_y(y0: float, vy0: float, phys: BallPhysics, t: float) -> tuple[float, float]:
     return fly_axis(y0, vy0, -phys.gravity, phys.drag, t)
 
 
-@numba.njit(cache=True)
-def fly_flat(x0, vx0, k, t):
+@kernel
+def fly_flat(x0: float, vx0: float, k: float, t: float) -> tuple[float, float]:
     """A horizontal axis: drag only."""
     return fly_axis(x0, vx0, 0.0, k, t)
 
 
-@numba.njit(cache=True)
-def apex_time(vy0, phys):
+@kernel
+def apex_time(vy0: float, phys: BallPhysics) -> float:
     """When the vertical velocity reaches zero (vy0 > 0): log1p(k vy0 / g) / k."""
     if phys.drag == 0.0:
         return vy0 / phys.gravity
-    return np.log1p(phys.drag * vy0 / phys.gravity) / phys.drag
+    return float(np.log1p(phys.drag * vy0 / phys.gravity) / phys.drag)
 
 
-@numba.njit(cache=True)
-def time_to_height(y0, vy0, phys, height, t_max):
+@kernel
+def time_to_height(y0: float, vy0: float, phys: BallPhysics, height: float, t_max: float) -> float:
     """First time in [0, t_max] at which the ball's centre comes down to `height`; -1 if none.
 
     The height is concave in t, so from y0 >= height it crosses `height` downwards at most
@@ -110,8 +111,8 @@ def time_to_height(y0, vy0, phys, height, t_max):
     return t
 
 
-@numba.njit(cache=True)
-def fly(p, v, phys, t, max_events, log=NO_LOG):
+@kernel
+def fly(p: np.ndarray, v: np.ndarray, phys: BallPhysics, t: float, max_events: int, log: np.ndarray = NO_LOG) -> tuple[int, int]:
     """Advance one ball (p, v: length-3 arrays, updated in place) by t seconds exactly,
     resolving every ground bounce and net contact inside. Returns (bounces, net contacts).
     `log`, if it has rows, receives (time, x, y, z) of each ground bounce in order.
@@ -154,8 +155,8 @@ def fly(p, v, phys, t, max_events, log=NO_LOG):
     return bounces, net_hits
 
 
-@numba.njit(cache=True)
-def _roll(p, v, phys, t):
+@kernel
+def _roll(p: np.ndarray, v: np.ndarray, phys: BallPhysics, t: float) -> None:
     """On the ground: no vertical motion, drag on the horizontal."""
     p[1] = phys.radius
     v[1] = 0.0
@@ -163,8 +164,9 @@ def _roll(p, v, phys, t):
     p[2], v[2] = fly_flat(p[2], v[2], phys.drag, t)
 
 
-@numba.njit(cache=True)
-def free_step(x0, y0, z0, vx0, vy0, vz0, phys, dt, decay, ph):
+@kernel
+def free_step(x0: float, y0: float, z0: float, vx0: float, vy0: float, vz0: float, phys: BallPhysics, dt: float,
+              decay: float, ph: float) -> tuple[float, float, float, float, float, float, bool]:
     """One fixed step of dt in closed form (decay = e^{-k dt}, ph = phi(k, dt) precomputed):
     (x, y, z, vx, vy, vz, clear). When `clear` is False a contact falls inside the step and
     the caller must fly it event by event instead (fly).
@@ -181,8 +183,8 @@ def free_step(x0, y0, z0, vx0, vy0, vz0, phys, dt, decay, ph):
     return x, y, z, vx, vy, vz, y > phys.radius and not crosses_net
 
 
-@numba.njit(cache=True)
-def advance(p, v, phys, dt, decay, ph):
+@kernel
+def advance(p: np.ndarray, v: np.ndarray, phys: BallPhysics, dt: float, decay: float, ph: float) -> int:
     """One fixed step of one ball (p, v updated in place): free_step, or fly when a contact
     falls inside. Returns the ground bounces. (The ball system's kernel does the same
     per row inline, for speed.)"""
@@ -194,8 +196,8 @@ def advance(p, v, phys, dt, decay, ph):
     return bounces
 
 
-@numba.njit(cache=True)
-def net_time(p, v, phys, t_max):
+@kernel
+def net_time(p: np.ndarray, v: np.ndarray, phys: BallPhysics, t_max: float) -> float:
     """When the ball's centre crosses the net plane below the net's top within t_max; -1 if not."""
     if phys.net_height <= 0.0 or v[0] == 0.0:
         return -1.0
@@ -207,15 +209,15 @@ def net_time(p, v, phys, t_max):
     return t if y < phys.net_height + phys.radius else -1.0
 
 
-@numba.njit(cache=True)
-def _advance(p, v, phys, t):
+@kernel
+def _advance(p: np.ndarray, v: np.ndarray, phys: BallPhysics, t: float) -> None:
     p[0], v[0] = fly_flat(p[0], v[0], phys.drag, t)
     p[2], v[2] = fly_flat(p[2], v[2], phys.drag, t)
     p[1], v[1] = fly_y(p[1], v[1], phys, t)
 
 
-@numba.njit(cache=True)
-def sample_path(p0, v0, phys, dt, steps):
+@kernel
+def sample_path(p0: np.ndarray, v0: np.ndarray, phys: BallPhysics, dt: float, steps: int) -> tuple[np.ndarray, np.ndarray]:
     """Positions after 0..steps steps of dt from (p0, v0), and the bounces in each step."""
     out = np.empty((steps + 1, 3))
     bounces = np.zeros(steps + 1, np.int64)

@@ -20,16 +20,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
+import numpy.typing as npt
 
 from engine.ball.ballistics import BallPhysics, fly, free_step, phi
 from engine.ball.trajectory import Rule, SolveFailure, Status, Trajectory, solve_fast
+from engine.ecs.jit import kernel
 from engine.motion.placement import HitWindow
 
 
-@numba.njit(cache=True)
-def ball_centre(contact, foot_velocity, radius):
+@kernel
+def ball_centre(contact: np.ndarray, foot_velocity: np.ndarray, radius: float) -> np.ndarray:
     """Where the ball's centre is when the hit bone touches it: one radius ahead of the bone
     along its motion, and never below one radius (a ground kick meets a ball lying on the
     ground)."""
@@ -41,8 +42,9 @@ def ball_centre(contact, foot_velocity, radius):
     return out
 
 
-@numba.njit(cache=True)
-def closest_candidate(contacts, foot_velocities, gain, target, phys, dt, max_steps):
+@kernel
+def closest_candidate(contacts: np.ndarray, foot_velocities: np.ndarray, gain: float, target: np.ndarray,
+                      phys: BallPhysics, dt: float, max_steps: int) -> tuple[int, int, float]:
     """(index, ticks to the closest approach, its distance) over every candidate launch.
 
     A candidate stops early once it cannot come closer: its horizontal path is a straight
@@ -97,14 +99,15 @@ class PassPlan:
     trajectory: Trajectory
 
 
-def choose(window: HitWindow, target, gain, phys, dt, max_ticks) -> tuple[int, int, float]:
+def choose(window: HitWindow, target: npt.ArrayLike, gain: float, phys: BallPhysics, dt: float,
+           max_ticks: int) -> tuple[int, int, float]:
     """Steps 1-2 (or 3): the window row whose candidate passes closest to target."""
     return closest_candidate(np.ascontiguousarray(window.positions, np.float64),
                              np.ascontiguousarray(window.velocities, np.float64), float(gain),
                              np.asarray(target, np.float64), phys, float(dt), int(max_ticks))
 
 
-def plan_pass(passer: HitWindow, receiver: HitWindow, next_target, gain: float, phys: BallPhysics, dt: float,
+def plan_pass(passer: HitWindow, receiver: HitWindow, next_target: npt.ArrayLike, gain: float, phys: BallPhysics, dt: float,
               bounces: int, max_speed: float, min_ticks: int, max_ticks: int,
               rule: Rule = Rule.BOUNCE_FRACTION, fraction: float = 0.5) -> PassPlan | SolveFailure:
     """Table 1 for one pass; a SolveFailure when no flight meets it within the limits."""
@@ -119,8 +122,9 @@ def plan_pass(passer: HitWindow, receiver: HitWindow, next_target, gain: float, 
     return PassPlan(int(f_h1), int(f_h2), found[0], float(miss), found[1])
 
 
-def solve_nearest_time(p0, target, preferred: int, min_ticks: int, max_ticks: int, dt: float, bounces: int,
-                       phys: BallPhysics, max_speed: float, rule: Rule, fraction: float, direction):
+def solve_nearest_time(p0: npt.ArrayLike, target: npt.ArrayLike, preferred: int, min_ticks: int, max_ticks: int,
+                       dt: float, bounces: int, phys: BallPhysics, max_speed: float, rule: Rule, fraction: float,
+                       direction: npt.ArrayLike) -> tuple[int, Trajectory] | SolveFailure:
     """(ticks, Trajectory) for a flight time near `preferred` ticks that can be met, within
     [min_ticks, max_ticks]; else the first SolveFailure met.
 
@@ -141,8 +145,10 @@ def solve_nearest_time(p0, target, preferred: int, min_ticks: int, max_ticks: in
     return ticks, Trajectory(p0, v0, target, ticks * dt, int(bounces), t1)
 
 
-@numba.njit(cache=True)
-def _nearest(p0, target, start, low, high, dt, bounces, phys, max_speed, rule, fraction, direction, coarse):
+@kernel
+def _nearest(p0: np.ndarray, target: np.ndarray, start: int, low: int, high: int, dt: float, bounces: int,
+             phys: BallPhysics, max_speed: float, rule: int, fraction: float, direction: np.ndarray,
+             coarse: int) -> tuple[Status, int, np.ndarray, float]:
     """(status, ticks, v0, first bounce time) of solve_nearest_time's search: start, then
     start + k, start - k for k = coarse, 2 coarse, ... within [low, high]."""
     failure = Status.OK

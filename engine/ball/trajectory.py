@@ -24,10 +24,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import IntEnum
 
-import numba
 import numpy as np
+import numpy.typing as npt
 
 from engine.ball.ballistics import BallPhysics, fly, fly_axis, fly_y, phi, time_to_height
+from engine.ecs.jit import kernel
 from engine.linalg import matmul3, matvec3
 
 
@@ -65,8 +66,8 @@ SPIKE_SAMPLES = 32    # ... plus these in its first SPIKE_SPAN, log-spaced
 SPIKE_SPAN = 0.05
 
 
-@numba.njit(cache=True)
-def _chain(y0, t1, T, n, phys):
+@kernel
+def _chain(y0: float, t1: float, T: float, n: int, phys: BallPhysics) -> tuple[float, np.ndarray, float, bool]:
     """Vertical motion for a first bounce at t1: (vy0, bounce times (n,), end height, ok)."""
     times = np.zeros(n)
     drop, _ = fly_axis(y0, 0.0, -phys.gravity, phys.drag, t1)  # the part not from vy0
@@ -87,8 +88,8 @@ def _chain(y0, t1, T, n, phys):
     return vy0, times, y_end, True
 
 
-@numba.njit(cache=True)
-def _horizontal_gain(times, T, phys):
+@kernel
+def _horizontal_gain(times: np.ndarray, T: float, phys: BallPhysics) -> float:
     """H with x(T) = x0 + vx0 H: sum over segments of keep^i e^{-k t_i} phi(t_{i+1} - t_i)."""
     h = 0.0
     scale = 1.0
@@ -101,8 +102,8 @@ def _horizontal_gain(times, T, phys):
     return h
 
 
-@numba.njit(cache=True)
-def _launch(p0, target, T, n, t1, phys):
+@kernel
+def _launch(p0: np.ndarray, target: np.ndarray, T: float, n: int, t1: float, phys: BallPhysics) -> tuple[np.ndarray, bool]:
     """(v0, ok) for a first bounce at t1 (n >= 1), or the direct flight (n = 0)."""
     v0 = np.zeros(3)
     if n == 0:
@@ -120,8 +121,9 @@ def _launch(p0, target, T, n, t1, phys):
     return v0, True
 
 
-@numba.njit(cache=True)
-def check_flight(p0, v0, target, T, n, phys, tolerance):
+@kernel
+def check_flight(p0: np.ndarray, v0: np.ndarray, target: np.ndarray, T: float, n: int, phys: BallPhysics,
+                 tolerance: float) -> Status:
     """Fly the launch exactly: Status.OK, or why it does not meet the request."""
     p = p0.copy()
     v = v0.copy()
@@ -136,8 +138,9 @@ def check_flight(p0, v0, target, T, n, phys, tolerance):
     return Status.OK if d <= tolerance * tolerance else Status.NO_CONVERGENCE
 
 
-@numba.njit(cache=True)
-def solve_fast(p0, target, T, n, phys, max_speed, rule, fraction, direction):
+@kernel
+def solve_fast(p0: np.ndarray, target: np.ndarray, T: float, n: int, phys: BallPhysics, max_speed: float, rule: int,
+               fraction: float, direction: np.ndarray) -> tuple[Status, np.ndarray, float]:
     """(status, v0, first bounce time) by the fast path; the rule picks among the roots."""
     v0 = np.zeros(3)
     status = _check_request(p0, target, T, n, phys)
@@ -166,8 +169,8 @@ def solve_fast(p0, target, T, n, phys, max_speed, rule, fraction, direction):
     return Status.OK, best_v0, best_t1
 
 
-@numba.njit(cache=True)
-def _first_bounce_roots(y0, y_target, T, n, phys):
+@kernel
+def _first_bounce_roots(y0: float, y_target: float, T: float, n: int, phys: BallPhysics) -> list[float]:
     """Every first-bounce time in (0, T) at which the end height meets the target.
 
     Sign changes between scanned samples are bisected. A root pair can hide between two
@@ -195,8 +198,9 @@ def _first_bounce_roots(y0, y_target, T, n, phys):
     return roots
 
 
-@numba.njit(cache=True)
-def _extremum(y0, y_target, a, b, T, n, phys, maximum):
+@kernel
+def _extremum(y0: float, y_target: float, a: float, b: float, T: float, n: int, phys: BallPhysics,
+              maximum: bool) -> tuple[float, float]:
     """Golden-section search of the residual's maximum (or minimum) on [a, b]: (t, value)."""
     sign = 1.0 if maximum else -1.0
     g = 0.5 * (np.sqrt(5.0) - 1.0)
@@ -216,18 +220,18 @@ def _extremum(y0, y_target, a, b, T, n, phys, maximum):
     return t, sign * max(fc, fd)
 
 
-@numba.njit(cache=True)
-def _scan_time(i, T):
+@kernel
+def _scan_time(i: int, T: float) -> float:
     """The i-th first-bounce time scanned: log-spaced over the first 5% of the flight (the
     spikes, where the residual changes fastest), then cosine-spaced to the end (lobs)."""
     if i < SPIKE_SAMPLES:
-        return T * SPIKE_SPAN * 10.0 ** (-5.0 * (1.0 - i / SPIKE_SAMPLES))
+        return float(T * SPIKE_SPAN * 10.0 ** (-5.0 * (1.0 - i / SPIKE_SAMPLES)))
     s = (i - SPIKE_SAMPLES + 0.5) / (SCAN_SAMPLES + 1)
-    return T * (SPIKE_SPAN + (1.0 - SPIKE_SPAN) * 0.5 * (1.0 - np.cos(np.pi * s)))
+    return float(T * (SPIKE_SPAN + (1.0 - SPIKE_SPAN) * 0.5 * (1.0 - np.cos(np.pi * s))))
 
 
-@numba.njit(cache=True)
-def _residual(y0, y_target, t1, T, n, phys):
+@kernel
+def _residual(y0: float, y_target: float, t1: float, T: float, n: int, phys: BallPhysics) -> float:
     """End height minus target for a first bounce at t1. Where t1 gives no flight with n
     bounces, the value is radius - y_target: the limit at the edge where the last arc
     ends on the ground, which keeps roots next to that edge bracketed."""
@@ -235,8 +239,8 @@ def _residual(y0, y_target, t1, T, n, phys):
     return y_end - y_target if ok else phys.radius - y_target
 
 
-@numba.njit(cache=True)
-def _refine(y0, y_target, a, b, r_a, T, n, phys):
+@kernel
+def _refine(y0: float, y_target: float, a: float, b: float, r_a: float, T: float, n: int, phys: BallPhysics) -> float:
     """The root of the residual in [a, b] (a sign change), by the Illinois variant of
     regula falsi: bracketing like bisection, converging like the secant method."""
     r_b = _residual(y0, y_target, b, T, n, phys)
@@ -263,19 +267,19 @@ def _refine(y0, y_target, a, b, r_a, T, n, phys):
     return 0.5 * (a + b)
 
 
-@numba.njit(cache=True)
-def _score(v0, fraction_at, rule, fraction, direction):
+@kernel
+def _score(v0: np.ndarray, fraction_at: float, rule: int, fraction: float, direction: np.ndarray) -> float:
     if rule == Rule.BOUNCE_FRACTION:
         return abs(fraction_at - fraction)
     if rule == Rule.LEAST_SPEED:
-        return np.sqrt(v0[0] ** 2 + v0[1] ** 2 + v0[2] ** 2)
+        return float(np.sqrt(v0[0] ** 2 + v0[1] ** 2 + v0[2] ** 2))
     norm = np.sqrt(v0[0] ** 2 + v0[1] ** 2 + v0[2] ** 2) * np.sqrt(
         direction[0] ** 2 + direction[1] ** 2 + direction[2] ** 2)
-    return -(v0[0] * direction[0] + v0[1] * direction[1] + v0[2] * direction[2]) / norm
+    return float(-(v0[0] * direction[0] + v0[1] * direction[1] + v0[2] * direction[2]) / norm)
 
 
-@numba.njit(cache=True)
-def _check_request(p0, target, T, n, phys):
+@kernel
+def _check_request(p0: np.ndarray, target: np.ndarray, T: float, n: int, phys: BallPhysics) -> Status:
     for a in range(3):
         if not (np.isfinite(p0[a]) and np.isfinite(target[a])):
             return Status.NOT_FINITE
@@ -290,8 +294,9 @@ def _check_request(p0, target, T, n, phys):
     return Status.OK
 
 
-@numba.njit(cache=True)
-def _finish(p0, v0, target, T, n, phys, max_speed):
+@kernel
+def _finish(p0: np.ndarray, v0: np.ndarray, target: np.ndarray, T: float, n: int, phys: BallPhysics,
+            max_speed: float) -> Status:
     for a in range(3):
         if not np.isfinite(v0[a]):
             return Status.BAD_BOUNCES
@@ -302,8 +307,8 @@ def _finish(p0, v0, target, T, n, phys, max_speed):
 
 # -- the reference solver -------------------------------------------------------------
 
-@numba.njit(cache=True)
-def end_state_and_jacobian(p0, u, T, phys):
+@kernel
+def end_state_and_jacobian(p0: np.ndarray, u: np.ndarray, T: float, phys: BallPhysics) -> tuple[np.ndarray, np.ndarray, int]:
     """Exact flight from (p0, u) for T seconds with ground bounces (no net):
     (p(T), dp(T)/du (3x3), bounce count)."""
     p = p0.copy()
@@ -343,13 +348,13 @@ def end_state_and_jacobian(p0, u, T, phys):
     return p, s_p, bounces
 
 
-@numba.njit(cache=True)
-def _dot(a, b):
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+@kernel
+def _dot(a: np.ndarray, b: np.ndarray) -> float:
+    return float(a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
 
 
-@numba.njit(cache=True)
-def conjugate_gradient(a, b, iterations, tol):
+@kernel
+def conjugate_gradient(a: np.ndarray, b: np.ndarray, iterations: int, tol: float) -> np.ndarray:
     """Solve a x = b for a symmetric positive definite 3x3 a."""
     x = np.zeros(3)
     r = b.copy()
@@ -368,8 +373,9 @@ def conjugate_gradient(a, b, iterations, tol):
     return x
 
 
-@numba.njit(cache=True)
-def solve_reference(p0, target, T, n, phys, u_init, max_speed):
+@kernel
+def solve_reference(p0: np.ndarray, target: np.ndarray, T: float, n: int, phys: BallPhysics, u_init: np.ndarray,
+                    max_speed: float) -> tuple[Status, np.ndarray]:
     """(status, v0) by damped Newton steps on the linearised end state, CG for each step."""
     status = _check_request(p0, target, T, n, phys)
     if status != Status.OK:
@@ -397,8 +403,9 @@ def solve_reference(p0, target, T, n, phys, u_init, max_speed):
     return Status.NO_CONVERGENCE, u
 
 
-@numba.njit(cache=True)
-def solve_reference_all(p0, target, T, n, phys, max_speed, rule, fraction, direction):
+@kernel
+def solve_reference_all(p0: np.ndarray, target: np.ndarray, T: float, n: int, phys: BallPhysics, max_speed: float,
+                        rule: int, fraction: float, direction: np.ndarray) -> tuple[Status, np.ndarray]:
     """The reference on its own: Newton + CG (solve_reference) from many starts, keeping every
     flight that meets the request, then the rule's choice among them: (status, v0).
 
@@ -463,8 +470,9 @@ class SolveFailure:
         }[self.status]
 
 
-def solve(p0, target, travel_time: float, bounces: int, phys: BallPhysics, max_speed: float,
-          rule: Rule = Rule.BOUNCE_FRACTION, fraction: float = 0.5, direction=(0.0, 0.0, 1.0)):
+def solve(p0: npt.ArrayLike, target: npt.ArrayLike, travel_time: float, bounces: int, phys: BallPhysics,
+          max_speed: float, rule: Rule = Rule.BOUNCE_FRACTION, fraction: float = 0.5,
+          direction: npt.ArrayLike = (0.0, 0.0, 1.0)) -> Trajectory | SolveFailure:
     """The fast path: a Trajectory, or a SolveFailure saying why not."""
     p0 = np.asarray(p0, np.float64)
     target = np.asarray(target, np.float64)

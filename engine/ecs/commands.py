@@ -8,44 +8,50 @@ next sync point, in the order the commands were recorded.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from engine.ecs.entity import describe
 from engine.ecs.errors import StaleEntityError
+from engine.ecs.schema import Component
+
+if TYPE_CHECKING:
+    from engine.ecs.world import World
 
 _SPAWN, _DESPAWN, _INSERT, _REMOVE = range(4)
 
 
 class CommandBuffer:
-    def __init__(self, world):
+    def __init__(self, world: World):
         self._world = world
-        self._ops: list[tuple] = []
+        self._ops: list[tuple[int, Any, Any]] = []
 
     def __len__(self) -> int:
         return len(self._ops)
 
-    def spawn(self, components: dict[type, dict] | None = None) -> int:
+    def spawn(self, components: dict[type[Component], dict[str, Any]] | None = None) -> int:
         """Reserve an entity id now; its components are added at the sync point."""
         entity = self._world.entities.allocate()
         self._ops.append((_SPAWN, entity, components or {}))
         return entity
 
-    def spawn_batch(self, n: int, components: dict[type, dict[str, np.ndarray]]) -> np.ndarray:
+    def spawn_batch(self, n: int, components: dict[type[Component], dict[str, np.ndarray]]) -> np.ndarray:
         """Reserve n ids; each component's field arrays have n rows (or broadcast)."""
         ids = self._world.entities.allocate_many(n)
         self._ops.append((_SPAWN, ids, components))
         return ids
 
-    def despawn(self, entity) -> None:
+    def despawn(self, entity: int | np.ndarray) -> None:
         for e in np.atleast_1d(np.asarray(entity, np.int64)):
             self._check(int(e))
             self._ops.append((_DESPAWN, int(e), None))
 
-    def insert(self, entity: int, component: type, **values) -> None:
+    def insert(self, entity: int, component: type[Component], **values: Any) -> None:
         self._check(entity)
         self._ops.append((_INSERT, int(entity), (component, values)))
 
-    def remove(self, entity: int, component: type) -> None:
+    def remove(self, entity: int, component: type[Component]) -> None:
         self._check(entity)
         self._ops.append((_REMOVE, int(entity), component))
 

@@ -7,33 +7,33 @@ occupant is detectably stale and can never alias the entity that reuses the slot
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
 from engine.ecs.errors import StaleEntityError
+from engine.ecs.jit import kernel
 
 NULL = np.int64(-1)  # "no entity" in id-valued fields
 _INDEX_MASK = np.int64(0xFFFFFFFF)
 _MAX_GENERATION = 0x7FFFFFFF  # a slot whose generation would pass this is retired, never reused
 
 
-@numba.njit(cache=True)
-def make_id(index, generation):
+@kernel
+def make_id(index: int, generation: int) -> np.int64:
     return (np.int64(generation) << 32) | np.int64(index)
 
 
-@numba.njit(cache=True)
-def id_index(entity):
+@kernel
+def id_index(entity: int) -> np.int64:
     return entity & _INDEX_MASK
 
 
-@numba.njit(cache=True)
-def id_generation(entity):
+@kernel
+def id_generation(entity: int) -> int:
     return entity >> 32
 
 
-@numba.njit(cache=True)
-def ids_alive(ids, generations, alive):
+@kernel
+def ids_alive(ids: np.ndarray, generations: np.ndarray, alive: np.ndarray) -> np.ndarray:
     """Per id: does it name a living entity? For kernels that follow id-valued fields."""
     out = np.zeros(ids.shape[0], np.bool_)
     for i in range(ids.shape[0]):
@@ -109,7 +109,7 @@ class EntityAllocator:
             raise StaleEntityError(describe(entity, self))
         return int(entity) & 0xFFFFFFFF
 
-    def _grow(self):
+    def _grow(self) -> None:
         n = self.generations.shape[0]
         self.generations = np.concatenate([self.generations, np.zeros(n, np.int64)])
         self.alive = np.concatenate([self.alive, np.zeros(n, np.bool_)])

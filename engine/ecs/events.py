@@ -11,6 +11,8 @@ one-element count array that the kernel advances; plain Python uses `emit(...)`.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from engine.ecs.errors import SchemaError
@@ -60,7 +62,7 @@ class EventChannel:
     def __len__(self) -> int:
         return int(self._current.count[0])
 
-    def emit(self, **values) -> None:
+    def emit(self, **values: Any) -> None:
         cols, count = self.reserve(1)
         row = int(count[0])
         for name, value in values.items():
@@ -69,7 +71,7 @@ class EventChannel:
             cols[name][row] = value
         count[0] = row + 1
 
-    def emit_many(self, **columns) -> None:
+    def emit_many(self, **columns: Any) -> None:
         """Append len(first column) records at once; each value is an array (or a scalar for all)."""
         n = max(np.shape(v)[0] if np.ndim(v) else 1 for v in columns.values())
         cols, count = self.reserve(n)
@@ -104,4 +106,4 @@ class EventChannel:
             buf.count[0] = n
 
     def is_empty(self) -> bool:
-        return self._current.count[0] == 0 and self._previous.count[0] == 0
+        return bool(self._current.count[0] == 0 and self._previous.count[0] == 0)

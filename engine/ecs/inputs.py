@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 import os
 import struct
-from typing import BinaryIO
+from typing import Any, BinaryIO
 
 import numpy as np
 
@@ -29,7 +29,7 @@ _OLDER = b"FVINPUT1\n"
 _RECORD = struct.Struct("<qHI")
 
 
-def read_headed(path, magic: bytes, what: str) -> tuple[str, dict, bytes, int]:
+def read_headed(path: str | os.PathLike[str], magic: bytes, what: str) -> tuple[str, dict[str, Any], bytes, int]:
     """A file of our binary formats: magic, one JSON header line, records. Returns (its
     name, the header, all its bytes, where the records start); RecordingError otherwise."""
     where = os.fspath(path)
@@ -60,7 +60,7 @@ class InputQueue:
         self._recording: BinaryIO | None = None
         self.next_tick = 0  # the tick a live push lands on; the game loop keeps it current
 
-    def push(self, channel: type[Input], tick: int | None = None, **values) -> None:
+    def push(self, channel: type[Input], tick: int | None = None, **values: Any) -> None:
         """Queue one record of `channel`, its fields given by name, for `tick` (default:
         next_tick). A missing, unknown or misshapen field is a SchemaError."""
         number = self._channel(channel)
@@ -104,7 +104,7 @@ class InputQueue:
             raise SchemaError(f"no input channel {getattr(channel, '__name__', channel)!r}; the channels are {names}") from None
 
     # -- recording and replay ------------------------------------------------------
-    def record_to(self, path: str | os.PathLike) -> None:
+    def record_to(self, path: str | os.PathLike[str]) -> None:
         """From now on, append every drained record to `path` (a new file)."""
         f = open(path, "wb")
         header = {"channels": {c.__name__: c.describe() for c in self.channels}}
@@ -116,7 +116,7 @@ class InputQueue:
             self._recording.close()
             self._recording = None
 
-    def load(self, path: str | os.PathLike, from_tick: int = 0) -> int:
+    def load(self, path: str | os.PathLike[str], from_tick: int = 0) -> int:
         """Queue every record of a recording stamped `from_tick` or later; returns how many.
 
         The recording's channels are matched by name and must have this game's fields; a
@@ -161,7 +161,7 @@ class InputQueue:
         return count
 
 
-def _starts_with(path, magic: bytes) -> bool:
+def _starts_with(path: str | os.PathLike[str], magic: bytes) -> bool:
     try:
         with open(path, "rb") as f:
             return f.read(len(magic)) == magic

@@ -12,9 +12,10 @@ A field is also the handle systems use for its column: `ctx.column(Position.valu
 
 from __future__ import annotations
 
-from typing import overload
+from typing import Any, overload
 
 import numpy as np
+import numpy.typing as npt
 
 _ALLOWED_KINDS = "biuf"  # bool, signed, unsigned, float: numba-friendly scalars only
 ANY = -1  # a Table field's dimension that its data sets (a clip's joint count, say)
@@ -25,7 +26,7 @@ class Field:
 
     __slots__ = ("dtype", "shape", "name", "owner")
 
-    def __init__(self, dtype, shape: tuple[int, ...] = ()):
+    def __init__(self, dtype: npt.DTypeLike, shape: tuple[int, ...] = ()):
         self.dtype = np.dtype(dtype)
         if self.dtype.kind not in _ALLOWED_KINDS:
             raise TypeError(f"field dtype {self.dtype} is not a bool, integer or float type")
@@ -33,9 +34,9 @@ class Field:
         if any(s <= 0 and s != ANY for s in self.shape):
             raise ValueError(f"field shape {self.shape} must be positive (or ANY, in a Table)")
         self.name = ""
-        self.owner: type | None = None  # the declaration it belongs to
+        self.owner: type[_Schema] | None = None  # the declaration it belongs to
 
-    def __set_name__(self, owner: type, name: str) -> None:
+    def __set_name__(self, owner: type[_Schema], name: str) -> None:
         self.name = name
         self.owner = owner
 
@@ -50,10 +51,10 @@ class Field:
             return self
         raise AttributeError(f"{owner.__name__}.{self.name} has no column on this instance")
 
-    def describe(self) -> list:
+    def describe(self) -> list[object]:
         return [self.name, self.dtype.str, list(self.shape)]
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         where = f"{self.owner.__name__}.{self.name}" if self.owner is not None else "Field"
         return f"{where}({self.dtype}, {self.shape})"
 
@@ -65,7 +66,7 @@ class _Schema:
     kind: str = ""
     _registry: dict[str, type[_Schema]] = {}
 
-    def __init_subclass__(cls, **kwargs):
+    def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         own = [v for v in vars(cls).values() if isinstance(v, Field)]
         cls.fields = tuple(getattr(cls, "fields", ())) + tuple(own)
@@ -84,7 +85,7 @@ class _Schema:
         return f"{cls.kind}:{cls.__name__}"
 
     @classmethod
-    def describe(cls) -> list:
+    def describe(cls) -> list[list[object]]:
         return [f.describe() for f in cls.fields]
 
     @classmethod
@@ -134,7 +135,7 @@ class Table(_Schema):
 
     kind = "table"
 
-    def __init__(self, **columns: np.ndarray):
+    def __init__(self, **columns: np.ndarray) -> None:
         names = [f.name for f in self.fields]
         if sorted(columns) != sorted(names):
             raise ValueError(f"{type(self).__name__} takes {names}, got {sorted(columns)}")

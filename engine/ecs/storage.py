@@ -8,6 +8,8 @@ last row into the hole, so a column's first `count` rows are always the live dat
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from engine.ecs.errors import SchemaError
@@ -37,7 +39,7 @@ class ComponentStore:
     def row(self, slot: int) -> int:
         return int(self.row_of[slot]) if slot < self.row_of.shape[0] else -1
 
-    def insert(self, entity: int, slot: int, values: dict | None = None) -> int:
+    def insert(self, entity: int, slot: int, values: dict[str, Any] | None = None) -> int:
         """Add the component to `entity` (or overwrite it); returns its row."""
         self._ensure_slot(slot)
         row = int(self.row_of[slot])
@@ -90,7 +92,7 @@ class ComponentStore:
         self.version += 1
         return True
 
-    def _assign(self, row: int, values: dict) -> None:
+    def _assign(self, row: int, values: dict[str, Any]) -> None:
         for name, value in values.items():
             if name not in self.columns:
                 raise SchemaError(
@@ -160,14 +162,14 @@ class RowView:
         object.__setattr__(self, "_store", store)
         object.__setattr__(self, "_row", row)
 
-    def __getattr__(self, name):
+    def __getattr__(self, name: str) -> Any:
         col = self._store.columns.get(name)
         if col is None:
             raise SchemaError(f"{self._store.component.__name__} has no field {name!r}")
         value = col[self._row]
         return value if col.ndim > 1 else value.item()
 
-    def __setattr__(self, name, value):
+    def __setattr__(self, name: str, value: Any) -> None:
         col = self._store.columns.get(name)
         if col is None:
             raise SchemaError(f"{self._store.component.__name__} has no field {name!r}")

@@ -11,7 +11,8 @@ import hashlib
 import json
 import os
 import zipfile
-from typing import TypeVar
+from collections.abc import Iterator
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -37,7 +38,7 @@ class Query:
 
     __slots__ = ("entities", "rows", "versions", "aligned")
 
-    def __init__(self, entities: np.ndarray, rows: dict[type, np.ndarray], versions: tuple):
+    def __init__(self, entities: np.ndarray, rows: dict[type[Component], np.ndarray], versions: tuple[int, ...]):
         self.entities = entities
         self.rows = rows
         self.versions = versions
@@ -45,7 +46,7 @@ class Query:
         self.aligned = all(np.array_equal(r, identity) for r in rows.values())
 
     def __len__(self) -> int:
-        return self.entities.shape[0]
+        return int(self.entities.shape[0])
 
 
 class World:
@@ -62,7 +63,7 @@ class World:
         self.resources: dict[type, object] = {}  # by type: constants from data files, not simulation state
         self._stores = {}
         self._channels = {}
-        self._queries: dict[tuple, Query] = {}
+        self._queries: dict[tuple[tuple[type[Component], ...], tuple[type[Component], ...]], Query] = {}
 
     @property
     def time(self) -> float:
@@ -114,18 +115,18 @@ class World:
             self.insert_resource(value)
 
     # -- immediate structural changes (outside a tick, or from the command buffer) ---
-    def spawn(self, components: dict[type, dict] | None = None) -> int:
+    def spawn(self, components: dict[type[Component], dict[str, Any]] | None = None) -> int:
         entity = self.entities.allocate()
         for component, values in (components or {}).items():
             self.insert(entity, component, **values)
         return entity
 
-    def spawn_batch(self, n: int, components: dict[type, dict[str, np.ndarray]]) -> np.ndarray:
+    def spawn_batch(self, n: int, components: dict[type[Component], dict[str, np.ndarray]]) -> np.ndarray:
         ids = self.entities.allocate_many(n)
         self._spawn_rows(ids, components)
         return ids
 
-    def _spawn_rows(self, ids: np.ndarray, components: dict) -> None:
+    def _spawn_rows(self, ids: np.ndarray, components: dict[type[Component], dict[str, Any]]) -> None:
         slots = ids & 0xFFFFFFFF
         for component, values in components.items():
             store = self.store(component)
@@ -140,18 +141,18 @@ class World:
             store.remove(slot)
         self.entities.release(entity)
 
-    def insert(self, entity: int, component: type, **values) -> None:
+    def insert(self, entity: int, component: type[Component], **values: Any) -> None:
         slot = self.entities.index_of(entity)
         self.store(component).insert(int(entity), slot, values)
 
-    def remove(self, entity: int, component: type) -> None:
+    def remove(self, entity: int, component: type[Component]) -> None:
         self.store(component).remove(self.entities.index_of(entity))
 
-    def has(self, entity: int, component: type) -> bool:
+    def has(self, entity: int, component: type[Component]) -> bool:
         slot = self.entities.index_of(entity)
         return self.store(component).row(slot) >= 0
 
-    def get(self, entity: int, field: Field):
+    def get(self, entity: int, field: Field) -> Any:
         """One entity's value of a field (`world.get(e, Position.value)`), for tests and tools
         (systems use columns, not this)."""
         if field.owner is None:
@@ -163,7 +164,7 @@ class World:
         return store.columns[field.name][row]
 
     # -- queries ---------------------------------------------------------------------
-    def query(self, *components: type, without: tuple = ()) -> Query:
+    def query(self, *components: type[Component], without: tuple[type[Component], ...] = ()) -> Query:
         """Rows of every entity that has all `components` and none of `without`.
 
         Cached until a structural change touches one of the stores involved.
@@ -195,7 +196,7 @@ class World:
         return query
 
     # -- state -----------------------------------------------------------------------
-    def _state_items(self):
+    def _state_items(self) -> Iterator[tuple[str, np.ndarray]]:
         """(name, array) pairs of the whole simulation state in a fixed order."""
         yield "tick", np.array([self.tick], np.int64)
         for name, arr in self.entities.state_arrays().items():
@@ -222,7 +223,7 @@ class World:
         h.update(self._rng_state().encode())
         return h.hexdigest()
 
-    def snapshot(self, path: str | os.PathLike) -> None:
+    def snapshot(self, path: str | os.PathLike[str]) -> None:
         """Save the state to `path`, atomically: the file is whole or untouched."""
         meta = {
             "format": SNAPSHOT_FORMAT,
@@ -236,12 +237,13 @@ class World:
         }
         arrays = dict(self._state_items())
         arrays["meta"] = np.frombuffer(json.dumps(meta, sort_keys=True).encode(), np.uint8)
+        named: dict[str, Any] = {k.replace("/", "~"): v for k, v in arrays.items()}  # npz names hold no "/"
         with atomic_path(path) as tmp, open(tmp, "wb") as f:
-            np.savez(f, **{k.replace("/", "~"): v for k, v in arrays.items()})
+            np.savez(f, **named)
             f.flush()
             os.fsync(f.fileno())
 
-    def restore(self, path: str | os.PathLike) -> None:
+    def restore(self, path: str | os.PathLike[str]) -> None:
         """Replace this world's state by a snapshot's, checking it against the declarations."""
         where = os.fspath(path)
         try:
@@ -261,7 +263,7 @@ class World:
                 raise SnapshotError(f"{where}: {exc.args[0]}") from None
             if cls.describe() != fields:
                 raise SnapshotError(f"{where}: {key} was saved as {fields}, it is now {cls.describe()}")
-        grouped: dict[str, dict[str, dict]] = {"component": {}, "event": {}}
+        grouped: dict[str, dict[str, dict[str, np.ndarray]]] = {"component": {}, "event": {}}
         for name, arr in arrays.items():
             kind, _, rest = name.partition("/")
             if kind in grouped:
@@ -294,7 +296,7 @@ def _empty_event_state(event: type[Event]) -> dict[str, np.ndarray]:
     return out
 
 
-def describe_state(world: World) -> dict:
+def describe_state(world: World) -> dict[str, object]:
     """Counts per component and event, for tools and logs."""
     return {
         "tick": world.tick,

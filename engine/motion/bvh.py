@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -33,7 +33,7 @@ class Skeleton:
     parents: np.ndarray              # int32, -1 for the root
     offsets: np.ndarray              # (J, 3) float64, file units
     channels: list[tuple[str, ...]]  # per joint; () for end sites
-    is_end: np.ndarray = field(default=None)  # bool per joint
+    is_end: np.ndarray               # bool per joint
 
     def index(self, name: str) -> int:
         try:
@@ -135,7 +135,11 @@ def read_bvh(path: str | os.PathLike) -> Motion:
 def parse_bvh(text: str, where: str = "<string>") -> Motion:
     lines = text.splitlines()
     tokens = _Tokens(where, lines)
-    names, parents, offsets, channels, ends = [], [], [], [], []
+    names: list[str] = []
+    parents: list[int] = []
+    offsets: list[list[float]] = []
+    channels: list[tuple[str, ...]] = []
+    ends: list[bool] = []
 
     tokens.expect("HIERARCHY")
     tokens.expect("ROOT")

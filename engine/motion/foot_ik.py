@@ -14,9 +14,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
+from engine.ecs.jit import kernel
 from engine.motion.kinematics import central_velocity
 
 
@@ -38,7 +38,7 @@ def planted_frames(positions: np.ndarray, toe: int, fps: float, height: float, s
     return (pos[:, 1] < height) & (v < speed)
 
 
-@numba.njit(cache=True)
+@kernel
 def two_bone(pose, hip, knee, ankle, gx, gy, gz, fx, fz, max_reach):
     """Bend the leg of `pose` (joint rows hip, knee, ankle) so the ankle goes to (gx, gy, gz),
     or as near as max_reach lets it: thigh and shin keep their lengths, the knee bends the
@@ -73,7 +73,7 @@ def two_bone(pose, hip, knee, ankle, gx, gy, gz, fx, fz, max_reach):
     return hx + d * ux - ax, hy + d * uy - ay, hz + d * uz - az
 
 
-@numba.njit(cache=True)
+@kernel
 def lock_feet(pose, down, target, weight, locked, shown, legs, moves_with_ankle, step, max_reach, max_slip):
     """One player's two feet for one tick, the lock's state machine and its IK.
 

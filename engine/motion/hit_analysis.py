@@ -22,9 +22,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
+from engine.ecs.jit import kernel
 from engine.motion.pose_features import align_to_facing
 
 
@@ -47,7 +47,7 @@ class Hit:
     F_S: int               # its speed peak
 
 
-@numba.njit(cache=True)
+@kernel
 def smooth(x, window):
     """Centred moving average with the ends held (window odd; 1 returns a copy)."""
     n = x.shape[0]
@@ -61,7 +61,7 @@ def smooth(x, window):
     return out
 
 
-@numba.njit(cache=True)
+@kernel
 def local_maxima(x, floor):
     """Frames higher than the previous frame and at least the next, and >= floor."""
     out = []
@@ -71,7 +71,7 @@ def local_maxima(x, floor):
     return np.array(out, np.int64)
 
 
-@numba.njit(cache=True)
+@kernel
 def merge_close_peaks(peaks, values, distance):
     """Of two neighbouring peaks closer than `distance`, keep only the higher, repeatedly."""
     kept = list(peaks)
@@ -89,7 +89,7 @@ def merge_close_peaks(peaks, values, distance):
     return np.array(kept, np.int64)
 
 
-@numba.njit(cache=True)
+@kernel
 def descend(height, start, step, stop, epsilon):
     """Walk from `start` in direction `step` while the curve falls by more than `epsilon`
     per frame: the frame where the foot has (nearly) stopped coming down. The tolerance
@@ -120,7 +120,7 @@ def find_hits(height: np.ndarray, speed: np.ndarray, p: HitParams) -> tuple[np.n
     if fh.shape[0] == 0 or fs.shape[0] == 0:
         return fh, fs, []
     # Each F_H neighbours its nearest F_S, if that is close enough.
-    owner = {}
+    owner: dict[int, list[int]] = {}
     for peak in fh.tolist():
         nearest = int(fs[np.argmin(np.abs(fs - peak))])
         if abs(nearest - peak) <= p.max_hit_gap_frames:

@@ -14,13 +14,14 @@ becomes source minus destination), `inertialize_update` every tick (the offset d
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from engine.ecs.jit import kernel
 
 LN2 = np.log(2.0)
 
 
-@numba.njit(cache=True)
+@kernel
 def inertialize_transition(offset, velocity, src_pos, src_vel, dst_pos, dst_vel):
     """At a jump: the offsets that carry the source motion on from the destination's,
     offset = src_pos - dst_pos and velocity = src_vel - dst_vel (joints (J, 3))."""
@@ -30,7 +31,7 @@ def inertialize_transition(offset, velocity, src_pos, src_vel, dst_pos, dst_vel)
             velocity[j, a] = src_vel[j, a] - dst_vel[j, a]
 
 
-@numba.njit(cache=True)
+@kernel
 def inertialize_update(offset, velocity, half_life, dt):
     """Decay position offsets and their velocities in place (any shape, same for both)."""
     y = 2.0 * LN2 / half_life

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
+from engine.ecs.jit import kernel
 from engine.linalg import axis_rotation, matmul3, matvec3
 from engine.motion.bvh import Motion, Skeleton
 
@@ -44,7 +44,7 @@ class ChannelMap:
         return cls(pos_cols, rot_axes, rot_cols)
 
 
-@numba.njit(cache=True)
+@kernel
 def local_rotation(values_row, rot_axes_j, rot_cols_j):
     r = np.eye(3)
     for k in range(3):
@@ -53,7 +53,7 @@ def local_rotation(values_row, rot_axes_j, rot_cols_j):
     return r
 
 
-@numba.njit(cache=True)
+@kernel
 def forward_kinematics(values, parents, offsets, pos_cols, rot_axes, rot_cols, scale):
     """Global positions (F, J, 3) in metres and rotations (F, J, 3, 3) of every joint."""
     frames, joints = values.shape[0], parents.shape[0]
@@ -76,7 +76,7 @@ def forward_kinematics(values, parents, offsets, pos_cols, rot_axes, rot_cols, s
     return positions, rotations
 
 
-@numba.njit(cache=True)
+@kernel
 def keep_bone_lengths(out, source, parents, lengths):
     """out's joints placed parents first, each `lengths[j]` from its parent along the
     direction it has from its parent in `source` (joints (J', 3), J' >= len(parents))."""
@@ -92,7 +92,7 @@ def keep_bone_lengths(out, source, parents, lengths):
         out[j, 2] = out[p, 2] + dz * k
 
 
-@numba.njit(cache=True)
+@kernel
 def central_velocity(positions, fps):
     """d/dt by central differences (one-sided at the ends), per frame, any trailing shape."""
     v = np.empty_like(positions)
@@ -107,7 +107,7 @@ def central_velocity(positions, fps):
     return v
 
 
-@numba.njit(cache=True)
+@kernel
 def euler_from_matrix(r, axes):
     """Angles in degrees (a, b, c) with r = Ra(a) Rb(b) Rc(c) for distinct axes a, b, c."""
     a, b, c = axes[0], axes[1], axes[2]

@@ -25,9 +25,10 @@ import os
 import time
 import warnings
 import zipfile
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -36,7 +37,7 @@ from engine.ecs.schema import ANY, Field, Table
 from engine.motion.bvh import Motion, Skeleton, read_bvh
 from engine.motion.errors import MotionError
 from engine.motion.foot_ik import FootLockParams
-from engine.motion.hit_analysis import HitParams, arc_timing, find_hits, link_sections, motion_vector
+from engine.motion.hit_analysis import Hit, HitParams, arc_timing, find_hits, link_sections, motion_vector
 from engine.motion.kinematics import central_velocity, motion_positions
 from engine.motion.motion_edit import crop, mirror, time_scale, turn
 from engine.motion.placement import HitWindow, wrap_degrees, yaw_degrees
@@ -332,7 +333,8 @@ def analyze_motion(motion: Motion, hit_bone: int, spec: MotionSpec) -> ClipAnaly
     pos, _ = motion_positions(motion, spec.metres_per_unit)
     vel = central_velocity(pos, motion.fps)
     none = np.zeros(0, np.int64)
-    height, speed, fh, fs, hits = np.zeros(0), np.zeros(0), none, none, []
+    hits: list[Hit] = []
+    height, speed, fh, fs = np.zeros(0), np.zeros(0), none, none
     if hit_bone >= 0:
         height = pos[:, hit_bone, 1]
         speed = np.linalg.norm(vel[:, hit_bone], axis=1)
@@ -454,7 +456,7 @@ def _hit_columns(rows, samples):
 
 
 def _columns(rows, names, dtypes) -> dict[str, np.ndarray]:
-    cols = list(zip(*rows)) if rows else [[] for _ in names]
+    cols: list[Sequence[Any]] = list(zip(*rows)) if rows else [[] for _ in names]
     return {n: np.array(c, dt) for n, c, dt in zip(names, cols, dtypes)}
 
 
@@ -471,7 +473,8 @@ def save(db: MotionDatabase, path: Path) -> None:
             "class_names": db.class_names, "clip_names": db.clip_names, "build_seconds": db.build_seconds}
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(path) as tmp, open(tmp, "wb") as f:
-        np.savez(f, __meta__=np.frombuffer(json.dumps(meta).encode(), np.uint8), **db.arrays)
+        named: dict[str, Any] = dict(db.arrays, __meta__=np.frombuffer(json.dumps(meta).encode(), np.uint8))
+        np.savez(f, **named)
 
 
 def load(path: Path) -> MotionDatabase:

@@ -15,11 +15,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
+from engine.ecs.jit import kernel
 
-@numba.njit(cache=True)
+
+@kernel
 def wrap_degrees(degrees):
     """An angle (or angle difference) in degrees, wrapped to [-180, 180)."""
     return (degrees + 180.0) % 360.0 - 180.0
@@ -30,7 +31,7 @@ def yaw_degrees(facing: np.ndarray) -> np.ndarray:
     return np.rad2deg(np.arctan2(facing[..., 0], facing[..., 1]))
 
 
-@numba.njit(cache=True)
+@kernel
 def heading_of(facings, frame):
     """A frame's own heading in its clip, degrees (yaw_degrees of one row, for kernels)."""
     return np.rad2deg(np.arctan2(facings[frame, 0], facings[frame, 1]))
@@ -43,7 +44,7 @@ def turn_on_ground(d: np.ndarray, yaw: float) -> np.ndarray:
     return np.column_stack([c * d[:, 0] + s * d[:, 2], np.zeros(len(d)), -s * d[:, 0] + c * d[:, 2]])
 
 
-@numba.njit(cache=True)
+@kernel
 def place(positions, frame, yaw, pivot, anchor, out):
     """out[j] = R(yaw) (positions[frame, j] - pivot) + anchor, for every joint."""
     c, s = np.cos(np.deg2rad(yaw)), np.sin(np.deg2rad(yaw))
@@ -55,7 +56,7 @@ def place(positions, frame, yaw, pivot, anchor, out):
         out[j, 2] = -s * x + c * z + anchor[2]
 
 
-@numba.njit(cache=True)
+@kernel
 def root_at(positions, frame, yaw, pivot, anchor, root):
     """Where a frame's root is drawn under a placement: (x, z)."""
     c, s = np.cos(np.deg2rad(yaw)), np.sin(np.deg2rad(yaw))

@@ -15,8 +15,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from engine.ecs.jit import kernel, parallel_kernel
 
-@numba.njit(cache=True)
+
+@kernel
 def pose_distance(pos, vel, a, b, w_p, w_v):
     """D_p between frames a and b."""
     d = 0.0
@@ -30,7 +32,7 @@ def pose_distance(pos, vel, a, b, w_p, w_v):
     return d
 
 
-@numba.njit(cache=True)
+@kernel
 def _best_for_pair(pos, vel, a0, a1, b0, b1, window, stride, w_p, w_v):
     best, best_a, best_b = np.inf, -1, -1
     for a in range(a0, a1 - window + 2, stride):
@@ -45,7 +47,7 @@ def _best_for_pair(pos, vel, a0, a1, b0, b1, window, stride, w_p, w_v):
     return best, best_a, best_b
 
 
-@numba.njit(cache=True, parallel=True)
+@parallel_kernel
 def best_transitions(pos, vel, sections, window, stride, w_p, w_v):
     """sections: (S, 2) first/last frames. Returns from_frame, to_frame (S, S) int64, cost (S, S);
     -1 and inf on the diagonal and where a section is shorter than the window."""
@@ -63,7 +65,7 @@ def best_transitions(pos, vel, sections, window, stride, w_p, w_v):
     return frm, to, cost
 
 
-@numba.njit(cache=True)
+@kernel
 def choose_jump(link, frame, min_frames, link_last, t_from, t_to, t_cost, fallback_to, fallback_link):
     """(from, to, next link) of the cheapest precomputed transition out of `link` that leaves
     at least min_frames to play from `frame`. If none is that far ahead, the section's own
@@ -78,7 +80,7 @@ def choose_jump(link, frame, min_frames, link_last, t_from, t_to, t_cost, fallba
     return link_last[link], fallback_to[link], fallback_link[link]
 
 
-@numba.njit(cache=True)
+@kernel
 def nearest_link_frame(frame, exclude, link_first, link_last, feat_pos, feat_vel, w_p, w_v):
     """(frame, link) of the link-section frame nearest in D_p to `frame`, outside link `exclude`."""
     best, best_f, best_j = np.inf, link_first[0], 0

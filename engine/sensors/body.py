@@ -126,4 +126,5 @@ class BodyStream:
         if timed and self._t0 is None:
             self._t0 = timed[0][0]
         self.sent += len(timed)
-        return [(t - self._t0, joints) for t, joints in timed]
+        t0 = 0.0 if self._t0 is None else self._t0
+        return [(t - t0, joints) for t, joints in timed]

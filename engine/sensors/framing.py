@@ -10,8 +10,9 @@ from __future__ import annotations
 import binascii
 import zlib
 
-import numba
 import numpy as np
+
+from engine.ecs.jit import kernel
 
 
 class FrameError(ValueError):
@@ -35,7 +36,7 @@ def cobs_decode(data: bytes) -> bytes:
     return out[:n].tobytes()
 
 
-@numba.njit(cache=True)
+@kernel
 def _cobs_encode(data, out):
     """COBS-encode data into out (room for len + len // 254 + 2); returns the length."""
     code_at, n, code = 0, 1, 1
@@ -56,7 +57,7 @@ def _cobs_encode(data, out):
     return n
 
 
-@numba.njit(cache=True)
+@kernel
 def _cobs_decode(data, out):
     """Decode into out; returns the length, -1 for a zero inside, -2 for a block too long."""
     i, n, size = 0, 0, data.shape[0]

@@ -13,6 +13,7 @@ import logging
 import struct
 from collections import Counter, deque
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -84,7 +85,8 @@ class Source:
         self.status = SourceStatus(name)
         self.recorder: CaptureWriter | None = None
         self._retry_at = float("-inf")
-        self._last_data: float | None = None
+        self._last_data = 0.0  # set on every connect, before it is read
+        self.recorded_spec: Any = None  # the SensorSpec it was opened from (engine.sensors.spec)
         self._now = 0.0
         self._t0: float | None = None
 
@@ -158,7 +160,7 @@ class Source:
 
     def _record(self, kind: int, data: bytes) -> None:
         if self.recorder is not None:
-            self.recorder.write(self._now - self._t0, kind, data)
+            self.recorder.write(self._now - (self._now if self._t0 is None else self._t0), kind, data)
 
 
 class _Modes:
@@ -361,6 +363,7 @@ class JoyConSource(Source):
             return []
         if not report or report[0] == 0x21:
             return []  # a late subcommand reply
+        assert self.calibration is not None  # parsed from the SPI reads the set-up steps made
         try:
             _, samples = joycon.decode_full_report(report, self.calibration, self.settings.joycon_acc_range_g,
                                                    self._clock.next(self._now))
@@ -391,6 +394,7 @@ class DualShockSource(Source):
         self._stamp = None
 
     def decode(self, report: bytes) -> list:
+        assert self.layout is not None and self.calibration is not None  # both set up on connecting
         try:
             got = dualshock.decode_report(report, self.layout, self.calibration)
         except FrameError as exc:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import socket
 import sys
+from typing import Any
 
 from engine.ecs.errors import EngineError
 
@@ -23,7 +24,7 @@ class SerialTransport:
 
     def __init__(self, port: str, baud: int):
         self.port, self.baud = port, baud
-        self._serial = None
+        self._serial: Any = None  # a pyserial port once open (pyserial ships no types)
 
     def open(self) -> None:
         import serial
@@ -69,7 +70,7 @@ class UdpTransport:
 
     def __init__(self, host: str, port: int):
         self.host, self.port = host, port
-        self._sock = None
+        self._sock: socket.socket | None = None
 
     @property
     def address(self) -> tuple[str, int]:
@@ -85,8 +86,8 @@ class UdpTransport:
         self._sock = s
 
     def read(self, now: float = 0.0) -> list[bytes]:
-        out = []
-        while True:
+        out: list[bytes] = []
+        while self._sock is not None:
             try:
                 out.append(self._sock.recv(self.MAX_DATAGRAM))
             except BlockingIOError:
@@ -94,6 +95,7 @@ class UdpTransport:
             except OSError as exc:
                 self.close()
                 raise TransportError(f"UDP {self.host}:{self.port}: {exc.strerror or exc}") from None
+        return out
 
     def write(self, data: bytes) -> None:
         pass
@@ -142,7 +144,7 @@ class HidTransport:
         self.vendor, self.products = vendor, products
         self._opener = opener
         self._enumerate = enumerate_fn or enumerate_hid
-        self.device = None
+        self.device: Any = None  # a hidapi device once open
         self.product_id: int | None = None
         self.bluetooth = False
 
@@ -166,7 +168,7 @@ class HidTransport:
 
     def read(self, now: float = 0.0) -> list[bytes]:
         """Every report waiting now (hidapi's read with a zero timeout never blocks)."""
-        out = []
+        out: list[bytes] = []
         while self.device is not None:
             try:
                 report = bytes(self.device.read(self.REPORT_BYTES, 0) or b"")

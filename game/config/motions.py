@@ -110,12 +110,12 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
                         face_hit_seconds=pb.number("face_hit_seconds", 0, 60))
     pb.done()
     fl = root.table("foot_lock")
-    legs = []
+    legs: list[tuple[str, str, str, str]] = []
     for side in ("left", "right"):
         chain = fl.strings(f"{side}_leg")
         if len(chain) != 4:
             raise fl.error(f"{side}_leg", f"expected 4 joint names (hip, knee, ankle, toe), got {chain}")
-        legs.append(tuple(chain))
+        legs.append((chain[0], chain[1], chain[2], chain[3]))
     foot_lock = FootLockParams(legs=(legs[0], legs[1]), contact_height=fl.number("contact_height", 0, 1),
                                contact_speed=fl.number("contact_speed", 0, 100),
                                blend_seconds=fl.number("blend_seconds", 0, 10, low_open=True),

@@ -59,7 +59,7 @@ def load_sensors(path: str | Path = SENSORS_FILE) -> SensorConfig:
         end_rest_seconds=est.number("end_rest_seconds", 0, 5, low_open=True),
         min_swing_seconds=est.number("min_swing_seconds", 0, 10),
         max_swing_seconds=est.number("max_swing_seconds", 0, 10, low_open=True),
-        forward_axis=tuple(float(a) for a in axis),
+        forward_axis=(axis[0], axis[1], axis[2]),
     )
     if estimator.min_swing_seconds >= estimator.max_swing_seconds:
         raise est.error("min_swing_seconds", "expected less than max_swing_seconds")
