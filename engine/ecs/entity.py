@@ -13,13 +13,15 @@ from engine.ecs.errors import StaleEntityError
 from engine.ecs.jit import kernel
 
 NULL = np.int64(-1)  # "no entity" in id-valued fields
-_INDEX_MASK = np.int64(0xFFFFFFFF)
+INDEX_BITS = 32  # an id is generation << INDEX_BITS | slot index
+INDEX_MASK = (1 << INDEX_BITS) - 1
+_INDEX_MASK = np.int64(INDEX_MASK)
 _MAX_GENERATION = 0x7FFFFFFF  # a slot whose generation would pass this is retired, never reused
 
 
 @kernel
 def make_id(index: int, generation: int) -> np.int64:
-    return (np.int64(generation) << 32) | np.int64(index)
+    return (np.int64(generation) << INDEX_BITS) | np.int64(index)
 
 
 @kernel
@@ -29,7 +31,7 @@ def id_index(entity: int) -> np.int64:
 
 @kernel
 def id_generation(entity: int) -> int:
-    return entity >> 32
+    return entity >> INDEX_BITS
 
 
 @kernel
@@ -41,7 +43,7 @@ def ids_alive(ids: np.ndarray, generations: np.ndarray, alive: np.ndarray) -> np
         if e < 0:
             continue
         index = e & _INDEX_MASK
-        if index < generations.shape[0] and alive[index] and generations[index] == (e >> 32):
+        if index < generations.shape[0] and alive[index] and generations[index] == (e >> INDEX_BITS):
             out[i] = True
     return out
 
@@ -84,7 +86,7 @@ class EntityAllocator:
         slots[reused:] = np.arange(self.slots_used, self.slots_used + fresh)
         self.slots_used += fresh
         self.alive[slots] = True
-        return (self.generations[slots] << 32) | slots
+        return (self.generations[slots] << INDEX_BITS) | slots
 
     def release(self, entity: int) -> None:
         index = self.index_of(entity)
@@ -100,14 +102,14 @@ class EntityAllocator:
         entity = int(entity)
         if entity < 0:
             return False
-        index = entity & 0xFFFFFFFF
-        return index < self.slots_used and bool(self.alive[index]) and int(self.generations[index]) == entity >> 32
+        index = entity & INDEX_MASK
+        return index < self.slots_used and bool(self.alive[index]) and int(self.generations[index]) == entity >> INDEX_BITS
 
     def index_of(self, entity: int) -> int:
         """The slot of a living entity; a stale or null id raises StaleEntityError."""
         if not self.is_alive(entity):
             raise StaleEntityError(describe(entity, self))
-        return int(entity) & 0xFFFFFFFF
+        return int(entity) & INDEX_MASK
 
     def _grow(self) -> None:
         n = self.generations.shape[0]
@@ -144,7 +146,7 @@ def describe(entity: int, alloc: EntityAllocator | None = None) -> str:
     entity = int(entity)
     if entity < 0:
         return "null entity id"
-    index, gen = entity & 0xFFFFFFFF, entity >> 32
+    index, gen = entity & INDEX_MASK, entity >> INDEX_BITS
     text = f"entity {index}v{gen}"
     if alloc is not None and index < alloc.slots_used:
         now = int(alloc.generations[index])

@@ -29,7 +29,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from engine.ecs.entity import describe, ids_alive
+from engine.ecs.entity import INDEX_MASK, describe, ids_alive
 from engine.ecs.errors import SchemaError, StaleEntityError
 from engine.ecs.schema import Component, Event, Field, Input
 
@@ -177,14 +177,14 @@ class SystemContext:
         ids = np.asarray(ids, np.int64)
         alive = ids_alive(ids, world.entities.generations, world.entities.alive)
         store = world.store(component)
-        slots = ids & 0xFFFFFFFF
+        slots = ids & INDEX_MASK
         rows = np.full(ids.shape[0], -1, np.int32)
         inside = alive & (slots < store.row_of.shape[0])
         rows[inside] = store.row_of[slots[inside]]
         bad = np.flatnonzero(rows < 0)
         if bad.shape[0]:
             e = int(ids[bad[0]])
-            what = describe(e, world.entities) if not alive[bad[0]] else f"entity {e & 0xFFFFFFFF} has no {component.__name__}"
+            what = describe(e, world.entities) if not alive[bad[0]] else f"entity {e & INDEX_MASK} has no {component.__name__}"
             raise StaleEntityError(f"system {self.system.name}: {what}")
         return rows
 

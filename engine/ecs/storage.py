@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from engine.ecs.entity import INDEX_MASK
 from engine.ecs.errors import SchemaError
 from engine.ecs.schema import Component
 
@@ -85,7 +86,7 @@ class ComponentStore:
             self.entities[row] = moved
             for col in self.columns.values():
                 col[row] = col[last]
-            self.row_of[moved & 0xFFFFFFFF] = row
+            self.row_of[moved & INDEX_MASK] = row
         self.entities[last] = -1
         self.row_of[slot] = -1
         self.count = last
@@ -142,7 +143,7 @@ class ComponentStore:
         self.clear()
         self.count = n
         self.entities[:n] = entities
-        slots = entities & 0xFFFFFFFF
+        slots = entities & INDEX_MASK
         if n:
             self._ensure_slot(int(slots.max()))
         self.row_of[slots] = np.arange(n, dtype=np.int32)

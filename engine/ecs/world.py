@@ -18,7 +18,7 @@ import numpy as np
 
 from engine.ecs.atomic import atomic_path
 from engine.ecs.commands import CommandBuffer
-from engine.ecs.entity import EntityAllocator
+from engine.ecs.entity import INDEX_MASK, EntityAllocator
 from engine.ecs.errors import SchemaError, SnapshotError
 from engine.ecs.events import EventChannel
 from engine.ecs.schedule import Plugin
@@ -127,7 +127,7 @@ class World:
         return ids
 
     def _spawn_rows(self, ids: np.ndarray, components: dict[type[Component], dict[str, Any]]) -> None:
-        slots = ids & 0xFFFFFFFF
+        slots = ids & INDEX_MASK
         for component, values in components.items():
             store = self.store(component)
             rows = store.insert_many(ids, slots)
@@ -178,7 +178,7 @@ class World:
             return cached
         driver = min(stores, key=lambda s: s.count)
         entities = driver.entities[: driver.count].copy()
-        slots = entities & 0xFFFFFFFF
+        slots = entities & INDEX_MASK
         keep = np.ones(entities.shape[0], np.bool_)
         looked_up = []
         for store in stores + excluded:

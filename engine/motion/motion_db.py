@@ -40,7 +40,7 @@ from engine.motion.foot_ik import FootLockParams
 from engine.motion.hit_analysis import Hit, HitParams, arc_timing, find_hits, link_sections, motion_vector
 from engine.motion.kinematics import central_velocity, motion_positions
 from engine.motion.motion_edit import crop, mirror, time_scale, turn
-from engine.motion.placement import HitWindow, wrap_degrees, yaw_degrees
+from engine.motion.placement import HitWindow, turn_about_y, wrap_degrees, yaw_degrees
 from engine.motion.pose_features import pose_features
 from engine.motion.transitions import best_transitions
 
@@ -262,12 +262,9 @@ class MotionDatabase:
         vel = central_velocity(np.ascontiguousarray(pos), float(self.clips.fps[clip]))[lo - pad_lo:hi - pad_lo]
         pos = pos[lo - pad_lo:hi - pad_lo]
         root = self.positions[lo, int(np.flatnonzero(self.skeleton_parents < 0)[0])]
-        yaw = np.deg2rad(facing_yaw - float(self.clips.forward_yaw[clip]))
-        c, s = np.cos(yaw), np.sin(yaw)
-        turn_y = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+        yaw = facing_yaw - float(self.clips.forward_yaw[clip])
         rel = pos - np.array([root[0], 0.0, root[2]])
-        placed = rel @ turn_y.T + np.array([stand_xz[0], 0.0, stand_xz[1]])
-        return placed, vel @ turn_y.T
+        return turn_about_y(rel, yaw) + np.array([stand_xz[0], 0.0, stand_xz[1]]), turn_about_y(vel, yaw)
 
     def nearest_variant(self, clip: int, direction: float) -> int:
         """The clip's directional variant whose direction is nearest `direction` (degrees)."""

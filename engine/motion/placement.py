@@ -37,11 +37,18 @@ def heading_of(facings, frame):
     return np.rad2deg(np.arctan2(facings[frame, 0], facings[frame, 1]))
 
 
-def turn_on_ground(d: np.ndarray, yaw: float) -> np.ndarray:
-    """Displacements (n, 3) turned by R(yaw), put on the ground (y = 0)."""
+def turn_about_y(d: np.ndarray, yaw: float) -> np.ndarray:
+    """Vectors (n, 3) turned by R(yaw) about the vertical; heights kept."""
     a = np.deg2rad(yaw)
     c, s = np.cos(a), np.sin(a)
-    return np.column_stack([c * d[:, 0] + s * d[:, 2], np.zeros(len(d)), -s * d[:, 0] + c * d[:, 2]])
+    return np.column_stack([c * d[:, 0] + s * d[:, 2], d[:, 1], -s * d[:, 0] + c * d[:, 2]])
+
+
+def turn_on_ground(d: np.ndarray, yaw: float) -> np.ndarray:
+    """Displacements (n, 3) turned by R(yaw), put on the ground (y = 0)."""
+    turned = turn_about_y(d, yaw)
+    turned[:, 1] = 0.0
+    return turned
 
 
 @kernel

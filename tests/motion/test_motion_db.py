@@ -167,3 +167,17 @@ def test_a_frame_range_past_the_clip_end_is_one_error(tmp_path):
     r = run_cli("db", "build", "--motions", bad)
     assert r.returncode == 2
     assert "10_01.bvh: frames [1, 9000] outside 0..801" in r.stderr and r.stderr.count("\n") == 1
+
+
+def test_placed_turns_a_clip_about_the_vertical_and_stands_it_on_the_spot(db):
+    """The planner's hit windows: a pure yaw about the clip's first root point, then moved
+    to the stand (written out, not through numpy's BLAS, whose kernels differ by CPU)."""
+    hit = 0
+    clip = int(db.hits.clip[hit])
+    frames = slice(0, 40)
+    bone = int(db.hits.bone[hit])
+    base, base_vel = db.placed(clip, frames, bone, float(db.clips.forward_yaw[clip]), (0.0, 0.0))
+    turned, turned_vel = db.placed(clip, frames, bone, float(db.clips.forward_yaw[clip]) + 90.0, (2.0, -1.0))
+    # +90 degrees from +Z towards +X: (x, y, z) -> (z, y, -x), then 2 m along x and -1 m along z
+    assert np.allclose(turned, np.column_stack([base[:, 2] + 2.0, base[:, 1], -base[:, 0] - 1.0]), atol=1e-12)
+    assert np.allclose(turned_vel, np.column_stack([base_vel[:, 2], base_vel[:, 1], -base_vel[:, 0]]), atol=1e-12)
