@@ -178,14 +178,16 @@ def cmd_simulate(args) -> int:
             match.world.snapshot(args.snapshot)
     finally:
         match.inputs.close()
+        # the sensor's status as the run left it: closing the source marks it disconnected
+        sensor = user.status.as_dict() if user is not None and user.status is not None else None
         if user is not None:
             user.close()
     score, rallies = match.score()
     report = {"ticks": args.ticks, "seed": match.world.seed, "sport": match.sport.name, "start_tick": start,
               "tick": match.world.tick, "state_hash": match.world.state_hash(), "score": score, "rallies": rallies,
               "passes": match.passes, "user_kicks": match.user_kicks}
-    if user is not None and user.status is not None:
-        report["sensor"] = user.status.as_dict()
+    if sensor is not None:
+        report["sensor"] = sensor
     if scene is not None:
         report["exported"] = scene.write(args.export)
     if trace is not None:

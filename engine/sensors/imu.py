@@ -82,8 +82,8 @@ def parse_mpu6050_line(line: bytes) -> np.ndarray | None:
         raise FrameError(f"MPU6050: 'a/g:' line with {len(fields)} values, expected 6")
     try:
         raw = np.array([int(f) for f in fields], np.float64)
-    except ValueError:
-        raise FrameError("MPU6050: a value is not an integer") from None
+    except (ValueError, OverflowError):  # a line-noise run of digits overflows a float
+        raise FrameError("MPU6050: a value is not an integer of a sensible size") from None
     if np.any(np.abs(raw) > 32768):
         raise FrameError("MPU6050: value outside int16")
     return raw

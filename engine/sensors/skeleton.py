@@ -108,6 +108,8 @@ def decode(payload: bytes) -> SkeletonFrame:
         raise FrameError(f"SKF1: unknown coordinate frame {frame}")
     pos = HEADER.size
     if layout == CUSTOM:
+        if pos + n > len(payload) - 2:
+            raise FrameError(f"SKF1: {n} custom joint ids declared, {max(len(payload) - 2 - pos, 0)} bytes left")
         ids = np.frombuffer(payload, np.uint8, n, pos).astype(np.int64)
         pos += n
         if np.any(ids >= LAYOUTS[KINECT_V2].joints):
@@ -156,8 +158,10 @@ def decode_text(line: bytes) -> SkeletonFrame:
     try:
         layout, seq, t_us, bodyid, n = (int(f) for f in fields[1:6])
         values = np.array([int(f) for f in fields[6:]], np.float64)
-    except ValueError:
-        raise FrameError("SKF1 text: a field is not an integer") from None
+    except (ValueError, OverflowError):
+        raise FrameError("SKF1 text: a field is not an integer of a sensible size") from None
+    if not (0 <= seq <= 0xFFFF and 0 <= t_us < 1 << 64 and 0 <= bodyid <= 255):  # the binary header's ranges
+        raise FrameError("SKF1 text: sequence, time or body out of range")
     if layout not in LAYOUTS:
         raise FrameError(f"SKF1 text: unknown layout {layout}")
     if n != LAYOUTS[layout].joints or values.shape[0] != 4 * n:

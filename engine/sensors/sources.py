@@ -119,7 +119,7 @@ class Source:
             out = []
             for chunk in chunks:
                 self._record(DATA, chunk)
-                out.extend(self.decode(chunk))
+                out.extend(self._decode_guarded(chunk))
             self.check()
         except (TransportError, FrameError) as exc:
             st.connected, st.message = False, f"lost: {exc}"
@@ -150,6 +150,27 @@ class Source:
     def check(self) -> None:
         """After each poll's reads: raise TransportError if the device has gone quiet in a
         way that means it is lost (a set-up reply that never comes)."""
+
+    def _decode_guarded(self, chunk: bytes) -> list:
+        """decode, with any failure a decoder did not foresee counted as a dropped frame:
+        nothing a device sends stops the game. (A FrameError raised out of decode is a lost
+        device, and goes on to poll.)"""
+        try:
+            return self.decode(chunk)
+        except (TransportError, FrameError):
+            raise
+        except Exception as exc:  # noqa: BLE001 - any decoder bug or unforeseen byte pattern
+            self.undecodable(exc)
+            return []
+
+    def undecodable(self, exc: Exception) -> None:
+        """A frame whose decoding failed in a way no decoder foresaw: dropped and counted by
+        the exception's kind; the first of each kind is logged."""
+        reason = f"undecodable ({type(exc).__name__})"
+        if not self.status.drops[reason]:
+            log.warning("%s: a frame could not be decoded (%s: %s); dropping such frames",
+                        self.status.name, type(exc).__name__, exc)
+        self.drop(reason)
 
     def drop(self, reason: str) -> None:
         self.status.drops[reason] += 1
@@ -183,6 +204,10 @@ class _Modes:
                 except FrameError as exc:
                     if self.locked == k:
                         source.drop(str(exc))
+                    continue
+                except Exception as exc:  # noqa: BLE001 - one bad frame, not the stream
+                    if self.locked == k:
+                        source.undecodable(exc)
                     continue
                 if got is None:
                     continue
@@ -232,6 +257,8 @@ class SkeletonSource(Source):
                 frames.append(skeleton.decode(chunk))
             except FrameError as exc:
                 self.drop(str(exc))
+            except Exception as exc:  # noqa: BLE001 - one bad datagram, not the stream
+                self.undecodable(exc)
         else:
             frames = self._modes.feed(chunk, self)
         out = []

@@ -67,6 +67,7 @@ def test_replaying_a_capture_reproduces_the_live_run_in_a_new_process(joycon_cap
     assert [(k["clip"], k["variant"], k["foot"]) for k in first["user_kicks"]] == \
         [(k["clip"], k["variant"], k["foot"]) for k in live_kicks]
     assert first["sensor"]["frames"] > 0 and first["sensor"]["dropped"] == 0
+    assert first["sensor"]["connected"] and first["sensor"]["message"] == "connected"  # read before it closed
 
 
 @pytest.mark.synthetic
