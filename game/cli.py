@@ -8,8 +8,10 @@ import logging
 import math
 import re
 import sys
+from typing import NoReturn
 
 from engine.ecs import EngineError
+from game.config.sport import MAX_FLIGHT_SECONDS
 from game.errors import DataError, UsageError
 
 
@@ -51,12 +53,27 @@ def _seconds(text: str) -> float:
     return value
 
 
+def _flight_seconds(text: str) -> float:
+    value = _seconds(text)
+    if value > MAX_FLIGHT_SECONDS:
+        raise argparse.ArgumentTypeError(f"expected at most {MAX_FLIGHT_SECONDS:g} seconds of flight, got {text!r}")
+    return value
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a bad flag reported as the CLI reports every bad input: one line, status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+
 SENSOR_HELP = ("the user's sensor: replay:PATH (a capture, BVH or input recording), skf1-serial:PORT[@BAUD], "
                "skf1-udp:[HOST:]PORT, joycon[:L|R], dualshock, imu-serial:PORT[@BAUD]")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="footvolley",
         description="Ball-sport scenes from motion capture and a user's imitated kick.",
     )
@@ -122,7 +139,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="launch point in metres, Y up (with --passer: where the passer's foot meets the ball)")
     ps.add_argument("--to", dest="target", type=_point, required=True, metavar="X,Y,Z", help="target point")
     ps.add_argument("--bounces", type=_nonnegative, help="ground bounces (default: the sport's)")
-    ps.add_argument("--time", type=_seconds, metavar="T", help="travel time (default: least launch speed)")
+    ps.add_argument("--time", type=_flight_seconds, metavar="T", help="travel time (default: least launch speed)")
     ps.add_argument("--kick", default="pass", help="kick class whose speed limit applies (default pass)")
     ps.add_argument("--passer", metavar="CLIP", help="a hit clip of the motion database: plan from its S_B")
     ps.add_argument("--sport", metavar="FILE", help="sport file (default data/sports/footvolley.toml)")

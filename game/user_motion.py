@@ -17,6 +17,7 @@ from engine.ecs import InputQueue
 from engine.motion.bvh import read_bvh
 from engine.motion.kinematics import motion_positions
 from engine.motion.motion_edit import crop
+from game.errors import DataError
 
 DEFAULT_SEQUENCE = ("10_01", "10_02_mirror", "10_05", "10_01_mirror")  # right, left, right, left
 DEFAULT_RATE = 30.0       # Hz, a Kinect's rate
@@ -35,9 +36,19 @@ def bvh_stream(path, spec) -> tuple[np.ndarray, np.ndarray]:
     listed = next((c for c in spec.clips if c.derived_from is None and Path(c.path) == Path(path).resolve()), None)
     if listed:
         motion = crop(motion, listed.first, listed.last)
+    cols = user_joint_rows(motion.skeleton, spec, path)
     pos, _ = motion_positions(motion, spec.metres_per_unit)
-    cols = [motion.skeleton.index(j) for j in spec.user_joints]
     return np.arange(motion.frames) * motion.frame_time, pos[:, cols]
+
+
+def user_joint_rows(skeleton, spec, where) -> list[int]:
+    """The rows of the five joints a user stream needs (the motion data file's user_joints);
+    a DataError naming those missing when the skeleton lacks any."""
+    missing = [j for j in spec.user_joints if j not in skeleton.names]
+    if missing:
+        raise DataError(f"{where}: no joint {', '.join(missing)}: a user stream needs {', '.join(spec.user_joints)} "
+                        f"(this skeleton has {', '.join(skeleton.names[:8])}...)")
+    return [skeleton.index(j) for j in spec.user_joints]
 
 
 def default_stream(db, spec) -> tuple[np.ndarray, np.ndarray]:

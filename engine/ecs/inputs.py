@@ -27,6 +27,7 @@ from engine.ecs.schema import Input
 MAGIC = b"FVINPUT2\n"
 _OLDER = b"FVINPUT1\n"
 _RECORD = struct.Struct("<qHI")
+MAX_HEADER_BYTES = 1 << 16  # a recording's or capture's JSON header line, at most
 
 
 def read_headed(path: str | os.PathLike[str], magic: bytes, what: str) -> tuple[str, dict[str, Any], bytes, int]:
@@ -41,12 +42,14 @@ def read_headed(path: str | os.PathLike[str], magic: bytes, what: str) -> tuple[
     if not data.startswith(magic):
         raise RecordingError(f"{where}: not {what} (bad magic)")
     end = data.find(b"\n", len(magic))
+    if end < 0 or end - len(magic) > MAX_HEADER_BYTES:
+        raise RecordingError(f"{where}: bad header (no header line of at most {MAX_HEADER_BYTES} bytes)")
     try:
         header = json.loads(data[len(magic):end])
         if not isinstance(header, dict):
             raise ValueError("not a JSON object")
-    except ValueError as exc:
-        raise RecordingError(f"{where}: bad header ({exc})") from None
+    except (ValueError, RecursionError) as exc:  # RecursionError: JSON nested deeper than Python recurses
+        raise RecordingError(f"{where}: bad header ({type(exc).__name__}: {str(exc)[:80]})") from None
     return where, header, data, end + 1
 
 

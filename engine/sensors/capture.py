@@ -59,8 +59,7 @@ class CaptureWriter:
 
 def read_capture(path) -> tuple[dict, list[Chunk]]:
     where, header, data, body = read_headed(path, MAGIC, "a sensor capture")
-    if "transport" not in header:
-        raise RecordingError(f"{where}: bad header (no transport)")
+    _check_header(where, header)
     chunks, pos, last = [], body, 0.0
     while pos < len(data):
         if pos + RECORD.size > len(data):
@@ -74,3 +73,18 @@ def read_capture(path) -> tuple[dict, list[Chunk]]:
         chunks.append(Chunk(t, kind, data[pos:pos + n]))
         pos, last = pos + n, t
     return header, chunks
+
+
+TRANSPORTS = ("serial", "udp", "hid")
+
+
+def _check_header(where: str, header: dict) -> None:
+    """A capture header field by field: what a replay needs, of the types it needs."""
+    expected = {"sensor": str, "transport": str, "product_id": (int, type(None)), "bluetooth": bool}
+    for key, kind in expected.items():
+        value = header.get(key, ...)
+        if value is ... or not isinstance(value, kind) or (kind is not bool and isinstance(value, bool)):
+            raise RecordingError(f"{where}: bad header ({key}: {value if value is not ... else 'missing'!r})")
+    if header["transport"] not in TRANSPORTS:
+        raise RecordingError(f"{where}: bad header (transport {header['transport']!r}, expected one of "
+                             f"{', '.join(TRANSPORTS)})")

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from engine.ecs.errors import EngineError
+from engine.ecs.errors import EngineError, RecordingError
 from engine.sensors import dualshock, joycon
 from engine.sensors.capture import CaptureWriter, read_capture
 from engine.sensors.sources import SOURCE_CLASSES, ReplayTransport, Source, SourceSettings
@@ -97,7 +97,12 @@ def open_source(spec: SensorSpec, settings: SourceSettings, record_to=None, hid_
     (replay:*.fvcap) comes back as the source it was recorded from, fed from the file."""
     if spec.kind == "replay":
         header, chunks = read_capture(spec.path)
-        recorded = parse_spec(header.get("sensor", ""), {"skf1-serial": 1, "imu-serial": 1}, 0)
+        try:
+            recorded = parse_spec(header["sensor"], {"skf1-serial": 1, "imu-serial": 1}, 0)
+        except SensorSpecError as exc:
+            raise RecordingError(f"{spec.path}: bad header (sensor: {exc})") from None
+        if recorded.kind not in SOURCE_CLASSES:
+            raise RecordingError(f"{spec.path}: bad header (sensor {header['sensor']!r} is not a device)")
         source = SOURCE_CLASSES[recorded.kind](spec.text, ReplayTransport(header, chunks), settings)
         source.recorded_spec = recorded
     else:

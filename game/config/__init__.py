@@ -33,8 +33,9 @@ def check_file(path: str | Path) -> str:
     p = Path(path)
     if p.suffix == ".bvh":
         from engine.motion.bvh import read_bvh
+        from game.user_motion import user_joint_rows
 
-        read_bvh(p)
+        user_joint_rows(read_bvh(p).skeleton, load_motions(), p)  # what --user-motion and replay: need of it
         return "BVH clip"
     if p.parent.name == "sports":
         sport = load_sport(p)

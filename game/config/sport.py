@@ -17,6 +17,7 @@ from game.config.table import DATA_DIR, read_toml
 from game.errors import DataError
 
 SPORT_FILE = DATA_DIR / "sports" / "footvolley.toml"
+MAX_FLIGHT_SECONDS = 60.0  # the longest flight a sport file may allow a pass
 TRAJECTORY_RULES = {"bounce_fraction": Rule.BOUNCE_FRACTION, "least_speed": Rule.LEAST_SPEED,
                     "hit_direction": Rule.HIT_DIRECTION}
 
@@ -95,8 +96,8 @@ def load_sport(path: str | Path = SPORT_FILE) -> SportConfig:
         raise t.error("rule", f"expected one of {', '.join(TRAJECTORY_RULES)}, got {rule!r}")
     flight = FlightChoice(bounces=t.integer("bounces", 0, 8), rule=TRAJECTORY_RULES[rule],
                           bounce_fraction=t.number("bounce_fraction", 0, 1),
-                          min_flight_seconds=t.number("min_flight_seconds", 0, 60, low_open=True),
-                          max_flight_seconds=t.number("max_flight_seconds", 0, 60, low_open=True))
+                          min_flight_seconds=t.number("min_flight_seconds", 0, MAX_FLIGHT_SECONDS, low_open=True),
+                          max_flight_seconds=t.number("max_flight_seconds", 0, MAX_FLIGHT_SECONDS, low_open=True))
     t.done()
     if flight.min_flight_seconds >= flight.max_flight_seconds:
         raise DataError(f"{root.path}: trajectory.min_flight_seconds must be less than max_flight_seconds")
