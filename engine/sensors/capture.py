@@ -80,7 +80,8 @@ TRANSPORTS = ("serial", "udp", "hid")
 
 def _check_header(where: str, header: dict) -> None:
     """A capture header field by field: what a replay needs, of the types it needs."""
-    expected = {"sensor": str, "transport": str, "product_id": (int, type(None)), "bluetooth": bool}
+    expected: dict[str, type | tuple[type, ...]] = {"sensor": str, "transport": str, "product_id": (int, type(None)),
+                                                   "bluetooth": bool}
     for key, kind in expected.items():
         value = header.get(key, ...)
         if value is ... or not isinstance(value, kind) or (kind is not bool and isinstance(value, bool)):
