@@ -7,11 +7,12 @@ import os
 import time
 
 from engine.sensors import dualshock, joycon
+from engine.sensors.capture import is_capture
 from engine.sensors.spec import open_source
 from engine.sensors.transports import enumerate_hid
 from game.config import load_engine, load_sensors
 from game.errors import UsageError
-from game.user_input import CAPTURE_SUFFIX, sensor_spec
+from game.user_input import sensor_spec
 
 POLL_SECONDS = 0.001       # between polls of a live source while recording
 
@@ -24,8 +25,8 @@ def record(sensor: str, out: str, seconds: float | None, frames: int | None, clo
     the last record)."""
     config = load_sensors()
     spec = sensor_spec(sensor, config)
-    if spec.kind == "replay" and not spec.path.endswith(CAPTURE_SUFFIX):
-        raise UsageError(f"--sensor {sensor}: record takes a live sensor or a {CAPTURE_SUFFIX} capture")
+    if spec.kind == "replay" and not is_capture(spec.path):
+        raise UsageError(f"--sensor {sensor}: record takes a live sensor or a capture (a file `record` wrote)")
     folder = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(folder):
         raise UsageError(f"--out {out}: no such folder {folder}")

@@ -12,13 +12,12 @@ from pathlib import Path
 from components.user import UserJoints
 from engine.motion.kick_matching import KickMatcher
 from engine.sensors.body import BodyStream
+from engine.sensors.capture import is_capture
 from engine.sensors.spec import SensorSpec, open_source, parse_spec
 from game.config import SensorConfig, load_sensors
 from game.errors import UsageError
 from game.match import DEFAULT_USER_MOTION, Match
 from game.user_motion import load_user_motion
-
-CAPTURE_SUFFIX = ".fvcap"
 
 
 def sensor_spec(text: str, config: SensorConfig) -> SensorSpec:
@@ -48,7 +47,7 @@ class UserInput:
             return
         config = load_sensors()
         spec = sensor_spec(sensor, config)
-        if spec.kind == "replay" and not spec.path.endswith(CAPTURE_SUFFIX):
+        if spec.kind == "replay" and not is_capture(spec.path):  # a BVH or an input recording
             load_user_motion(match.inputs, spec.path, match.spec, 1.0 / match.world.dt)
             self.description = f"replay of {spec.path}"
             return

@@ -57,6 +57,15 @@ class CaptureWriter:
             self._f.close()
 
 
+def is_capture(path) -> bool:
+    """Whether a file is a sensor capture, by its content (its magic), not its name."""
+    try:
+        with open(path, "rb") as f:
+            return f.read(len(MAGIC)) == MAGIC
+    except OSError:
+        return False
+
+
 def read_capture(path) -> tuple[dict, list[Chunk]]:
     where, header, data, body = read_headed(path, MAGIC, "a sensor capture")
     _check_header(where, header)

@@ -125,7 +125,8 @@ def decode(payload: bytes) -> SkeletonFrame:
     if flags & FLAG_INT16_MM:
         xyz = rows["p"] * 0.001
     else:
-        xyz = rows["p"] * _float_unit(layout)
+        with np.errstate(invalid="ignore", over="ignore"):  # NaN or huge floats from the wire: refused just below
+            xyz = rows["p"] * _float_unit(layout)
         if not np.isfinite(xyz).all():
             raise FrameError("SKF1: position is not finite")
     conf = rows["c"].copy() if flags & FLAG_CONFIDENCE else None

@@ -59,10 +59,12 @@ def test_a_capture_holds_set_up_and_data(joycon_capture):
 
 
 @pytest.mark.synthetic
-def test_replaying_a_capture_reproduces_the_live_run_in_a_new_process(joycon_capture):
+def test_replaying_a_capture_reproduces_the_live_run_in_a_new_process(joycon_capture, tmp_path):
     path, live_hash, live_kicks = joycon_capture
+    renamed = tmp_path / "kick.bin"  # a capture is known by its content, not its name
+    renamed.write_bytes(path.read_bytes())
     first = simulate_json("--sensor", f"replay:{path}")
-    second = simulate_json("--sensor", f"replay:{path}")
+    second = simulate_json("--sensor", f"replay:{renamed}")
     assert first["state_hash"] == second["state_hash"] == live_hash
     assert [(k["clip"], k["variant"], k["foot"]) for k in first["user_kicks"]] == \
         [(k["clip"], k["variant"], k["foot"]) for k in live_kicks]
