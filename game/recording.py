@@ -20,9 +20,10 @@ POLL_SECONDS = 0.001       # between polls of a live source while recording
 def record(sensor: str, out: str, seconds: float | None, frames: int | None, clock=time.monotonic,
            sleep=time.sleep) -> dict:
     """Capture `sensor` into `out` until `seconds` pass, `frames` good frames arrive, a
-    replayed capture ends, or Ctrl-C. Written to OUT.part and renamed at the end, so a
-    finished capture is never half-written (and a crash leaves the .part with all but
-    the last record)."""
+    replayed capture ends, or Ctrl-C. Written to OUT.part and renamed when it stops, so no
+    .part is ever left behind: after an unexpected error too, what was recorded is kept
+    as a valid capture (it is written record by record) and the error goes on; a capture
+    that recorded nothing is removed."""
     config = load_sensors()
     spec = sensor_spec(sensor, config)
     if spec.kind == "replay" and not is_capture(spec.path):
@@ -37,6 +38,7 @@ def record(sensor: str, out: str, seconds: float | None, frames: int | None, clo
     replay = spec.kind == "replay"
     replay_step = 1.0 / load_engine().clock.tick_hz  # a capture re-recorded is stepped tick by tick
     start, now = clock(), 0.0
+    failed = True
     try:
         while True:
             now = now + replay_step if replay else clock() - start
@@ -48,15 +50,20 @@ def record(sensor: str, out: str, seconds: float | None, frames: int | None, clo
                 break
             if not replay:
                 sleep(POLL_SECONDS)
+        failed = False
     except KeyboardInterrupt:
-        pass
+        failed = False
     finally:
+        st = source.status
+        connected = st.connected or st.frames > 0  # read before closing, which marks it disconnected
         source.close()
         recorder.close()
-    os.replace(part, out)
-    st = source.status
+        if failed and not recorder.chunks:
+            os.remove(part)
+        else:
+            os.replace(part, out)
     return {"out": out, "sensor": sensor, "seconds": now, "chunks": recorder.chunks, "frames": st.frames,
-            "dropped": st.dropped, "drops": dict(sorted(st.drops.items())), "connected": st.connected or st.frames > 0}
+            "dropped": st.dropped, "drops": dict(sorted(st.drops.items())), "connected": connected}
 
 
 def _known(vid: int, pid: int) -> str:

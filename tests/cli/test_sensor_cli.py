@@ -83,6 +83,36 @@ def test_record_from_a_capture_writes_a_capture_that_replays_the_same(joycon_cap
     assert simulate_json("--sensor", f"replay:{again}")["state_hash"] == live_hash
 
 
+@pytest.mark.synthetic
+@pytest.mark.parametrize("fail_at", [1, 40])
+def test_record_stopped_by_an_error_leaves_no_part_file(joycon_capture, tmp_path, monkeypatch, fail_at):
+    """An error mid-record: what came is kept as a valid capture (nothing when nothing came),
+    never a .part, and the error is not swallowed."""
+    from engine.sensors.capture import read_capture
+    from engine.sensors.sources import Source
+    from game.recording import record
+
+    path, _, _ = joycon_capture
+    real, calls = Source.poll, []
+
+    def failing(self, now):
+        calls.append(now)
+        if len(calls) == fail_at:
+            raise RuntimeError("the machine ran out of something")
+        return real(self, now)
+
+    monkeypatch.setattr(Source, "poll", failing)
+    out = tmp_path / "stopped.fvcap"
+    with pytest.raises(RuntimeError, match="ran out"):
+        record(f"replay:{path}", str(out), None, None)
+    assert not (tmp_path / "stopped.fvcap.part").exists()
+    if fail_at == 1:
+        assert not out.exists()
+    else:
+        header, chunks = read_capture(out)
+        assert header["sensor"] == "joycon:R" and chunks
+
+
 def free_udp_port() -> int:
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     s.bind(("127.0.0.1", 0))
