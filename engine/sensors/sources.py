@@ -59,6 +59,7 @@ class SourceStatus:
     drops: Counter = field(default_factory=Counter)
     reconnects: int = 0
     clipped: int = 0            # IMU samples at a sensor's full scale
+    lost: int = 0               # frames that never arrived: gaps in the frames' sequence numbers
     message: str = "not opened yet"
     _times: deque = field(default_factory=lambda: deque(maxlen=64))
 
@@ -74,7 +75,23 @@ class SourceStatus:
     def as_dict(self) -> dict:
         return {"name": self.name, "connected": self.connected, "stalled": self.stalled, "frames": self.frames,
                 "dropped": self.dropped, "drops": dict(sorted(self.drops.items())), "fps": round(self.fps, 1),
-                "reconnects": self.reconnects, "clipped": self.clipped, "message": self.message}
+                "reconnects": self.reconnects, "clipped": self.clipped, "lost": self.lost, "message": self.message}
+
+
+class SequenceGaps:
+    """Frames lost on the wire, from a 16-bit sequence number that wraps (SKF1, IMF1): a
+    forward jump of k counts k - 1 lost; a repeat or a step back counts nothing (the time
+    check drops those)."""
+
+    def __init__(self) -> None:
+        self._last: int | None = None
+
+    def lost(self, seq: int) -> int:
+        last, self._last = self._last, seq
+        if last is None:
+            return 0
+        step = (seq - last) & 0xFFFF
+        return step - 1 if 0 < step < 0x8000 else 0
 
 
 class Source:
@@ -249,6 +266,7 @@ class SkeletonSource(Source):
         self._modes = _Modes(settings.max_frame_bytes, lambda f: skeleton.decode(cobs_decode(f)),
                              lambda line: skeleton.decode_text(line) if line.strip().startswith(b"$") else None)
         self._last_t: float | None = None
+        self._gaps = SequenceGaps()
 
     def decode(self, chunk: bytes) -> list:
         if self.transport.kind == "udp":
@@ -276,6 +294,7 @@ class SkeletonSource(Source):
                 self.drop("out of order")
                 continue
             self._last_t = t
+            self.status.lost += self._gaps.lost(f.seq)
             self.accepted()
             out.append(SkeletonSample(t, joints, f.frame == skeleton.RUNTIME))
         return out
@@ -287,24 +306,26 @@ class ImuSerialSource(Source):
     def __init__(self, name, transport, settings):
         super().__init__(name, transport, settings)
         s = settings
-        self._modes = _Modes(s.max_frame_bytes, lambda f: decode_imf1(cobs_decode(f), s.imu_rate_hz)[2],
+        self._modes = _Modes(s.max_frame_bytes, lambda f: decode_imf1(cobs_decode(f), s.imu_rate_hz)[1:],
                              self._text)
         self._text_clock = ReportClock(1.0 / s.mpu_rate_hz)
         self._last_t: float | None = None
+        self._gaps = SequenceGaps()
 
     def setup(self) -> None:
         self.transport.write(b"\n")  # the DMP sketches wait for any byte before streaming
 
     def _text(self, line: bytes):
+        """(no sequence number, one sample) of an MPU6050 'a/g:' line."""
         raw = parse_mpu6050_line(line)
         if raw is None:
             return None
-        return from_raw([self._text_clock.next(self._now)], raw[None], self.settings.mpu_lsb_per_g,
-                        self.settings.mpu_lsb_per_dps)
+        return None, from_raw([self._text_clock.next(self._now)], raw[None], self.settings.mpu_lsb_per_g,
+                              self.settings.mpu_lsb_per_dps)
 
     def decode(self, chunk: bytes) -> list:
         out = []
-        for samples in self._modes.feed(chunk, self):
+        for seq, samples in self._modes.feed(chunk, self):
             if self._last_t is not None and samples.t[0] <= self._last_t:
                 self.drop("out of order")
                 continue
@@ -312,6 +333,8 @@ class ImuSerialSource(Source):
                 self.drop("not finite")
                 continue
             self._last_t = float(samples.t[-1])
+            if seq is not None:
+                self.status.lost += self._gaps.lost(seq)
             self.accepted()
             out.append(samples)
         return out

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from engine.sensors import dualshock, joycon, skeleton
 from engine.sensors.framing import cobs_encode
 from engine.sensors.imu import encode_imf1, format_mpu6050_line
-from engine.sensors.sources import ImuSerialSource, SkeletonSample, SkeletonSource
+from engine.sensors.sources import ImuSerialSource, SequenceGaps, SkeletonSample, SkeletonSource
 from engine.sensors.spec import SensorSpecError, open_source, parse_spec
 from engine.sensors.transports import HidTransport, SerialTransport, TransportError, UdpTransport
 from game.config import load_sensors
@@ -367,3 +367,20 @@ def test_out_of_range_and_out_of_order_skeletons_are_dropped_and_counted():
         source.decode(skeleton.encode(frame, int16_mm=False))
     assert source.status.frames == 2                      # frames 1 and 3
     assert source.status.drops == {"out of range": 1, "out of order": 1}
+
+
+def test_sequence_gaps_count_the_frames_lost_on_the_wire():
+    gaps = SequenceGaps()
+    assert [gaps.lost(s) for s in (7, 8, 11, 11, 9, 65534, 2)] == [0, 0, 2, 0, 0, 0, 3]  # 65534 -> 2 wraps past 65535, 0, 1
+
+
+def test_skeleton_and_imu_sources_count_lost_frames_from_their_sequence_numbers():
+    source = SkeletonSource("skf1-udp", UdpTransport("127.0.0.1", 0), SETTINGS)
+    for seq in (0, 1, 4, 5, 9):                            # 2, 3, 6, 7, 8 never came
+        source.decode(skeleton.encode(kinect_frame(seq), int16_mm=False))
+    assert source.status.frames == 5 and source.status.lost == 5 and source.status.as_dict()["lost"] == 5
+    imu = ImuSerialSource("imf1", SerialTransport("loop://", 1), SETTINGS)
+    raw = np.zeros((4, 6))
+    wire = b"\x00" + b"".join(cobs_encode(encode_imf1(1, q, q * 20_000, 2048, 164, raw)) + b"\x00" for q in (3, 4, 7))
+    imu.decode(wire)
+    assert imu.status.frames == 3 and imu.status.lost == 2
