@@ -185,14 +185,14 @@ def cmd_simulate(args) -> int:
     try:
         while match.world.tick < end:
             if args.snapshot and match.world.tick == snap_at:
-                match.world.snapshot(args.snapshot)
+                match.snapshot(args.snapshot)
             if user is not None:
                 user.pump(pace.wait(match.world.tick - start) if pace else None)
             match.run(1, trace)
             if scene is not None:
                 scene.capture()
         if args.snapshot and snap_at == end:
-            match.world.snapshot(args.snapshot)
+            match.snapshot(args.snapshot)
     finally:
         match.inputs.close()
         # the sensor's status as the run left it: closing the source marks it disconnected

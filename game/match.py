@@ -3,6 +3,7 @@ the user's stream, and a record of what happened (for `simulate --json`)."""
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +18,7 @@ from engine.motion import motion_db
 from engine.motion.motion_db import side_of
 from engine.motion.motion_tables import MotionTables
 from game.config import DATA_DIR, TEAMS_FILE, load_engine, load_motions, load_sport, load_teams
+from game.config.engine import ENGINE_FILE
 from game.errors import DataError
 from game.players import player_components
 from game.plugins import match_plugins
@@ -93,8 +95,20 @@ class Match:
             if trace is not None:
                 trace.append(self.world.state_hash())
 
+    def fingerprint(self) -> dict[str, str]:
+        """What this match's state is made from: the data files' contents (a snapshot made
+        from other files is refused rather than continued with the wrong numbers)."""
+        def digest(path) -> str:
+            return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+        return {"engine": digest(ENGINE_FILE), "sport": digest(self.sport.path), "motions": self.spec.fingerprint(),
+                "teams": digest(self.teams.path), "user_player": str(self.user_player)}
+
+    def snapshot(self, path) -> None:
+        self.world.snapshot(path, self.fingerprint())
+
     def restore(self, path) -> None:
-        self.world.restore(path)
+        self.world.restore(path, self.fingerprint())
         self.inputs.next_tick = self.world.tick
 
     def score(self) -> tuple[list[int], int]:

@@ -18,14 +18,14 @@ import numpy as np
 
 from engine.ecs.atomic import atomic_path
 from engine.ecs.commands import CommandBuffer
-from engine.ecs.entity import INDEX_MASK, EntityAllocator
+from engine.ecs.entity import INDEX_BITS, INDEX_MASK, EntityAllocator
 from engine.ecs.errors import SchemaError, SnapshotError
 from engine.ecs.events import EventChannel
 from engine.ecs.schedule import Plugin
 from engine.ecs.schema import Component, Event, Field, declared
 from engine.ecs.storage import ComponentStore
 
-SNAPSHOT_FORMAT = "footvolley-engine-snapshot/1"
+SNAPSHOT_FORMAT = "footvolley-engine-snapshot/2"  # 2: a data-file fingerprint in its metadata
 R = TypeVar("R")
 
 
@@ -223,13 +223,15 @@ class World:
         h.update(self._rng_state().encode())
         return h.hexdigest()
 
-    def snapshot(self, path: str | os.PathLike[str]) -> None:
-        """Save the state to `path`, atomically: the file is whole or untouched."""
+    def snapshot(self, path: str | os.PathLike[str], fingerprint: dict[str, str] | None = None) -> None:
+        """Save the state to `path`, atomically: the file is whole or untouched. `fingerprint`
+        names what the state was made from (the game's data files); restore checks it."""
         meta = {
             "format": SNAPSHOT_FORMAT,
             "seed": self.seed,
             "dt": self.dt,
             "rng": self.rng.bit_generator.state,
+            "fingerprint": dict(fingerprint or {}),
             "schemas": {
                 **{s.component.schema_key(): s.component.describe() for s in self._stores.values() if s.count},
                 **{c.event.schema_key(): c.event.describe() for c in self._channels.values() if not c.is_empty()},
@@ -243,32 +245,16 @@ class World:
             f.flush()
             os.fsync(f.fileno())
 
-    def restore(self, path: str | os.PathLike[str]) -> None:
-        """Replace this world's state by a snapshot's, checking it against the declarations."""
+    def restore(self, path: str | os.PathLike[str], fingerprint: dict[str, str] | None = None) -> None:
+        """Replace this world's state by a snapshot's. Everything is checked first (the header
+        of every array before it is read, then keys, dtypes, shapes and entity ids against the
+        declarations, and `fingerprint` against the snapshot's); only then is the state
+        replaced, so a refused snapshot leaves the world as it was."""
         where = os.fspath(path)
-        try:
-            with np.load(where, allow_pickle=False) as npz:
-                arrays = {k.replace("~", "/"): npz[k] for k in npz.files}
-            meta = json.loads(bytes(arrays.pop("meta")).decode())
-        except (OSError, ValueError, KeyError, zipfile.BadZipFile, UnicodeDecodeError) as exc:
-            raise SnapshotError(f"{where}: not a readable snapshot ({exc})") from None
-        if meta.get("format") != SNAPSHOT_FORMAT:
-            raise SnapshotError(f"{where}: format {meta.get('format')!r}, expected {SNAPSHOT_FORMAT!r}")
-        if meta["dt"] != self.dt:
-            raise SnapshotError(f"{where}: tick length {meta['dt']} s, this world runs at {self.dt} s")
-        for key, fields in meta["schemas"].items():
-            try:
-                cls = declared(key)
-            except KeyError as exc:
-                raise SnapshotError(f"{where}: {exc.args[0]}") from None
-            if cls.describe() != fields:
-                raise SnapshotError(f"{where}: {key} was saved as {fields}, it is now {cls.describe()}")
-        grouped: dict[str, dict[str, dict[str, np.ndarray]]] = {"component": {}, "event": {}}
-        for name, arr in arrays.items():
-            kind, _, rest = name.partition("/")
-            if kind in grouped:
-                owner, _, field = rest.partition("/")
-                grouped[kind].setdefault(owner, {})[field] = arr
+        arrays, meta = _read_snapshot(where)
+        _check_meta(where, meta, self.dt, fingerprint)
+        grouped = _check_arrays(where, arrays, meta)
+        # From here on nothing can fail: every array has the shape and dtype its store expects.
         self.tick = int(arrays["tick"][0])
         self.seed = int(meta["seed"])
         self.rng.bit_generator.state = meta["rng"]
@@ -280,11 +266,142 @@ class World:
         for store in self._stores.values():
             store.clear()
         for owner, parts in grouped["component"].items():
-            self.store(declared("component:" + owner)).load_state(parts)
+            self.store(_declared_as(Component, "component:" + owner)).load_state(parts)
         for channel in self._channels.values():
             channel.load_state(_empty_event_state(channel.event))
         for owner, parts in grouped["event"].items():
-            self.events(declared("event:" + owner)).load_state(parts)
+            self.events(_declared_as(Event, "event:" + owner)).load_state(parts)
+
+
+MAX_SNAPSHOT_SLOTS = 1 << 22          # entity slots a snapshot may hold
+MAX_SNAPSHOT_ELEMENTS = 1 << 27       # values in any one array of a snapshot (1 GiB of float64)
+MAX_SNAPSHOT_ARRAYS = 10_000
+
+
+def _read_snapshot(where: str) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """The arrays and metadata of a snapshot file; every array's header is read and bounded
+    before its data is, so a header claiming terabytes allocates nothing."""
+    try:
+        with zipfile.ZipFile(where) as z:
+            names = z.namelist()
+            if len(names) > MAX_SNAPSHOT_ARRAYS:
+                raise ValueError(f"{len(names)} arrays")
+            for name in names:
+                with z.open(name) as f:
+                    version = np.lib.format.read_magic(f)
+                    shape, _, dtype = (np.lib.format.read_array_header_1_0(f) if version == (1, 0)
+                                       else np.lib.format.read_array_header_2_0(f))
+                if dtype.kind not in "biuf" or int(np.prod(shape, dtype=np.float64)) > MAX_SNAPSHOT_ELEMENTS:
+                    raise ValueError(f"array {name} of {dtype} {shape} is not one a snapshot holds")
+        with np.load(where, allow_pickle=False) as npz:
+            arrays = {k.replace("~", "/"): npz[k] for k in npz.files}
+        meta = json.loads(bytes(arrays.pop("meta")).decode())
+    except (OSError, ValueError, KeyError, EOFError, RecursionError, NotImplementedError, RuntimeError,
+            zipfile.BadZipFile) as exc:  # ValueError covers bad JSON and bad UTF-8 too
+        raise SnapshotError(f"{where}: not a readable snapshot ({type(exc).__name__}: {str(exc)[:120]})") from None
+    if not isinstance(meta, dict):
+        raise SnapshotError(f"{where}: not a readable snapshot (its metadata is not an object)")
+    return arrays, meta
+
+
+def _check_meta(where: str, meta: dict[str, Any], dt: float, fingerprint: dict[str, str] | None) -> None:
+    if meta.get("format") != SNAPSHOT_FORMAT:
+        raise SnapshotError(f"{where}: format {meta.get('format')!r}, expected {SNAPSHOT_FORMAT!r}")
+    kinds = {"seed": int, "dt": float, "rng": dict, "schemas": dict, "fingerprint": dict}
+    for key, kind in kinds.items():
+        if not isinstance(meta.get(key), kind) or isinstance(meta.get(key), bool):
+            raise SnapshotError(f"{where}: metadata {key}: expected {kind.__name__}, got {meta.get(key)!r:.60}")
+    if meta["dt"] != dt:
+        raise SnapshotError(f"{where}: tick length {meta['dt']} s, this world runs at {dt} s")
+    if fingerprint is not None and meta["fingerprint"] != fingerprint:
+        raise SnapshotError(f"{where}: made with other data files ({_describe(meta['fingerprint'])}); this game "
+                            f"runs {_describe(fingerprint)}")
+    try:
+        np.random.Generator(np.random.PCG64()).bit_generator.state = meta["rng"]
+    except (TypeError, ValueError, KeyError) as exc:
+        raise SnapshotError(f"{where}: metadata rng: not a PCG64 state ({exc})") from None
+    for key, fields in meta["schemas"].items():
+        try:
+            cls = declared(key)
+        except KeyError as exc:
+            raise SnapshotError(f"{where}: {exc.args[0]}") from None
+        if cls.describe() != fields:
+            raise SnapshotError(f"{where}: {key} was saved as {fields}, it is now {cls.describe()}")
+
+
+def _describe(fingerprint: dict[str, Any]) -> str:
+    return ", ".join(f"{k} {str(v)[:12]}" for k, v in sorted(fingerprint.items())) or "no fingerprint"
+
+
+def _expect(where: str, arrays: dict[str, np.ndarray], key: str, dtype: np.dtype, shape: tuple[int, ...],
+            owner: str = "") -> np.ndarray:
+    """arrays[key], which must have this dtype and shape; `owner` prefixes the name it is reported by."""
+    arr = arrays.get(key)
+    if arr is None:
+        raise SnapshotError(f"{where}: array {owner}{key} is missing")
+    if arr.dtype != dtype or arr.shape != shape:
+        raise SnapshotError(f"{where}: array {owner}{key} is {arr.dtype} {arr.shape}, expected {np.dtype(dtype)} {shape}")
+    return arr
+
+
+def _check_arrays(where: str, arrays: dict[str, np.ndarray], meta: dict[str, Any]
+                  ) -> dict[str, dict[str, dict[str, np.ndarray]]]:
+    """Every array against the declarations: keys, dtypes, shapes, entity ids. Returns the
+    component and event arrays grouped by owner."""
+    tick = _expect(where, arrays, "tick", np.dtype(np.int64), (1,))
+    if tick[0] < 0:
+        raise SnapshotError(f"{where}: tick {int(tick[0])} is negative")
+    slots = arrays.get("alloc/generations", np.zeros(0)).shape[0]
+    if slots > MAX_SNAPSHOT_SLOTS:
+        raise SnapshotError(f"{where}: {slots} entity slots, more than {MAX_SNAPSHOT_SLOTS}")
+    generations = _expect(where, arrays, "alloc/generations", np.dtype(np.int64), (slots,))
+    alive = _expect(where, arrays, "alloc/alive", np.dtype(np.bool_), (slots,))
+    free = arrays.get("alloc/free", np.zeros(0))
+    free = _expect(where, arrays, "alloc/free", np.dtype(np.int64), (free.shape[0],))
+    if np.any((free < 0) | (free >= slots)) or np.any(alive[free]) or np.any(generations < 0):
+        raise SnapshotError(f"{where}: the entity allocator's arrays do not agree")
+    grouped: dict[str, dict[str, dict[str, np.ndarray]]] = {"component": {}, "event": {}}
+    known = {"tick", "alloc/generations", "alloc/alive", "alloc/free"}
+    for name in arrays:
+        kind, _, rest = name.partition("/")
+        owner, _, part = rest.partition("/")
+        if name in known:
+            continue
+        if kind not in grouped or f"{kind}:{owner}" not in meta["schemas"]:
+            raise SnapshotError(f"{where}: array {name} is not part of the state it declares")
+        grouped[kind].setdefault(owner, {})[part] = arrays[name]
+    for owner, parts in grouped["component"].items():
+        cls = _declared_as(Component, "component:" + owner)
+        rows = parts.get("entities", np.zeros(0)).shape[0]
+        label = f"component/{owner}/"
+        ids = _expect(where, parts, "entities", np.dtype(np.int64), (rows,), label)
+        index = ids & INDEX_MASK
+        if (np.any(index >= slots) or not np.all(alive[np.minimum(index, max(slots - 1, 0))])
+                or np.any(generations[np.minimum(index, max(slots - 1, 0))] != ids >> INDEX_BITS)
+                or np.unique(index).shape[0] != rows):
+            raise SnapshotError(f"{where}: {owner} rows name entities the allocator does not hold")
+        expected = {"entities"} | {"f." + f.name for f in cls.fields}
+        if set(parts) != expected:
+            raise SnapshotError(f"{where}: {owner} holds {sorted(parts)}, expected {sorted(expected)}")
+        for f in cls.fields:
+            _expect(where, parts, "f." + f.name, f.dtype, (rows,) + f.shape, label)
+    for owner, parts in grouped["event"].items():
+        event = _declared_as(Event, "event:" + owner)
+        expected = {f"{tag}#count" for tag in ("cur", "prev")} | {f"{tag}.{f.name}" for tag in ("cur", "prev")
+                                                                  for f in event.fields}
+        if set(parts) != expected:
+            raise SnapshotError(f"{where}: event {owner} holds {sorted(parts)}, expected {sorted(expected)}")
+        for tag in ("cur", "prev"):
+            count = int(_expect(where, parts, f"{tag}#count", np.dtype(np.int64), (1,), f"event/{owner}/")[0])
+            for f in event.fields:
+                _expect(where, parts, f"{tag}.{f.name}", f.dtype, (count,) + f.shape, f"event/{owner}/")
+    return grouped
+
+
+def _declared_as(base: type[R], key: str) -> type[R]:
+    cls = declared(key)
+    assert issubclass(cls, base)  # keys are "component:" / "event:" + name, checked against meta's schemas
+    return cls
 
 
 def _empty_event_state(event: type[Event]) -> dict[str, np.ndarray]:

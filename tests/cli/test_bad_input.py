@@ -59,3 +59,15 @@ def test_bad_input_is_one_line_and_status_2(tmp_path, argv, names, output):
     if output is not None:
         assert not (tmp_path / "out" / "x.rec").exists()
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == []
+
+
+def test_a_snapshot_of_another_sport_is_refused_naming_both(tmp_path):
+    snap = tmp_path / "footvolley.snap"
+    made = run_cli("simulate", "--ticks", 20, "--snapshot", snap, cwd=tmp_path)
+    assert made.returncode == 0, made.stderr
+    r = run_cli("simulate", "--ticks", 40, "--restore", snap, "--sport", ROOT / "data" / "sports" / "jokgu.toml",
+                cwd=tmp_path)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "footvolley.snap: made with other data files" in r.stderr and r.stderr.count("sport ") == 2
+    again = run_cli("simulate", "--ticks", 40, "--restore", snap, cwd=tmp_path)  # its own data files: it goes on
+    assert again.returncode == 0, again.stderr

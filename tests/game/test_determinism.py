@@ -101,7 +101,7 @@ def test_snapshot_round_trip_in_process_and_schema_check(tmp_path):
     m = match(9)
     m.run(300)
     path = tmp_path / "s.snap"
-    m.world.snapshot(path)
+    m.snapshot(path)
     expected = []
     m.run(400, expected)
     other = match(0)
@@ -138,10 +138,10 @@ def test_snapshot_write_is_atomic(tmp_path):
     m = match(1)
     m.run(10)
     path = tmp_path / "s.snap"
-    m.world.snapshot(path)
+    m.snapshot(path)
     before = path.read_bytes()
     m.run(10)
-    m.world.snapshot(path)
+    m.snapshot(path)
     assert path.read_bytes() != before
     assert zipfile.is_zipfile(path)
     assert [p.name for p in tmp_path.iterdir()] == ["s.snap"]  # no temporary left behind
