@@ -33,6 +33,9 @@ from engine.motion.pose_features import facing_from_hips
 JOINTS = ("root", "left_hip", "right_hip", "left_foot", "right_foot")
 ROOT, LEFT_HIP, RIGHT_HIP, LEFT_FOOT, RIGHT_FOOT = range(5)
 FEET = (("left", LEFT_FOOT), ("right", RIGHT_FOOT))
+# Plausibility, not tuning: what a person in front of a sensor can be.
+MAX_COORDINATE = 1_000.0  # m: a joint farther from the sensor's origin is a broken sample
+LEG_RANGE = (0.3, 2.5)    # m: a standing person's root-to-toe distance (the stance calibration)
 
 
 @dataclass(frozen=True)
@@ -81,7 +84,8 @@ class OnlineHitDetector:
         """One sample: joints (5, 3) in metres, Y up, in JOINTS order. Returns kicks now final."""
         s = self.s
         joints = np.asarray(joints, np.float64)
-        if joints.shape != (len(JOINTS), 3) or not np.all(np.isfinite(joints)) or not np.isfinite(t):
+        if (joints.shape != (len(JOINTS), 3) or not np.all(np.isfinite(joints)) or not np.isfinite(t)
+                or np.abs(joints).max() > MAX_COORDINATE):
             s.rejected += 1
             return []
         if not s.has_last:
@@ -120,9 +124,14 @@ class OnlineHitDetector:
                 return []
             stance = s.frames[:s.count]
             legs = np.concatenate([np.linalg.norm(stance[:, f] - stance[:, ROOT], axis=1) for _, f in FEET])
+            leg = float(np.median(legs))
+            if not LEG_RANGE[0] <= leg <= LEG_RANGE[1]:  # no person stood there: start the stream again
+                s.rejected += s.count
+                s.count, s.base, s.has_last = 0, 0, False
+                return []
             # From now on the stream is at the database's body size, so the analysis's
             # thresholds (metres, m/s) mean the same for every user.
-            s.scale = self.db_leg / float(np.median(legs))
+            s.scale = self.db_leg / leg
             s.frames[:s.count] *= s.scale
             if not s.forward_known:
                 s.forward_yaw = float(yaw_degrees(facing_from_hips(stance[:, LEFT_HIP],

@@ -117,3 +117,17 @@ def test_garbage_samples_are_dropped_and_counted(setup):
     assert det.s.rejected == 2 * len([i for i in range(len(times)) if i % 25 == 7])
     assert [k.foot for k in kicks] == ["right"]
     assert db.clip_names[match(spec, db, kicks[0]).clip] == "10_02"
+
+
+def test_no_person_in_the_stance_is_not_calibrated_on_and_the_real_stream_still_is(setup):
+    """Samples of 1e300 m are refused; a 'stance' with every joint at one point (no legs) is
+    dropped and calibration waits for a real stance: the kick that follows is still found."""
+    spec, db = setup
+    times, joints = stream_of(db, "10_02")
+    far = np.full((12, 5, 3), 1e300)
+    collapsed = np.zeros((int(CALIBRATION_SECONDS * 30) + 5, 5, 3))
+    lead = len(far) + len(collapsed)
+    t = np.concatenate([np.arange(lead) / 30.0, times + lead / 30.0])
+    det, kicks = detect(spec, db, t, np.concatenate([far, collapsed, joints]))
+    assert det.s.rejected >= len(far) + len(collapsed) and det.s.scale > 0
+    assert [k.foot for k in kicks] == ["right"]
