@@ -74,6 +74,37 @@ def test_pty_firmware_skf1_with_garbage_splits_and_crc_errors(pty_pair):
     assert source.status.frames == len(good)
 
 
+def test_pty_poisoned_frames_among_good_ones_are_dropped_by_reason(pty_pair):
+    """Over a real pyserial port: CRC-valid frames that lie about their joint count, among
+    good ones. The stream goes on; each drop is counted under its reason; the frames that
+    never came as good ones are counted lost from the sequence numbers."""
+    import struct
+
+    from engine.sensors.framing import crc16_ccitt
+
+    master, port = pty_pair
+    rng = np.random.default_rng(11)
+    custom = skeleton.SkeletonFrame(skeleton.CUSTOM, skeleton.NATIVE, 0, 0, 10, np.arange(4), np.zeros((4, 3)), None)
+    liar = bytearray(skeleton.encode(custom)[:-2])
+    struct.pack_into("<H", liar, 10, 200)                  # 200 joints declared in a frame that carries 4
+    liar = bytes(liar) + struct.pack("<H", crc16_ccitt(bytes(liar)))
+    wire, good = bytearray(), []
+    for seq in range(30):
+        if seq % 10 == 5:
+            wire += b"\x00" + cobs_encode(liar) + b"\x00"
+        else:
+            wire += b"\x00" + cobs_encode(skeleton.encode(kinect_frame(seq))) + b"\x00"
+            good.append(seq)
+    source = SkeletonSource("skf1-serial:pty", SerialTransport(port, 115200), SETTINGS)
+    assert source.poll(0.0) == [] and source.status.connected
+    Firmware(master, split(bytes(wire), rng)).start()
+    samples = poll_until(source, len(good), 0.001)
+    assert [round((s.t - 1.0) / 0.033333) for s in samples] == good
+    reasons = {r: n for r, n in source.status.drops.items() if "custom joint ids declared" in r}
+    assert sum(reasons.values()) == 3 and source.status.connected
+    assert source.status.lost == 3                          # seq 5, 15 and 25 never came as frames
+
+
 def test_pty_text_twin_with_banner_lines(pty_pair):
     master, port = pty_pair
     lines = [b"# SKF1 text bridge\r\n"] + [skeleton.encode_text(kinect_frame(q)) for q in range(12)]
