@@ -220,7 +220,7 @@ def test_skeleton_over_serial_end_to_end(pty_pair, clip, frames, mirrored, layou
             payload[30] ^= 0x01                       # a frame the checksum rejects
         wire += payload if text else cobs_encode(bytes(payload)) + b"\x00"
         if k % 23 == 7:
-            wire += bytes(rng.integers(1, 256, 30)) + (b"\r\n" if text else b"")   # line noise
+            wire += rng.integers(1, 256, 30).astype(np.uint8).tobytes() + (b"\r\n" if text else b"\x00")   # line noise, then a delimiter
     firmware = Firmware(master, pieces(bytes(wire), 97))
 
     def power_on(now):

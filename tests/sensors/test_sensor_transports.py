@@ -51,7 +51,7 @@ def split(data: bytes, rng) -> list[bytes]:
 def test_pty_firmware_skf1_with_garbage_splits_and_crc_errors(pty_pair):
     master, port = pty_pair
     rng = np.random.default_rng(7)
-    wire, good, corrupted = bytearray(b"Kinect bridge v1.2 ready\r\n" + bytes(rng.integers(0, 256, 300))), [], []
+    wire, good, corrupted = bytearray(b"Kinect bridge v1.2 ready\r\n" + rng.integers(0, 256, 300).astype(np.uint8).tobytes()), [], []
     for seq in range(40):
         payload = bytearray(skeleton.encode(kinect_frame(seq)))
         if seq % 7 == 3:
@@ -61,7 +61,7 @@ def test_pty_firmware_skf1_with_garbage_splits_and_crc_errors(pty_pair):
             good.append(seq)
         wire += b"\x00" + cobs_encode(bytes(payload)) + b"\x00"
         if seq == 20:
-            wire += bytes(rng.integers(1, 256, 50))   # noise without a delimiter
+            wire += rng.integers(1, 256, 50).astype(np.uint8).tobytes()   # noise without a delimiter
     source = SkeletonSource("skf1-serial:pty", SerialTransport(port, 115200), SETTINGS)
     assert source.poll(0.0) == [] and source.status.connected
     Firmware(master, split(bytes(wire), rng)).start()
