@@ -60,6 +60,8 @@ class InputQueue:
         self._by_name = {c.__name__: c for c in self.channels}
         self._pending: dict[int, list[tuple[int, np.ndarray]]] = {}
         self._empty = {c: np.zeros(0, c.record_dtype()) for c in self.channels}
+        self._layouts = [(tuple(f.name for f in c.fields), tuple(f.shape for f in c.fields), c.record_dtype())
+                         for c in self.channels]
         self._recording: BinaryIO | None = None
         self.next_tick = 0  # the tick a live push lands on; the game loop keeps it current
 
@@ -67,15 +69,18 @@ class InputQueue:
         """Queue one record of `channel`, its fields given by name, for `tick` (default:
         next_tick). A missing, unknown or misshapen field is a SchemaError."""
         number = self._channel(channel)
-        record = np.zeros((), channel.record_dtype())
-        if set(values) != {f.name for f in channel.fields}:
-            raise SchemaError(f"input {channel.__name__} takes {[f.name for f in channel.fields]}, "
-                              f"got {sorted(values)}")
-        for f in channel.fields:
-            value = np.asarray(values[f.name], f.dtype)
-            if value.shape != f.shape:
-                raise SchemaError(f"input {channel.__name__}.{f.name} has shape {f.shape}, got {value.shape}")
-            record[f.name] = value
+        names, shapes, dtype = self._layouts[number]
+        if len(values) != len(names) or not all(n in values for n in names):
+            raise SchemaError(f"input {channel.__name__} takes {list(names)}, got {sorted(values)}")
+        record = np.zeros((), dtype)
+        for name, shape in zip(names, shapes):
+            value = values[name]
+            if _shape(value) != shape:  # exactly the declared shape: nothing is broadcast
+                raise SchemaError(f"input {channel.__name__}.{name} has shape {shape}, got {_shape(value)}")
+            try:
+                record[name] = value
+            except (ValueError, TypeError) as exc:
+                raise SchemaError(f"input {channel.__name__}.{name}: {exc}") from None
         tick = self.next_tick if tick is None else int(tick)
         self._pending.setdefault(tick, []).append((number, record))
 
@@ -170,3 +175,13 @@ def _starts_with(path: str | os.PathLike[str], magic: bytes) -> bool:
             return f.read(len(magic)) == magic
     except OSError:
         return False
+
+
+def _shape(value: Any) -> tuple[int, ...]:
+    """np.shape, without its cost for the arrays and numbers a sensor sample is made of."""
+    if isinstance(value, np.ndarray):
+        shape: tuple[int, ...] = value.shape
+        return shape
+    if isinstance(value, (int, float, np.generic)):
+        return ()
+    return tuple(np.shape(value))

@@ -79,5 +79,7 @@ def test_push_checks_channel_fields_and_shape():
         q.push(Extra, value=1.0)
     with pytest.raises(SchemaError, match=r"Key.code has shape \(2,\), got \(3,\)"):
         q.push(Key, code=(1, 2, 3))
+    with pytest.raises(SchemaError, match=r"Key.code has shape \(2,\), got \(\)"):  # no broadcasting
+        q.push(Key, code=5)
     with pytest.raises(SchemaError, match=r"Key takes \['code'\], got \['cod'\]"):
         q.push(Key, cod=(1, 2))
