@@ -63,7 +63,8 @@ def record(sensor: str, out: str, seconds: float | None, frames: int | None, clo
         else:
             os.replace(part, out)
     return {"out": out, "sensor": sensor, "seconds": now, "chunks": recorder.chunks, "frames": st.frames,
-            "dropped": st.dropped, "drops": dict(sorted(st.drops.items())), "connected": connected}
+            "dropped": st.dropped, "drops": dict(sorted(st.drops.items())), "connected": connected,
+            "reconnects": st.reconnects}
 
 
 def _known(vid: int, pid: int) -> str:

@@ -105,9 +105,14 @@ class Table:
 
     def file(self, key: str) -> Path:
         """A path relative to this data file, which must exist."""
-        path = (self.path.parent / self.string(key)).resolve()
-        if not path.is_file():
-            raise DataError(f"{self._where(key)}: no such file {path}")
+        name = self.string(key)
+        try:  # a name too long, or with a NUL, is an OSError or a ValueError from the OS's calls
+            path = (self.path.parent / name).resolve()
+            found = path.is_file()
+        except (OSError, ValueError):
+            found = False
+        if not found:
+            raise DataError(f"{self._where(key)}: no such file {name[:200]!r}")
         return path
 
     def colour(self, key: str) -> tuple[int, int, int]:

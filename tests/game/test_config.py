@@ -47,6 +47,7 @@ MOTIONS = DATA_DIR / "motions" / "footvolley.toml"
 @pytest.mark.parametrize("old, new, message", [
     ("speed_smoothing_frames = 3", "speed_smoothing_frames = 4", "analysis.speed_smoothing_frames: expected an odd"),
     ('file = "../mocap/10_01.bvh"', 'file = "../mocap/10_99.bvh"', "clips[0].file: no such file"),
+    ('file = "../mocap/10_01.bvh"', 'file = "../mocap/' + "}" * 400 + '.bvh"', "clips[0].file: no such file"),
     ("frames = [1, 801]", "frames = [801, 1]", "clips[0].frames: expected [first, last]"),
     ('from = "10_02"', 'from = "10_77"', "derived[0].from: no clip named '10_77'"),
     ("frames = [290, 420]", "frames = [290, 9000]", "derived[0].frames: expected a range inside 10_02's"),

@@ -1,9 +1,11 @@
-"""Every decoder returns a value or raises FrameError, whatever the bytes: mutations of
-valid frames (resealed with the right checksum, so the parser behind it is reached) and
-random bytes. Bounded here; benches/fuzz.py runs 1e5 inputs per decoder."""
+"""Every decoder returns a value or raises FrameError, and every file loader returns or raises
+its own error type, whatever the bytes: mutations of valid frames and files made by the
+project's own writers (frames resealed with the right checksum, so the parser behind it is
+reached) and random bytes. Bounded here; benches/fuzz.py runs many more."""
 
 import random
 import struct
+import tempfile
 
 import numpy as np
 import pytest
@@ -16,11 +18,12 @@ from engine.sensors.imu import parse_mpu6050_line
 from engine.sensors.sources import SkeletonSource
 from engine.sensors.transports import SerialTransport
 from game.config import load_sensors
-from tests.support.fuzzing import TARGETS, one_input, outcome, with_nmea
+from tests.support.fuzzing import FILE_TARGETS, TARGETS, file_outcome, mutate, one_input, outcome, with_nmea
 
 SETTINGS = load_sensors().source
 for _target in TARGETS:  # compile each decoder's kernels before any example is timed
     outcome(_target, _target.valid(random.Random(0)))
+VALID = {t.name: t.valid() for t in FILE_TARGETS}
 
 
 @pytest.mark.parametrize("target", TARGETS, ids=lambda t: t.name)
@@ -71,3 +74,14 @@ def test_a_frame_no_decoder_foresaw_is_dropped_by_reason_and_the_stream_goes_on(
     got = source.poll(0.01)
     assert [s.t for s in got] == pytest.approx([0.0, 0.002])     # frames 0 and 2 (1 ms apart per seq)
     assert source.status.connected and source.status.drops["undecodable (ZeroDivisionError)"] == 1
+
+
+@pytest.mark.parametrize("target", FILE_TARGETS, ids=lambda t: t.name)
+@given(seed=st.integers(0, 2**32 - 1))
+@settings(max_examples=40, deadline=2000)
+def test_a_loader_returns_or_raises_its_typed_error(target, seed):
+    """BVH, input recordings, captures, snapshots and every TOML kind, mutated."""
+    rng = random.Random(seed)
+    data = mutate(VALID[target.name], rng, rng.randrange(1, 4)) if rng.random() < 0.9 else rng.randbytes(200)
+    with tempfile.TemporaryDirectory() as folder:
+        assert file_outcome(target, data, folder) in ("ok", target.error.__name__)

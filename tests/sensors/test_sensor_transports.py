@@ -209,6 +209,34 @@ def test_a_lost_device_is_reported_and_reconnects_by_itself():
     assert len(again) == 5 and source.status.connected and source.status.reconnects == 1, source.status.as_dict()
 
 
+def test_record_goes_on_through_a_lost_device(tmp_path):
+    """`record` over a bridge that hangs up: the source reconnects by itself, as in a match,
+    and the capture holds the frames of both connections."""
+    from engine.sensors.capture import read_capture
+    from game.recording import record
+
+    bridge = Bridge(5)
+    bridge.start()
+    port = bridge.server.getsockname()[1]
+    fake = {"now": 0.0, "hung_up_at": None}
+
+    def sleep(seconds):  # the recorder's clock runs fast; the bridge gets real moments to send
+        time.sleep(0.0005)
+        fake["now"] += 0.01
+        bridge.go[0].set()  # pyserial's open has returned by the recorder's first sleep
+        if bridge.hung_up.is_set() and fake["hung_up_at"] is None:
+            fake["hung_up_at"] = fake["now"]
+        if fake["hung_up_at"] is not None and fake["now"] > fake["hung_up_at"] + SETTINGS.reconnect_seconds + 0.1:
+            bridge.go[1].set()
+
+    out = tmp_path / "through.fvcap"
+    summary = record(f"skf1-serial:socket://127.0.0.1:{port}", str(out), 60.0, 10, clock=lambda: fake["now"],
+                     sleep=sleep)
+    assert summary["frames"] == 10 and summary["reconnects"] == 1 and summary["connected"], summary
+    _, chunks = read_capture(out)
+    assert sum(c.data.count(b"\x00") for c in chunks) >= 10   # every frame of both connections was kept
+
+
 def test_a_stall_shows_and_clears():
     source = ImuSerialSource("imu-serial:loop", SerialTransport("loop://", 115200), SETTINGS)
     source.poll(0.0)

@@ -6,16 +6,20 @@ Shared by tests/sensors/test_sensor_fuzz.py (bounded, in the suite) and benches/
 
 from __future__ import annotations
 
+import os
 import random
 import struct
+import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from engine.sensors import dualshock, joycon, skeleton
 from engine.sensors.framing import FrameError, Splitter, cobs_decode, cobs_encode, crc16_ccitt, crc32_ps, nmea_checksum
 from engine.sensors.imu import decode_imf1, encode_imf1, format_mpu6050_line, parse_mpu6050_line
+from tests.support import ROOT
 from tests.support.devices import DS4_CAL, JOYCON_CAL
 
 
@@ -108,6 +112,17 @@ def _same(data: bytes) -> bytes:
     return data
 
 
+_DS4_BT_CAL_LAYOUT = dualshock.LAYOUTS[("ds4", True)]
+
+
+def _joycon_cal(rng: random.Random) -> bytes:
+    return JOYCON_CAL.encode()
+
+
+def _ds4_cal(rng: random.Random) -> bytes:
+    return DS4_CAL.encode(_DS4_BT_CAL_LAYOUT)
+
+
 TARGETS = (
     Target("SKF1 binary", _skf1_binary, lambda b: with_crc16(b[:-2]) if len(b) >= 2 else b, skeleton.decode),
     Target("SKF1 text", _skf1_text, with_nmea, skeleton.decode_text),
@@ -116,6 +131,8 @@ TARGETS = (
     Target("Joy-Con 0x30", _joycon, _same, lambda b: joycon.decode_full_report(b, JOYCON_CAL, 16, 0.0)),
     Target("DualShock 4 BT", _ds4_bt, lambda b: with_crc32_ps(b[:-4]) if len(b) >= 4 else b,
            lambda b: dualshock.decode_report(b, _DS4_BT, DS4_CAL)),
+    Target("Joy-Con calibration", _joycon_cal, _same, joycon.Calibration.parse),
+    Target("DualShock 4 calibration", _ds4_cal, _same, lambda b: dualshock.Calibration.parse(b, _DS4_BT_CAL_LAYOUT)),
     Target("COBS", _cobs, _same, cobs_decode),
     Target("COBS splitter", _cobs, _same, _split),
 )
@@ -135,4 +152,123 @@ def outcome(target: Target, data: bytes) -> str:
         target.decode(data)
     except FrameError:
         return "FrameError"
+    return "ok"
+
+
+# -- files: each loader, on mutations of a file the project's own writer made ------------------
+
+@dataclass(frozen=True)
+class FileTarget:
+    """A loader under fuzz: a valid file's bytes, the name it must have, the call, and the
+    one error type it may raise."""
+    name: str
+    valid: Callable[[], bytes]
+    filename: str
+    load: Callable[[str], object]
+    error: type[Exception]
+
+
+def _bvh() -> bytes:
+    from engine.motion.bvh import read_bvh, write_bvh
+    from engine.motion.motion_edit import crop
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "small.bvh")
+        write_bvh(crop(read_bvh(ROOT / "data" / "mocap" / "10_03.bvh"), 1, 12), path)
+        return Path(path).read_bytes()
+
+
+def _recording() -> bytes:
+    from components.user import UserJoints
+    from game.schedule import input_queue
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "r.rec")
+        q = input_queue()
+        q.record_to(path)
+        for k in range(6):
+            q.push(UserJoints, tick=k, t=k / 30, joints=np.full((5, 3), 0.1 * k))
+            q.drain(k)
+        q.close()
+        return Path(path).read_bytes()
+
+
+def _capture() -> bytes:
+    from engine.sensors.capture import DATA, CaptureWriter
+
+    header = {"sensor": "skf1-serial:/dev/x", "transport": "serial", "product_id": None, "bluetooth": False}
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "c.fvcap")
+        w = CaptureWriter(path, lambda: header)
+        for k in range(4):
+            w.write(k * 0.03, DATA, b"\x00" + cobs_encode(skeleton.encode(_skeleton_frame(random.Random(k), 1))) + b"\x00")
+        w.close()
+        return Path(path).read_bytes()
+
+
+def _snapshot() -> bytes:
+    from engine.ecs import World
+    from tests.support.declarations import Pair, Ping, Slot
+
+    w = World(seed=2)
+    for k in range(4):
+        w.spawn({Slot: {"value": k}, Pair: {"a": (k, k), "flag": True}})
+    w.events(Ping).emit(source=3)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "s.snap")
+        w.snapshot(path, {"sport": "x"})
+        return Path(path).read_bytes()
+
+
+def _restore(path: str) -> object:
+    from engine.ecs import World
+
+    World().restore(path, {"sport": "x"})
+    return None
+
+
+def _data_file(relative: str) -> Callable[[], bytes]:
+    """A shipped data file, its relative paths made absolute so a copy elsewhere still loads."""
+    data = str(ROOT / "data")
+    return lambda: ((ROOT / "data" / relative).read_bytes()
+                    .replace(b'"../motions/', f'"{data}/motions/'.encode()).replace(b'"../mocap/', f'"{data}/mocap/'.encode()))
+
+
+def _check(path: str) -> object:
+    from game.config import check_file
+
+    return check_file(path)
+
+
+def _file_targets() -> tuple[FileTarget, ...]:
+    from engine.ecs import RecordingError, SnapshotError
+    from engine.motion.bvh import BvhError, read_bvh
+    from engine.sensors.capture import read_capture
+    from game.config import DataError
+    from game.schedule import input_queue
+
+    return (
+        FileTarget("BVH", _bvh, "clip.bvh", read_bvh, BvhError),
+        FileTarget("input recording", _recording, "r.rec", lambda p: input_queue().load(p), RecordingError),
+        FileTarget("capture", _capture, "c.fvcap", read_capture, RecordingError),
+        FileTarget("snapshot", _snapshot, "s.snap", _restore, SnapshotError),
+        *(FileTarget(f"TOML {rel}", _data_file(rel), rel, _check, DataError)
+          for rel in ("engine.toml", "sensors.toml", "sports/footvolley.toml", "motions/footvolley.toml",
+                      "teams/default.toml")),
+    )
+
+
+FILE_TARGETS = _file_targets()
+
+
+def file_outcome(target: FileTarget, data: bytes, folder: str) -> str:
+    """'ok' or the loader's error's name; anything else propagates (the property under test).
+    The file is written under `folder` with the target's name (a TOML kind is known by its folder)."""
+    path = os.path.join(folder, target.filename)
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    Path(path).write_bytes(data)
+    try:
+        target.load(path)
+    except target.error as exc:
+        return type(exc).__name__
     return "ok"
