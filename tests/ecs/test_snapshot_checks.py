@@ -137,3 +137,23 @@ def test_a_file_that_is_no_snapshot_is_one_error(tmp_path, data):
     with pytest.raises(SnapshotError, match="junk.snap: not a readable snapshot"):
         w.restore(bad, PRINT)
     assert w.state_hash() == before
+
+
+def test_zip_features_numpy_cannot_read_are_one_error(tmp_path):
+    """A member stored with a compression method zipfile does not know (99: AES), or one that
+    claims to be encrypted: refused like any unreadable file."""
+    path, _ = saved(tmp_path)
+    data = bytearray(path.read_bytes())
+    for flag, method in ((0, 99), (1, 0)):  # general-purpose flag bit 0: encrypted
+        patched = bytearray(data)
+        at = 0
+        while (at := patched.find(b"PK\x01\x02", at)) >= 0:   # every central-directory entry
+            patched[at + 8] |= flag
+            patched[at + 10:at + 12] = method.to_bytes(2, "little") if method else patched[at + 10:at + 12]
+            at += 4
+        bad = tmp_path / f"zip{flag}{method}.snap"
+        bad.write_bytes(bytes(patched))
+        w, before = target()
+        with pytest.raises(SnapshotError, match="not a readable snapshot"):
+            w.restore(bad, PRINT)
+        assert w.state_hash() == before
