@@ -6,6 +6,7 @@ reached) and random bytes. Bounded here; benches/fuzz.py runs many more."""
 import random
 import struct
 import tempfile
+import tracemalloc
 
 import numpy as np
 import pytest
@@ -26,11 +27,27 @@ for _target in TARGETS:  # compile each decoder's kernels before any example is 
 VALID = {t.name: t.valid() for t in FILE_TARGETS}
 
 
+MEMORY_BOUND = 64 << 20  # bytes one input may make a decoder or loader allocate at its peak
+
+
+def bounded(fn):
+    """fn(), with the peak of what it allocated (numpy's buffers included) checked."""
+    tracemalloc.start()
+    try:
+        result = fn()
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < MEMORY_BOUND, f"{peak / 2**20:.0f} MiB for one input"
+    return result
+
+
 @pytest.mark.parametrize("target", TARGETS, ids=lambda t: t.name)
 @given(seed=st.integers(0, 2**32 - 1))
 @settings(max_examples=150, deadline=500)
 def test_a_decoder_returns_or_raises_its_typed_error(target, seed):
-    assert outcome(target, one_input(target, random.Random(seed))) in ("ok", "FrameError")
+    data = one_input(target, random.Random(seed))
+    assert bounded(lambda: outcome(target, data)) in ("ok", "FrameError")
 
 
 def test_a_crc_valid_frame_declaring_more_joints_than_it_carries_is_a_frame_error():
@@ -78,10 +95,16 @@ def test_a_frame_no_decoder_foresaw_is_dropped_by_reason_and_the_stream_goes_on(
 
 @pytest.mark.parametrize("target", FILE_TARGETS, ids=lambda t: t.name)
 @given(seed=st.integers(0, 2**32 - 1))
-@settings(max_examples=40, deadline=2000)
+@settings(max_examples=40, deadline=3000)
 def test_a_loader_returns_or_raises_its_typed_error(target, seed):
     """BVH, input recordings, captures, snapshots and every TOML kind, mutated."""
     rng = random.Random(seed)
     data = mutate(VALID[target.name], rng, rng.randrange(1, 4)) if rng.random() < 0.9 else rng.randbytes(200)
     with tempfile.TemporaryDirectory() as folder:
-        assert file_outcome(target, data, folder) in ("ok", target.error.__name__)
+        assert bounded(lambda: file_outcome(target, data, folder)) in ("ok", target.error.__name__)
+
+
+def test_the_memory_bound_sees_numpy_buffers():
+    with pytest.raises(AssertionError, match="MiB for one input"):
+        bounded(lambda: np.ones(MEMORY_BOUND // 8 + 1))
+    assert bounded(lambda: np.ones(1000).sum()) == 1000
