@@ -164,11 +164,13 @@ class Bridge(threading.Thread):
         self.server.listen(2)
         self.frames = frames
         self.go = [threading.Event(), threading.Event()]
+        self.accepted = [threading.Event(), threading.Event()]
         self.hung_up = threading.Event()
 
     def run(self):
         for connection in range(2):
             c, _ = self.server.accept()
+            self.accepted[connection].set()
             self.go[connection].wait(GUARD_SECONDS)
             base = connection * 100
             c.sendall(b"".join(cobs_encode(skeleton.encode(kinect_frame(base + q))) + b"\x00"
@@ -218,19 +220,20 @@ def test_record_goes_on_through_a_lost_device(tmp_path):
     bridge = Bridge(5)
     bridge.start()
     port = bridge.server.getsockname()[1]
-    fake = {"now": 0.0, "hung_up_at": None}
+    fake = {"now": 0.0}
+    guard = time.monotonic() + GUARD_SECONDS
 
     def sleep(seconds):  # the recorder's clock runs fast; the bridge gets real moments to send
         time.sleep(0.0005)
-        fake["now"] += 0.01
-        bridge.go[0].set()  # pyserial's open has returned by the recorder's first sleep
-        if bridge.hung_up.is_set() and fake["hung_up_at"] is None:
-            fake["hung_up_at"] = fake["now"]
-        if fake["hung_up_at"] is not None and fake["now"] > fake["hung_up_at"] + SETTINGS.reconnect_seconds + 0.1:
-            bridge.go[1].set()
+        fake["now"] += 0.01 if time.monotonic() < guard else 1e6  # past the guard: record stops
+        # The recorder sleeps only after a poll, so a connection the bridge has accepted by
+        # then is one pyserial's open has finished with (its open flushes what came before).
+        for connection in range(2):
+            if bridge.accepted[connection].is_set():
+                bridge.go[connection].set()
 
     out = tmp_path / "through.fvcap"
-    summary = record(f"skf1-serial:socket://127.0.0.1:{port}", str(out), 60.0, 10, clock=lambda: fake["now"],
+    summary = record(f"skf1-serial:socket://127.0.0.1:{port}", str(out), 1e5, 10, clock=lambda: fake["now"],
                      sleep=sleep)
     assert summary["frames"] == 10 and summary["reconnects"] == 1 and summary["connected"], summary
     _, chunks = read_capture(out)
