@@ -11,9 +11,28 @@ import sys
 import tempfile
 import time
 from collections import Counter
+from collections.abc import Callable
 
 from benches.timing import figure
-from tests.support.fuzzing import FILE_TARGETS, TARGETS, file_outcome, mutate, one_input, outcome
+from tests.support.fuzzing import FILE_TARGETS, TARGETS, file_outcome, one_file_input, one_input, outcome
+
+
+def run(name: str, inputs: Callable[[], bytes], judge: Callable[[bytes], str], count: int, unit: str,
+        refused: str) -> None:
+    """Judge `count` inputs; print what was taken, what refused with `refused`, the slowest."""
+    counts: Counter[str] = Counter()
+    slowest = 0.0
+    for _ in range(count):
+        data = inputs()
+        t0 = time.perf_counter()
+        try:
+            counts[judge(data)] += 1
+        except Exception:
+            print(f"{name}: {data[:200]!r}... raised", file=sys.stderr)
+            raise
+        slowest = max(slowest, time.perf_counter() - t0)
+    figure(f"fuzz: {name}, {count:,} {unit}", f"{counts['ok']:,} taken, {counts[refused]:,} refused with {refused}, "
+           f"slowest {slowest * 1e3:.2f} ms", "0 other exceptions")
 
 
 def main() -> None:
@@ -21,40 +40,14 @@ def main() -> None:
     per_file = int(sys.argv[2]) if len(sys.argv) > 2 else 10_000
     for target in TARGETS:
         rng = random.Random(f"fuzz:{target.name}")
-        counts: Counter[str] = Counter()
-        slowest = 0.0
         outcome(target, target.valid(rng))  # compile first
-        for _ in range(per):
-            data = one_input(target, rng)
-            t0 = time.perf_counter()
-            try:
-                counts[outcome(target, data)] += 1
-            except Exception:
-                print(f"{target.name}: {data!r} raised", file=sys.stderr)
-                raise
-            slowest = max(slowest, time.perf_counter() - t0)
-        figure(f"fuzz: {target.name}, {per:,} inputs",
-               f"{counts['ok']:,} decoded, {counts['FrameError']:,} refused with FrameError, "
-               f"slowest {slowest * 1e3:.2f} ms", "0 other exceptions")
-
+        run(target.name, lambda t=target, r=rng: one_input(t, r), lambda d, t=target: outcome(t, d), per, "inputs",
+            "FrameError")
     with tempfile.TemporaryDirectory() as folder:
         for ft in FILE_TARGETS:
-            rng = random.Random(f"fuzz:{ft.name}")
-            valid = ft.valid()
-            counts = Counter()
-            slowest = 0.0
-            for _ in range(per_file):
-                data = mutate(valid, rng, rng.randrange(1, 4)) if rng.random() < 0.9 else rng.randbytes(200)
-                t0 = time.perf_counter()
-                try:
-                    counts[file_outcome(ft, data, folder)] += 1
-                except Exception:
-                    print(f"{ft.name}: an input raised (kept in {folder})", file=sys.stderr)
-                    raise
-                slowest = max(slowest, time.perf_counter() - t0)
-            figure(f"fuzz: {ft.name}, {per_file:,} files",
-                   f"{counts['ok']:,} loaded, {counts[ft.error.__name__]:,} refused with {ft.error.__name__}, "
-                   f"slowest {slowest * 1e3:.1f} ms", "0 other exceptions")
+            rng, valid = random.Random(f"fuzz:{ft.name}"), ft.valid()
+            run(ft.name, lambda v=valid, r=rng: one_file_input(v, r), lambda d, t=ft: file_outcome(t, d, folder),
+                per_file, "files", ft.error.__name__)
 
 
 if __name__ == "__main__":

@@ -19,7 +19,7 @@ from engine.sensors.imu import parse_mpu6050_line
 from engine.sensors.sources import SkeletonSource
 from engine.sensors.transports import SerialTransport
 from game.config import load_sensors
-from tests.support.fuzzing import FILE_TARGETS, TARGETS, file_outcome, mutate, one_input, outcome, with_nmea
+from tests.support.fuzzing import FILE_TARGETS, TARGETS, file_outcome, one_file_input, one_input, outcome, with_nmea
 
 SETTINGS = load_sensors().source
 for _target in TARGETS:  # compile each decoder's kernels before any example is timed
@@ -98,8 +98,7 @@ def test_a_frame_no_decoder_foresaw_is_dropped_by_reason_and_the_stream_goes_on(
 @settings(max_examples=40, deadline=3000)
 def test_a_loader_returns_or_raises_its_typed_error(target, seed):
     """BVH, input recordings, captures, snapshots and every TOML kind, mutated."""
-    rng = random.Random(seed)
-    data = mutate(VALID[target.name], rng, rng.randrange(1, 4)) if rng.random() < 0.9 else rng.randbytes(200)
+    data = one_file_input(VALID[target.name], random.Random(seed))
     with tempfile.TemporaryDirectory() as folder:
         assert bounded(lambda: file_outcome(target, data, folder)) in ("ok", target.error.__name__)
 

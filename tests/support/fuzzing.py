@@ -261,6 +261,11 @@ def _file_targets() -> tuple[FileTarget, ...]:
 FILE_TARGETS = _file_targets()
 
 
+def one_file_input(valid: bytes, rng: random.Random) -> bytes:
+    """A mutated valid file, or random bytes one time in ten."""
+    return mutate(valid, rng, rng.randrange(1, 4)) if rng.random() < 0.9 else rng.randbytes(200)
+
+
 def file_outcome(target: FileTarget, data: bytes, folder: str) -> str:
     """'ok' or the loader's error's name; anything else propagates (the property under test).
     The file is written under `folder` with the target's name (a TOML kind is known by its folder)."""
