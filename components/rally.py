@@ -62,6 +62,7 @@ class PassPlanned(Event):
     variant = Field(np.int64)               # ... its directional variant ...
     kick_class = Field(np.int64)            # ... its kick class ...
     d_m = Field(np.float64)                 # ... and the D_m of the user's kick that chose it, or NaN
+    receiver_joint = Field(np.int64)        # the receiver's hit bone (-1: a winner, nobody plays it)
     launch_tick = Field(np.int64)
     arrival_tick = Field(np.int64)
     bounces = Field(np.int64)

@@ -6,6 +6,7 @@ import argparse
 import json
 import logging
 import math
+import os
 import re
 import sys
 from typing import NoReturn
@@ -109,6 +110,16 @@ def build_parser() -> argparse.ArgumentParser:
     play.add_argument("--sport", metavar="FILE", help="sport file (default data/sports/footvolley.toml)")
     play.add_argument("--teams", metavar="FILE", help="teams file (default data/teams/default.toml)")
     play.add_argument("--sensor", metavar="SPEC", help=SENSOR_HELP + " (default: the shipped recording)")
+
+    qa = sub.add_parser("qa", help="measure a scene's motion: skating, floor, pops, the ball in bodies, contacts")
+    qa.add_argument("scene", nargs="?", metavar="SCENE_DIR",
+                    help="a `simulate --export` folder (default: simulate a fresh scene and measure that)")
+    qa.add_argument("--ticks", type=_nonnegative, default=6000, help="ticks of the fresh scene (default 6000)")
+    qa.add_argument("--seed", type=_nonnegative, default=0, help="seed of the fresh scene (default 0)")
+    qa.add_argument("--sport", metavar="FILE", help="sport file: the fresh scene's, and whose clips set the "
+                                                    "joint-speed limits (default data/sports/footvolley.toml)")
+    qa.add_argument("--json", action="store_true", help="print one JSON object (keys: README, `footvolley qa`)")
+    qa.add_argument("--plot", metavar="OUT.png", help="draw the distributions")
 
     rec = sub.add_parser("record", help="capture a sensor's raw input to a file, for replay:FILE and for tests")
     rec.add_argument("--sensor", metavar="SPEC", required=True, help=SENSOR_HELP)
@@ -225,6 +236,24 @@ def cmd_simulate(args) -> int:
         for k in match.user_kicks:
             print(f"  user kick ticks {k['start_tick']}..{k['end_tick']}: {k['foot']}, {k['v_max']:.1f} m/s "
                   f"-> {k['clip']} at {k['direction']:g} deg, D_m {k['D_m']:.3f}")
+    return 0
+
+
+def cmd_qa(args) -> int:
+    import tempfile
+
+    from game.export import export_scene
+    from game.qa import describe, plot_qa, run_qa
+
+    with tempfile.TemporaryDirectory(prefix="footvolley-qa-") as fresh:
+        if args.scene is None:
+            export_scene(fresh, args.ticks, args.seed, args.sport)
+        report = run_qa(args.scene or fresh, args.sport)
+        if args.scene is None:
+            report["scene"] = f"simulate --ticks {args.ticks} --seed {args.seed}"
+    if args.plot:
+        plot_qa(report, args.plot)
+    print(json.dumps(report) if args.json else describe(report))
     return 0
 
 
@@ -354,7 +383,7 @@ def cmd_credits(args) -> int:
 
 
 COMMANDS = {"credits": cmd_credits, "simulate": cmd_simulate, "play": cmd_play, "schedule": cmd_schedule, "analyze": cmd_analyze,
-            "db": cmd_db, "pass": cmd_pass, "record": cmd_record, "sensors": cmd_sensors,
+            "db": cmd_db, "pass": cmd_pass, "record": cmd_record, "qa": cmd_qa, "sensors": cmd_sensors,
             "check": cmd_check}
 
 
@@ -383,3 +412,6 @@ def main(argv: list[str] | None = None) -> int:
     except (DataError, EngineError, UsageError) as exc:
         print(f"footvolley: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # `footvolley db info | head`: the reader left early; nothing more to say
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1

@@ -126,6 +126,9 @@ class Match:
                 "clip": db.clip_names[int(db.hits.clip[hit])], "hit": hit, "variant": int(planned["variant"][i]),
                 "direction": float(db.variants.direction[int(planned["variant"][i])]),
                 "foot": side_of(db.joint_names[int(db.hits.bone[hit])], self.spec.mirror_prefixes),
+                "passer_joint": db.joint_names[int(db.hits.bone[hit])],
+                "receiver_joint": None if planned["receiver_joint"][i] < 0 else
+                db.joint_names[int(planned["receiver_joint"][i])],
                 "class": db.class_names[int(planned["kick_class"][i])],
                 "D_m": None if np.isnan(planned["d_m"][i]) else float(planned["d_m"][i]),
                 "launch_tick": int(planned["launch_tick"][i]), "arrival_tick": int(planned["arrival_tick"][i]),

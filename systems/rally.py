@@ -291,6 +291,7 @@ def _commit(ctx, m, match, r, passer, receiver, kick, recv, receiver_row, launch
         "receiver_frame": r_contact}})
     ctx.events(PassPlanned).emit(pending_pass=pending, match=match, passer=passer, receiver=receiver, hit=p_hit,
                                  variant=p_variant, kick_class=int(p_class), d_m=p_dm,
+                                 receiver_joint=-1 if winner else int(db.hits.bone[r_hit]),
                                  launch_tick=launch, arrival_tick=arrival, bounces=trajectory.bounces,
                                  point_to=scorer if winner else -1)
     r.passes += 1

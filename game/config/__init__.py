@@ -6,6 +6,7 @@
     sport    data/sports/*.toml         a sport
     sensors  data/sensors.toml          sensor ingest
     teams    data/teams/*.toml          teams and the user's player
+    qa       data/qa.toml               how `footvolley qa` measures a scene
 
 A bad file raises one DataError naming the file, the key and what was expected. Each
 loader checks every key it knows and refuses keys it does not, so a typo in a data file
@@ -18,14 +19,15 @@ from pathlib import Path
 
 from game.config.engine import EngineConfig, load_engine
 from game.config.motions import load_motions
+from game.config.qa import QaConfig, load_qa
 from game.config.sensors import SensorConfig, load_sensors
 from game.config.sport import SportConfig, load_sport
 from game.config.table import DATA_DIR
 from game.config.teams import TEAMS_FILE, TeamsConfig, load_teams
 from game.errors import DataError
 
-__all__ = ["DATA_DIR", "TEAMS_FILE", "DataError", "EngineConfig", "SensorConfig", "SportConfig", "TeamsConfig",
-           "check_file", "load_engine", "load_motions", "load_sensors", "load_sport", "load_teams"]
+__all__ = ["DATA_DIR", "TEAMS_FILE", "DataError", "EngineConfig", "SensorConfig", "QaConfig", "SportConfig", "TeamsConfig",
+           "check_file", "load_engine", "load_motions", "load_qa", "load_sensors", "load_sport", "load_teams"]
 
 
 def check_file(path: str | Path) -> str:
@@ -50,8 +52,11 @@ def check_file(path: str | Path) -> str:
     if p.name == "sensors.toml":
         load_sensors(p)
         return "sensors"
+    if p.name == "qa.toml":
+        load_qa(p)
+        return "qa measures"
     if p.name == "engine.toml":
         load_engine(p)
         return "engine"
     raise DataError(f"{p}: not a data file this game knows (sports/, teams/, motions/, engine.toml, "
-                    f"sensors.toml or a .bvh)")
+                    f"sensors.toml, qa.toml or a .bvh)")

@@ -47,12 +47,12 @@ def test_each_player_bvh_gives_back_the_drawn_poses(scene):
 
 def test_ball_track_csv_and_json_agree_with_the_simulation(scene):
     match, recorder, files = scene
-    with open(files[-2], newline="") as f:
+    with open(files[-3], newline="") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == TICKS and rows[0]["tick"] == "1" and rows[-1]["tick"] == str(TICKS)
     last = match.world.get(match.ball, Position.value)
     assert [float(rows[-1][c]) for c in "xyz"] == pytest.approx(list(last))
-    data = json.load(open(files[-1]))
+    data = json.load(open(files[-2]))
     assert data["columns"] == list(rows[0]) and len(data["rows"]) == TICKS
     assert any(r[-1] == 1 for r in data["rows"])            # the ball flew
 
@@ -61,7 +61,7 @@ def test_simulate_export_writes_the_folder(tmp_path):
     out = run_cli("simulate", "--ticks", 120, "--export", tmp_path / "scene", "--json")
     assert out.returncode == 0, out.stderr
     report = json.loads(out.stdout)
-    assert len(report["exported"]) == 4 + 2
+    assert len(report["exported"]) == 4 + 3   # a BVH per player, ball.csv, ball.json, scene.json
     assert all((tmp_path / "scene").joinpath(p.split("/")[-1]).exists() for p in report["exported"])
     bad = run_cli("simulate", "--ticks", 5, "--export", tmp_path / "scene" / "ball.csv")
     assert bad.returncode == 2 and "not a folder" in bad.stderr
