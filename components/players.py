@@ -29,6 +29,8 @@ class PoseState(Component):
     yaw = Field(np.float64)             # degrees the clip is turned about the vertical
     pivot = Field(np.float64, (3,))     # the clip point (ground) placed on the anchor
     anchor = Field(np.float64, (3,))
+    correction = Field(np.float64, (3,))  # in a hit: the root's move still to spread over its run-up ...
+    corrected_by = Field(np.int64)        # ... complete on this frame (its contact); -1: none
 
 
 class HitPlan(Component):
@@ -36,7 +38,8 @@ class HitPlan(Component):
     start_tick = Field(np.int64)        # -1: nothing queued
     first = Field(np.int64)             # its first and last database frames (S_H)
     last = Field(np.int64)
-    free_from = Field(np.int64)         # after this frame (its S_B's end) the contact is made: the spot holds again
+    contact = Field(np.int64)           # its contact frame: the run-up brings the root to the plan by then; the spot
+                                        # holds again after it
     facing = Field(np.float64)          # the facing it starts with, degrees: the player turns to it first ...
     watch = Field(np.float64)           # ... after facing where the ball comes from, until face_hit_seconds before
     yaw = Field(np.float64)

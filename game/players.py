@@ -25,7 +25,7 @@ def player_components(t: MotionTables, team: int, spot, home_yaw: float) -> dict
         Player: {"team": team, "spot": spot, "home_yaw": home_yaw},
         PoseState: {"frame": frame, "mode": LINK, "link": link, "segment_last": int(t.link_last[link]),
                     "jump_from": jump[0], "jump_to": jump[1], "jump_link": jump[2], "yaw": yaw,
-                    "pivot": pivot, "anchor": anchor},
+                    "pivot": pivot, "anchor": anchor, "corrected_by": -1},
         HitPlan: {"start_tick": -1},
         Inertialization: {},
         DrawnPose: {"joints": joints, "played": joints},

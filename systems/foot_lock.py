@@ -12,11 +12,11 @@ from engine.motion.foot_ik import FootTables, lock_feet
 
 @kernel
 def foot_lock_kernel(rows_ps, rows_dp, rows_fl, frame, shown_joints, target, weight, locked, shown, planted, legs,
-                     moves_with_ankle, step, max_reach, max_slip):
+                     moves_with_ankle, step, max_reach, max_slip, floor):
     for i in range(rows_ps.shape[0]):
         ps, dp, fl = rows_ps[i], rows_dp[i], rows_fl[i]
         lock_feet(shown_joints[dp], planted[frame[ps]], target[fl], weight[fl], locked[fl], shown[fl], legs,
-                  moves_with_ankle, step, max_reach, max_slip)
+                  moves_with_ankle, step, max_reach, max_slip, floor)
 
 
 @system(reads=(PoseState,), writes=(DrawnPose, FootLock), resources=(FootTables,))
@@ -27,4 +27,4 @@ def foot_lock(ctx):
     t = ctx.resource(FootTables)
     foot_lock_kernel(q.rows[PoseState], q.rows[DrawnPose], q.rows[FootLock], ctx.column(PoseState.frame),
                      ctx.column(DrawnPose.joints), *ctx.columns(FootLock), t.planted, t.legs, t.moves_with_ankle,
-                     ctx.dt / t.params.blend_seconds, t.params.max_reach, t.params.max_slip)
+                     ctx.dt / t.params.blend_seconds, t.params.max_reach, t.params.max_slip, t.params.floor)

@@ -5,13 +5,22 @@ cheapest precomputed one that leaves it at least `min_link_frames_played` to pla
 jumps there; a hit section S_H queued in HitPlan starts on its tick; a hit section runs
 on into the link section that follows it in its clip. Every jump adds the pose difference
 as an offset that a critically damped spring decays (engine.inertialization), so no joint
-jumps. A player with no hit to go to is moved back towards its spot (at return_speed),
-so the run-up in the kicks does not walk players across the court.
+jumps.
 
+Steering moves the body only where the feet allow (FootTables.grounded: the clip's toes
+on the ground): freely in the flight phase of a step, and with a foot down by at most
+adjust_ratio of the clip's own root move; a turn pivots about the planted foot (both
+feet down: slowly, about their midpoint). A player with no hit to go to is moved back
+towards its spot (at return_speed), and farther than home_distance turns to walk back.
 While a hit is queued, a player in a link section faces where the ball comes from, then,
 face_hit_seconds before the hit, turns towards the facing the hit starts with (at
-`turn_rate`, about its root) and moves towards where the hit's root must start (at
-`approach_speed`), so the hit begins where the plan put it with little left to blend.
+`turn_rate`) and moves towards where the hit's root must start (at `approach_speed`).
+The hit then starts where the player is, and the way left to where the plan put it is
+spread over the run-up by the feet's slack (FootTables.slack), complete on the contact
+frame, so the contact stays exact without the body sliding over planted feet.
+
+No played root is farther than spot_radius from its spot, except between a run-up's
+contact frame and the plan (which keeps run-ups run_up_margin inside it).
 
 Placement: a database frame's joints p are drawn at R(yaw) (p - pivot) + anchor, the
 same placement as MotionDatabase.placed(), so a planned hit meets the ball where planned.
@@ -26,6 +35,7 @@ import numpy as np
 from components.players import HIT, LINK, DrawnPose, HitPlan, Inertialization, Player, PoseState
 from engine.ecs import system
 from engine.ecs.jit import kernel
+from engine.motion.foot_ik import FootTables
 from engine.motion.inertialization import inertialize_transition, inertialize_update
 from engine.motion.kinematics import keep_bone_lengths
 from engine.motion.motion_tables import MotionTables
@@ -34,19 +44,24 @@ from engine.motion.transitions import choose_jump, nearest_link_frame
 
 
 @kernel
-def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, drawn_pose, tables, params, tick, dt):
+def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, drawn_pose, tables, feet, params, tick,
+                         dt):
     """One frame more for every player. The component arguments are each component's columns
     in declared order (SystemContext.columns), `tables` is MotionTables.kernel_tables and
     `params` the playback numbers (_params); each is unpacked by name first."""
     rows_pl, rows_ps, rows_hp, rows_in, rows_dp = rows
     _, spot, _ = player
-    frame, mode, link, segment_last, jump_from, jump_to, jump_link, yaw, pivot, anchor = pose_state
-    hp_start_tick, hp_first, hp_last, hp_free_from, hp_facing, hp_watch, hp_yaw, hp_pivot, hp_anchor = hit_plan
+    frame, mode, link, segment_last, jump_from, jump_to, jump_link, yaw, pivot, anchor, correction, corrected_by = \
+        pose_state
+    (hp_start_tick, hp_first, hp_last, hp_contact, hp_facing, hp_watch, hp_yaw, hp_pivot,
+     hp_anchor) = hit_plan
     offset, offset_velocity = inertialization
     shown_joints, played, played_velocity = drawn_pose
     (positions, facings, link_first, link_last, link_of_frame, t_from, t_to, t_cost, feat_pos, feat_vel, w_p, w_v,
      fallback_to, fallback_link, end_to, end_link, parents, bone_lengths, root) = tables
-    (half_link, half_hit, return_speed, min_frames, turn_rate, approach_speed, spot_radius, face_hit_ticks) = params
+    grounded, toes, slack = feet
+    (half_link, half_hit, return_speed, min_frames, turn_rate, approach_speed, spot_radius, face_hit_ticks,
+     adjust_ratio, planted_turn_rate, home_distance) = params
     joints = positions.shape[1]
     raw = np.empty((joints, 3))
     for i in range(rows_ps.shape[0]):
@@ -57,6 +72,13 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, dr
             yaw[ps] = hp_yaw[hp]
             pivot[ps] = hp_pivot[hp]
             anchor[ps] = hp_anchor[hp]
+            # The run-up starts where the player is; the way to where the plan put it is
+            # spread over the run-up by the feet's slack, complete on the contact frame.
+            px, pz = root_at(positions, hp_first[hp], yaw[ps], pivot[ps], anchor[ps], root)
+            correction[ps, 0], correction[ps, 2] = px - played[dp, root, 0], pz - played[dp, root, 2]
+            anchor[ps, 0] -= correction[ps, 0]
+            anchor[ps, 2] -= correction[ps, 2]
+            corrected_by[ps] = hp_contact[hp]
             hp_start_tick[hp] = -1
             switched = True
         elif mode[ps] == LINK and frame[ps] == jump_from[ps]:  # take the transition S_T
@@ -84,31 +106,58 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, dr
                                                                     t_from, t_to, t_cost, fallback_to, fallback_link)
         f = frame[ps]
         pl = rows_pl[i]
+        if mode[ps] == HIT and 0 <= corrected_by[ps] and not switched:
+            spread_correction(anchor, correction, ps, slack, f, corrected_by[ps])
+            if f >= corrected_by[ps]:
+                corrected_by[ps] = -1
+        elif mode[ps] == LINK:
+            corrected_by[ps] = -1
+        yaw_before, ax_before, az_before = yaw[ps], anchor[ps, 0], anchor[ps, 2]
         if mode[ps] == LINK and hp_start_tick[hp] >= 0:
             # the ball, then the hit: face where it comes from until face_hit_ticks before the hit
             facing = hp_facing[hp] if hp_start_tick[hp] - tick <= face_hit_ticks else hp_watch[hp]
-            turn_towards(yaw, anchor, ps, positions, facings, f, pivot[ps], facing, turn_rate * dt, root)
+            turn_on_feet(yaw, anchor, ps, positions, facings, f, pivot[ps], facing, turn_rate * dt,
+                         planted_turn_rate * dt, grounded[f], toes, root)
             tx, tz = root_at(positions, hp_first[hp], hp_yaw[hp], hp_pivot[hp], hp_anchor[hp], root)
-            approach(anchor, ps, positions, f, yaw[ps], pivot[ps], tx, tz, approach_speed * dt, root)
+            approach(anchor, ps, positions, f, yaw[ps], pivot[ps], tx, tz,
+                     steer_step(positions, f, grounded[f], approach_speed * dt, adjust_ratio, root), root)
         elif mode[ps] == LINK:
-            approach(anchor, ps, positions, f, yaw[ps], pivot[ps], spot[pl, 0], spot[pl, 1], return_speed * dt,
-                     root)
-        if mode[ps] == LINK or f > hp_free_from[hp]:  # held within the spot radius, but never before a contact
-            keep_within(anchor, ps, positions, f, yaw[ps], pivot[ps], spot[pl, 0], spot[pl, 1], spot_radius, root)
+            x, z = root_at(positions, f, yaw[ps], pivot[ps], anchor[ps], root)
+            if (spot[pl, 0] - x) ** 2 + (spot[pl, 1] - z) ** 2 > home_distance ** 2:  # walk back, not slide back
+                turn_on_feet(yaw, anchor, ps, positions, facings, f, pivot[ps],
+                             np.rad2deg(np.arctan2(spot[pl, 0] - x, spot[pl, 1] - z)), turn_rate * dt,
+                             planted_turn_rate * dt, grounded[f], toes, root)
+            approach(anchor, ps, positions, f, yaw[ps], pivot[ps], spot[pl, 0], spot[pl, 1],
+                     steer_step(positions, f, grounded[f], return_speed * dt, adjust_ratio, root), root)
         place(positions, f, yaw[ps], pivot[ps], anchor[ps], raw)
         if switched:  # the old pose carried on one tick is the source; the new frame and the next, the destination
+            # ... moving as it will be shown: the clip's next frame with this tick's steering
+            # once more (else the blend would carry the steering on top of the steering)
             nxt = np.empty((joints, 3))
-            place(positions, min(f + 1, positions.shape[0] - 1), yaw[ps], pivot[ps], anchor[ps], nxt)
+            steered = anchor[ps].copy()
+            steered[0] += anchor[ps, 0] - ax_before
+            steered[2] += anchor[ps, 2] - az_before
+            place(positions, min(f + 1, positions.shape[0] - 1), 2.0 * yaw[ps] - yaw_before, pivot[ps], steered, nxt)
             inertialize_transition(offset[it, :joints], offset_velocity[it, :joints],
                                    played[dp, :joints] + played_velocity[dp, :joints] * dt,
                                    played_velocity[dp, :joints], raw, (nxt - raw) / dt)
-        inertialize_update(offset[it, :joints], offset_velocity[it, :joints], half_hit if mode[ps] == HIT else half_link,
-                           dt)
+        else:  # a new offset is already this tick's: decaying it too would advance the old motion twice
+            inertialize_update(offset[it, :joints], offset_velocity[it, :joints],
+                               half_hit if mode[ps] == HIT else half_link, dt)
         for j in range(joints):
             for a in range(3):
                 blended = raw[j, a] + offset[it, j, a]
                 played_velocity[dp, j, a] = (blended - played[dp, j, a]) / dt
                 played[dp, j, a] = blended
+        # Held within the spot radius (as played, blend included), but never on or just before a
+        # contact: in a run-up being corrected what the hold moves is taken off the correction
+        # left, so the contact frame still lands where planned.
+        correcting = mode[ps] == HIT and 0 <= corrected_by[ps] and f < corrected_by[ps]
+        if mode[ps] == LINK or f > hp_contact[hp] or correcting:
+            mx, mz = keep_within(played[dp, :joints], anchor[ps], spot[pl, 0], spot[pl, 1], spot_radius, root)
+            if correcting:
+                correction[ps, 0] -= mx
+                correction[ps, 2] -= mz
         # What is shown: the root where it is played, every bone at its rest length from it
         # (systems after this one may adjust it further).
         shown_joints[dp, root] = played[dp, root]
@@ -126,18 +175,52 @@ def jump(ps, to, to_link, frame, link, segment_last, yaw, pivot, anchor, positio
 
 
 @kernel
-def turn_towards(yaw, anchor, ps, positions, facings, frame, pivot, target, max_step, root):
-    """Turn the played clip about the player's root by at most max_step degrees towards the
-    world facing `target` (the clip's facing at `frame`, turned by yaw, is the current one)."""
+def steer_step(positions, frame, down, full_step, adjust_ratio, root):
+    """The most the body may be moved this tick: the whole steering step in the flight
+    phase of a step (no foot planted), else adjust_ratio of the clip's own root move, so a
+    planted foot is never dragged faster than the motion itself moves."""
+    if not (down[0] or down[1]):
+        return full_step
+    nxt = min(frame + 1, positions.shape[0] - 1)
+    dx, dz = positions[nxt, root, 0] - positions[frame, root, 0], positions[nxt, root, 2] - positions[frame, root, 2]
+    return min(full_step, adjust_ratio * np.sqrt(dx * dx + dz * dz))
+
+
+@kernel
+def spread_correction(anchor, correction, ps, slack, frame, last):
+    """Move the placement by this frame's share of the correction left: the frame's slack
+    over the slack left up to `last`, so the whole of it is applied on frame `last`."""
+    left = slack[last] - slack[frame - 1]
+    share = 1.0 if left <= 0.0 or frame >= last else (slack[frame] - slack[frame - 1]) / left
+    for a in (0, 2):
+        move = correction[ps, a] * share
+        anchor[ps, a] += move
+        correction[ps, a] -= move
+
+
+@kernel
+def turn_on_feet(yaw, anchor, ps, positions, facings, frame, pivot, target, max_step, planted_step, down, toes, root):
+    """Turn the played clip towards the world facing `target` (the clip's facing at `frame`,
+    turned by yaw, is the current one) about what holds the body: the planted foot (which
+    then stays exactly where it is), both feet's midpoint at planted_step when both are
+    planted, else the root; by at most max_step degrees."""
     now = yaw[ps] + heading_of(facings, frame)
     gap = wrap_degrees(target - now)
-    step = min(max(gap, -max_step), max_step)
+    limit = planted_step if down[0] and down[1] else max_step
+    step = min(max(gap, -limit), limit)
     if step == 0.0:
         return
-    rx, rz = root_at(positions, frame, yaw[ps], pivot, anchor[ps], root)  # the root, where it is drawn
+    if down[0] and down[1]:
+        lx, lz = root_at(positions, frame, yaw[ps], pivot, anchor[ps], toes[0])
+        rx, rz = root_at(positions, frame, yaw[ps], pivot, anchor[ps], toes[1])
+        cx, cz = 0.5 * (lx + rx), 0.5 * (lz + rz)
+    elif down[0] or down[1]:
+        cx, cz = root_at(positions, frame, yaw[ps], pivot, anchor[ps], toes[0] if down[0] else toes[1])
+    else:
+        cx, cz = root_at(positions, frame, yaw[ps], pivot, anchor[ps], root)
     c2, s2 = np.cos(np.deg2rad(step)), np.sin(np.deg2rad(step))
-    ax, az = anchor[ps, 0] - rx, anchor[ps, 2] - rz
-    anchor[ps, 0], anchor[ps, 2] = rx + c2 * ax + s2 * az, rz - s2 * ax + c2 * az
+    ax, az = anchor[ps, 0] - cx, anchor[ps, 2] - cz
+    anchor[ps, 0], anchor[ps, 2] = cx + c2 * ax + s2 * az, cz - s2 * ax + c2 * az
     yaw[ps] += step
 
 
@@ -154,30 +237,40 @@ def approach(anchor, ps, positions, frame, yaw, pivot, tx, tz, max_step, root):
 
 
 @kernel
-def keep_within(anchor, ps, positions, frame, yaw, pivot, sx, sz, radius, root):
-    """Move the played clip so its root is at most `radius` from the spot (sx, sz): the
-    clip's own root motion stops at the edge (it walks on the spot there)."""
-    x, z = root_at(positions, frame, yaw, pivot, anchor[ps], root)
-    dx, dz = x - sx, z - sz
+def keep_within(pose, anchor, sx, sz, radius, root):
+    """Move a played pose (and its placement's anchor) so its root is at most `radius` from
+    the spot (sx, sz): the clip's own root motion stops at the edge (it walks on the spot
+    there). Returns the move (x, z)."""
+    dx, dz = pose[root, 0] - sx, pose[root, 2] - sz
     d = np.sqrt(dx * dx + dz * dz)
-    if d > radius:
-        anchor[ps, 0] -= dx * (1.0 - radius / d)
-        anchor[ps, 2] -= dz * (1.0 - radius / d)
+    if d <= radius:
+        return 0.0, 0.0
+    mx, mz = -dx * (1.0 - radius / d), -dz * (1.0 - radius / d)
+    anchor[0] += mx
+    anchor[2] += mz
+    for j in range(pose.shape[0]):
+        pose[j, 0] += mx
+        pose[j, 2] += mz
+    return mx, mz
 
 
-@system(reads=(Player,), writes=(PoseState, HitPlan, Inertialization, DrawnPose), resources=(MotionTables,))
+@system(reads=(Player,), writes=(PoseState, HitPlan, Inertialization, DrawnPose), resources=(MotionTables, FootTables))
 def player_motion(ctx):
     t = ctx.resource(MotionTables)
+    feet = ctx.resource(FootTables)
+    foot_tables = (feet.grounded, feet.legs[:, 3].copy(), feet.slack)
     q = ctx.query(Player, PoseState, HitPlan, Inertialization, DrawnPose)
     if not len(q):
         return
     rows = tuple(q.rows[c] for c in (Player, PoseState, HitPlan, Inertialization, DrawnPose))
     player_motion_kernel(rows, ctx.columns(Player), ctx.columns(PoseState), ctx.columns(HitPlan),
-                         ctx.columns(Inertialization), ctx.columns(DrawnPose), t.kernel_tables, _params(t.playback, ctx.dt),
+                         ctx.columns(Inertialization), ctx.columns(DrawnPose), t.kernel_tables, foot_tables,
+                         _params(t.playback, feet, ctx.dt),
                          ctx.tick, ctx.dt)
 
 
-def _params(pb, dt: float) -> tuple:
+def _params(pb, feet: FootTables, dt: float) -> tuple:
     """The playback numbers the kernel unpacks, in its order."""
     return (pb.blend_half_life, pb.hit_blend_half_life, pb.return_speed, pb.min_link_frames_played, pb.turn_rate,
-            pb.approach_speed, pb.spot_radius, int(round(pb.face_hit_seconds / dt)))
+            pb.approach_speed, pb.spot_radius, int(round(pb.face_hit_seconds / dt)), feet.params.adjust_ratio,
+            pb.planted_turn_rate, pb.home_distance)

@@ -121,7 +121,8 @@ def _queue_hit(ctx, match: _Match, number: int, hit: int, facing: float, stand: 
     sb_first = int(db.hits.S_B_first[hit])
     plan = ctx.row_view(HitPlan, match.entity[number])
     plan.start_tick = contact_tick - 1 - (contact_frame - first)
-    plan.first, plan.last, plan.free_from = first, int(db.hits.last[hit]), int(db.hits.S_B_last[hit])
+    plan.first, plan.last = first, int(db.hits.last[hit])
+    plan.contact = contact_frame
     plan.yaw = facing - float(db.clips.forward_yaw[clip])
     start_facing = db.facing[first]  # the clip's own facing at the hit's first frame, turned by yaw
     plan.facing = plan.yaw + float(yaw_degrees(start_facing))
@@ -186,7 +187,7 @@ def _keep_home(ctx, m: _Match, number: int, hit: int, facing: float, stand: np.n
     first, contact_end = _segment_first(tables, hit), int(db.hits.S_B_last[hit])
     d = tables.positions[first:contact_end + 1, root] - tables.positions[int(db.hits.S_B_first[hit]), root]
     path = _turned(db, hit, facing, d)
-    radius = tables.playback.spot_radius
+    radius = tables.playback.spot_radius - tables.playback.run_up_margin
     for _ in range(4):  # move the stand towards home until the farthest root is inside
         far = path + stand - home
         reach = np.hypot(far[:, 0], far[:, 2])

@@ -2,7 +2,9 @@
 the leg bends to keep it there (two-bone IK on positions), as in Holden's Motion-Matching
 controller. A foot is planted where the clip itself has it still and low.
 
-    planted    the clip's toe below contact_height and slower than contact_speed
+    planted    the clip's toe below contact_height and slower than contact_speed, and the
+               shorter pauses between two such runs while the toe stays low (a shuffle
+               on the spot is not a step: letting go there would drag the foot)
     lock       on planting, the toe's drawn position is kept; the lock's weight rises
                to 1 over blend_seconds, and falls to 0 over the same when the clip lifts it
     IK         the ankle is put where the locked toe needs it; the knee bends in its own
@@ -28,14 +30,24 @@ class FootLockParams:
     blend_seconds: float
     max_reach: float                              # share of thigh + shin the leg may stretch to
     max_slip: float                               # m: a lock this far from the played foot is dragged
+    hold_frames: int                              # a low foot's pause in planting shorter than this holds
+    adjust_ratio: float                           # with a foot planted, the body moves at most this x the clip's speed
+    floor: float                                  # m: no foot joint is shown lower
 
 
-def planted_frames(positions: np.ndarray, toe: int, fps: float, height: float, speed: float) -> np.ndarray:
+def planted_frames(positions: np.ndarray, toe: int, fps: float, height: float, speed: float,
+                   hold_frames: int) -> np.ndarray:
     """(frames,) bool: the database's toe is planted (per frame of the concatenated clips;
     speeds across a clip boundary are one frame wrong at worst)."""
     pos = np.ascontiguousarray(positions[:, toe])
     v = np.linalg.norm(central_velocity(pos, fps)[:, [0, 2]], axis=1)
-    return (pos[:, 1] < height) & (v < speed)
+    low = pos[:, 1] < height
+    planted = low & (v < speed)
+    edges = np.flatnonzero(np.diff(planted.astype(np.int8)))   # a pause: from a fall (1 -> 0) to a rise (0 -> 1)
+    for a, b in zip(edges[:-1], edges[1:]):
+        if planted[a] and not planted[a + 1] and b - a <= hold_frames and low[a + 1:b + 1].all():
+            planted[a + 1:b + 1] = True
+    return planted
 
 
 @kernel
@@ -74,7 +86,7 @@ def two_bone(pose, hip, knee, ankle, gx, gy, gz, fx, fz, max_reach):
 
 
 @kernel
-def lock_feet(pose, down, target, weight, locked, shown, legs, moves_with_ankle, step, max_reach, max_slip):
+def lock_feet(pose, down, target, weight, locked, shown, legs, moves_with_ankle, step, max_reach, max_slip, floor):
     """One player's two feet for one tick, the lock's state machine and its IK.
 
     pose (J, 3): the shown pose, changed in place; down (2,): the played frame has the foot
@@ -82,10 +94,11 @@ def lock_feet(pose, down, target, weight, locked, shown, legs, moves_with_ankle,
     point, its weight, whether it is held, and the toe as shown last tick); step: the
     weight's change per tick (dt / blend_seconds).
 
-    Where the foot is planted, lock it at its shown toe position; ease the lock's weight in
-    or out; bend the leg so the toe goes to the lock, the foot moving rigidly with the ankle;
+    Where the foot is planted, lock it at its shown toe position; ease the lock's weight
+    out when the clip lifts it; bend the leg so the toe goes to the lock, the foot moving rigidly with the ankle;
     if the leg cannot reach, or the played foot has gone more than max_slip away, the lock
-    follows the foot (so letting go is never a jump)."""
+    follows the foot (so letting go is never a jump). Last, a foot below `floor` is lifted
+    onto it by the same IK (blends and locks can push a toe into the sand)."""
     for foot in range(2):
         knee, ankle, toe = legs[foot, 1], legs[foot, 2], legs[foot, 3]
         tg = target[foot]
@@ -99,7 +112,11 @@ def lock_feet(pose, down, target, weight, locked, shown, legs, moves_with_ankle,
             k = max_slip / far
             gx, gy, gz = gx * k, gy * k, gz * k
             tg[0], tg[1], tg[2] = pose[toe, 0] + gx, pose[toe, 1] + gy, pose[toe, 2] + gz
-        w = min(1.0, weight[foot] + step) if down[foot] else max(0.0, weight[foot] - step)
+        # A lock holds the toe on the ground plane only: its height is the clip's (settling
+        # onto the ground, lifting off it). It takes hold at once (it starts where the toe is
+        # shown, so nothing jumps) and lets go over blend_seconds, while the foot rises.
+        gy = 0.0
+        w = 1.0 if down[foot] else max(0.0, weight[foot] - step)
         weight[foot] = w
         if w > 0.0:
             fx, fz = pose[toe, 0] - pose[ankle, 0], pose[toe, 2] - pose[ankle, 2]
@@ -114,8 +131,34 @@ def lock_feet(pose, down, target, weight, locked, shown, legs, moves_with_ankle,
             if down[foot]:  # out of reach: the lock gives way to where the foot could go
                 for a in range(3):
                     tg[a] = pose[toe, a] + (tg[a] - pose[toe, a]) * (1.0 - w)
+        lowest = np.inf
+        for j in range(moves_with_ankle.shape[1]):
+            if moves_with_ankle[foot, j]:
+                lowest = min(lowest, pose[j, 1])
+        if lowest < floor:
+            fx, fz = pose[toe, 0] - pose[ankle, 0], pose[toe, 2] - pose[ankle, 2]
+            fn = max(np.sqrt(fx * fx + fz * fz), 1e-9)
+            sx, sy, sz = two_bone(pose, legs[foot, 0], knee, ankle, pose[ankle, 0], pose[ankle, 1] + floor - lowest,
+                                  pose[ankle, 2], fx / fn, fz / fn, max_reach)
+            for j in range(moves_with_ankle.shape[1]):
+                if moves_with_ankle[foot, j]:
+                    pose[j, 0] += sx
+                    pose[j, 1] += sy
+                    pose[j, 2] += sz
         for a in range(3):
             shown[foot, a] = pose[toe, a]
+
+
+def steering_slack(positions: np.ndarray, grounded: np.ndarray, root: int, adjust_ratio: float) -> np.ndarray:
+    """(frames,) cumulative: how far the body may be moved, per frame, without dragging a
+    foot on the ground: the clip's own root step in the flight phase of a step, adjust_ratio
+    of it with a foot on the ground, and a hair (1e-4 m) where the clip stands still, so a correction
+    spread by it is always complete. A correction c applied between frames a and b moves
+    by c (slack[f] - slack[a]) / (slack[b] - slack[a]) at frame f."""
+    step = np.zeros(positions.shape[0])
+    d = np.diff(positions[:, root], axis=0)
+    step[1:] = np.hypot(d[:, 0], d[:, 2]) * np.where(grounded[1:].any(axis=1), adjust_ratio, 1.0) + 1e-4
+    return np.cumsum(step)
 
 
 class FootTables:
@@ -133,6 +176,11 @@ class FootTables:
                     k = int(parents[k])
                 self.moves_with_ankle[foot, j] = k >= 0
         self.planted = np.ascontiguousarray(np.column_stack([
-            planted_frames(db.positions, int(self.legs[f, 3]), fps, params.contact_height, params.contact_speed)
+            planted_frames(db.positions, int(self.legs[f, 3]), fps, params.contact_height, params.contact_speed,
+                           params.hold_frames)
             for f in range(2)]))
+        # Steering reads where the clip's feet are on the ground, planted or landing.
+        self.grounded = np.ascontiguousarray(db.positions[:, self.legs[:, 3], 1] < params.contact_height)
+        self.slack = steering_slack(db.positions, self.grounded, int(np.flatnonzero(parents < 0)[0]),
+                                    params.adjust_ratio)
         self.params = params

@@ -85,6 +85,9 @@ class Playback:
     approach_speed: float        # m/s towards where the next hit must start
     hit_pre_roll_frames: int     # a hit segment starts this long before its S_H, in the same clip
     face_hit_seconds: float      # a receiver faces the ball until this long before its hit, then the hit's facing
+    planted_turn_rate: float     # degrees per second a player turns with both feet planted (about their midpoint)
+    home_distance: float         # m: a player with no hit queued farther than this from its spot turns to walk back
+    run_up_margin: float         # m: a planned run-up keeps this far inside spot_radius (the blend's residual)
 
 
 @dataclass(frozen=True)

@@ -107,7 +107,10 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
                         turn_rate=pb.number("turn_rate", 0, 100_000),
                         approach_speed=pb.number("approach_speed", 0, 100),
                         hit_pre_roll_frames=pb.integer("hit_pre_roll_frames", 0, 10_000),
-                        face_hit_seconds=pb.number("face_hit_seconds", 0, 60))
+                        face_hit_seconds=pb.number("face_hit_seconds", 0, 60),
+                        planted_turn_rate=pb.number("planted_turn_rate", 0, 100_000),
+                        run_up_margin=pb.number("run_up_margin", 0, 1),
+                        home_distance=pb.number("home_distance", 0, 100))
     pb.done()
     fl = root.table("foot_lock")
     legs: list[tuple[str, str, str, str]] = []
@@ -120,7 +123,10 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
                                contact_speed=fl.number("contact_speed", 0, 100),
                                blend_seconds=fl.number("blend_seconds", 0, 10, low_open=True),
                                max_reach=fl.number("max_reach", 0, 1, low_open=True),
-                               max_slip=fl.number("max_slip", 0, 10))
+                               max_slip=fl.number("max_slip", 0, 10),
+                               hold_frames=fl.integer("hold_frames", 0, 10_000),
+                               adjust_ratio=fl.number("adjust_ratio", 0, 10),
+                               floor=fl.number("floor", -1, 0))
     fl.done()
     if min_link < window:
         raise DataError(f"{root.path}: analysis.min_link_frames ({min_link}) must be at least "

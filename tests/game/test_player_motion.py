@@ -6,6 +6,7 @@ import pytest
 from components.players import HIT, LINK, MAX_JOINTS, DrawnPose, HitPlan, PoseState
 from engine.ecs import Schedule, World
 from engine.motion import motion_db
+from engine.motion.foot_ik import FootTables
 from engine.motion.motion_tables import MotionTables
 from game.config import load_motions
 from game.players import player_components
@@ -17,12 +18,16 @@ SPOTS = [(-4.0, -2.0), (-4.0, 2.0), (4.0, -2.0), (4.0, 2.0), (-8.0, 0.0), (8.0, 
 @pytest.fixture(scope="module")
 def tables():
     spec = load_motions()
-    return MotionTables(motion_db.build(spec), spec.playback, spec.transition, MAX_JOINTS)
+    db = motion_db.build(spec)
+    tables = MotionTables(db, spec.playback, spec.transition, MAX_JOINTS)
+    tables.feet = FootTables(db, spec.foot_lock, float(db.clips.fps[0]))  # the players plugin's other resource
+    return tables
 
 
 def six_players(tables, seed=0):
     world = World(seed=seed)
     world.insert_resource(tables)
+    world.insert_resource(tables.feet)
     ids = [world.spawn(player_components(tables, i % 2, np.array(s), 90.0 if s[0] < 0 else -90.0))
            for i, s in enumerate(SPOTS)]
     return world, ids, Schedule(("motion",)).add("motion", player_motion).bind(world)
@@ -55,7 +60,7 @@ def test_ten_thousand_ticks_without_a_jump_a_nan_or_a_walk_off(tables):
         prev = now.copy()
     assert jumps > 100  # the players really do take transitions
     assert np.all(worst <= 1.5 * link_step), db.joint_names[int(np.argmax(worst / link_step))]
-    assert farthest <= tables.playback.spot_radius
+    assert farthest <= tables.playback.spot_radius + 1e-9   # (held at the edge exactly, to rounding)
 
 
 def test_a_queued_hit_meets_its_planned_contact_point(tables):
@@ -72,11 +77,10 @@ def test_a_queued_hit_meets_its_planned_contact_point(tables):
     first = max(int(db.clip_start[clip]), int(db.hits.first[hit]) - tables.playback.hit_pre_roll_frames)
     yaw = facing - float(db.clips.forward_yaw[clip])
     start = world.tick + 10
-    world.insert(ids[0], HitPlan, start_tick=start, first=first, last=int(db.hits.last[hit]),
-                 free_from=int(db.hits.S_B_last[hit]), yaw=yaw,
-                 facing=yaw + float(np.rad2deg(np.arctan2(*db.facing[first]))), pivot=root_ground,
-                 anchor=(stand[0], 0.0, stand[1]))
     contact = int(db.hits.F_S[hit])  # the frame the planner would launch from
+    world.insert(ids[0], HitPlan, start_tick=start, first=first, last=int(db.hits.last[hit]), contact=contact,
+                 yaw=yaw, facing=yaw + float(np.rad2deg(np.arctan2(*db.facing[first]))), pivot=root_ground,
+                 anchor=(stand[0], 0.0, stand[1]))
     arrive = start + (contact - first)
     while world.tick <= arrive:
         bound.run_tick()

@@ -115,7 +115,8 @@ def test_planted_feet_stay_put(long_rally):
     slide = long_rally[5]
     shown, played = slide["joints"], slide["played"]
     assert shown.shape[0] > 10_000
-    assert np.median(played) > 0.3                       # what the locks have to hold against
+    assert np.median(played) > 0.2                       # what the locks have to hold against (steering over a
+                                                         # planted foot is bounded by adjust_ratio now)
     assert np.median(shown) < 0.05                       # m/s: a planted foot is still
     assert np.percentile(shown, 75) < 0.6 * np.percentile(played, 75)
 

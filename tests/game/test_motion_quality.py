@@ -1,0 +1,53 @@
+"""What a user gets from a long simulation, judged by `footvolley qa` on the exported
+files (one shared run): the feet, the floor and the contacts. The measures themselves are
+tested on known cases in tests/game/test_qa.py and tests/motion/test_quality.py."""
+
+import json
+
+import pytest
+
+from tests.support import run_cli
+
+TICKS, SEED = 6000, 3
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("long_scene")
+    sim = run_cli("simulate", "--ticks", str(TICKS), "--seed", str(SEED), "--export", str(folder), "--json")
+    assert sim.returncode == 0, sim.stderr
+    qa = run_cli("qa", str(folder), "--json")
+    assert qa.returncode == 0, qa.stderr
+    return json.loads(sim.stdout), json.loads(qa.stdout)
+
+
+def test_no_joint_goes_into_the_sand(runs):
+    _, qa = runs
+    for p in qa["players"]:
+        assert p["lowest_joint"]["height"] >= -0.025, p["name"]
+        assert p["frames_below_floor"] == 0
+
+
+def test_every_contact_is_within_2_cm_and_on_its_hit_frame(runs):
+    sim, qa = runs
+    played = [p for p in sim["passes"] if p.get("arrived_tick") is not None and p["contact_error"] is not None]
+    assert len(played) >= 10
+    assert all(p["hit_frame_error"] == 0 for p in played)
+    assert qa["contact_error"]["max"] <= 0.02
+    assert len([c for c in qa["contacts"] if c["kind"] == "reception"]) == len(played)
+
+
+def test_no_joint_pops(runs):
+    _, qa = runs
+    assert [p["pop_frames"] for p in qa["players"]] == [0] * len(qa["players"])
+
+
+def test_planted_feet_hold_far_better_than_sliding(runs):
+    # Regression bounds, not the aims (median 3 cm and p95 10 cm per player: not met yet; on
+    # this run the medians are 1-4 cm, the p95s 20-46 cm). The steering used to drag planted
+    # feet by a median 40 cm per stance, p95 71-76 cm.
+    _, qa = runs
+    for p in qa["players"]:
+        assert p["stance_drift"]["count"] >= 20, p["name"]
+        assert p["stance_drift"]["median"] <= 0.06, p["name"]
+        assert p["stance_drift"]["p95"] <= 0.60, p["name"]
