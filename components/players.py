@@ -45,6 +45,11 @@ class HitPlan(Component):
     yaw = Field(np.float64)
     pivot = Field(np.float64, (3,))
     anchor = Field(np.float64, (3,))
+    lift = Field(np.float64)            # m the kicking foot is raised by on the contact (0: as the clip) ...
+    lift_leg = Field(np.int64)          # ... on this leg (a FootTables.legs row), rising from this tick ...
+    lift_from_tick = Field(np.int64)
+    lift_peak_tick = Field(np.int64)    # ... to the tick that plays the contact frame, falling until ...
+    lift_to_tick = Field(np.int64)      # ... this one (whatever is played by then)
 
 
 class Inertialization(Component):

@@ -27,6 +27,7 @@ class RallyRules:
     near_distance: float                    # m: a nearer teammate gets a toss, a farther one a pass
     winner_chance: float                    # the chance an attack is not returned
     max_launch_speed: tuple[float, ...]     # m/s per KickClass: the fastest launch each may give
+    contact_heights: tuple[tuple[float, float], ...]  # m per KickClass: the ball's centre at a reception, low-high
 
 
 class Rally(Component):

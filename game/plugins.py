@@ -17,6 +17,7 @@ from game.config import SportConfig
 from systems.ball_flight import ball_flight
 from systems.foot_lock import foot_lock
 from systems.keyboard_kicks import keyboard_kicks
+from systems.kick_warp import kick_warp
 from systems.launch_passes import launch_passes
 from systems.pass_arrival import pass_arrival
 from systems.player_motion import player_motion
@@ -44,8 +45,8 @@ def passes_plugin() -> Plugin:
 
 
 def players_plugin(db: MotionDatabase, spec: MotionSpec) -> Plugin:
-    """Players: link sections, transitions, queued hits, inertialization, foot locks."""
-    return Plugin("players", systems=(player_motion, foot_lock),
+    """Players: link sections, transitions, queued hits, inertialization, lifted kicks, foot locks."""
+    return Plugin("players", systems=(player_motion, kick_warp, foot_lock),
                   resources=(MotionTables(db, spec.playback, spec.transition, MAX_JOINTS),
                              FootTables(db, spec.foot_lock, float(db.clips.fps[0]))))
 

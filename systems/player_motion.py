@@ -53,8 +53,8 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, dr
     _, spot, _ = player
     frame, mode, link, segment_last, jump_from, jump_to, jump_link, yaw, pivot, anchor, correction, corrected_by = \
         pose_state
-    (hp_start_tick, hp_first, hp_last, hp_contact, hp_facing, hp_watch, hp_yaw, hp_pivot,
-     hp_anchor) = hit_plan
+    (hp_start_tick, hp_first, hp_last, hp_contact, hp_facing, hp_watch, hp_yaw, hp_pivot, hp_anchor,
+     _, _, _, _, _) = hit_plan   # (the lift's columns are kick_warp's)
     offset, offset_velocity = inertialization
     shown_joints, played, played_velocity = drawn_pose
     (positions, facings, link_first, link_last, link_of_frame, t_from, t_to, t_cost, feat_pos, feat_vel, w_p, w_v,

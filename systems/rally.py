@@ -19,6 +19,8 @@ never per player per tick.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from components.ball import Ball, PassLaunched
@@ -31,7 +33,9 @@ from engine.ball.ballistics import BallPhysics
 from engine.ball.pass_planning import ContactModel, ball_centre, choose, plan_pass, solve_nearest_time
 from engine.ball.trajectory import FlightChoice, SolveFailure
 from engine.ecs import system
+from engine.motion.foot_ik import FootTables
 from engine.motion.motion_tables import MotionTables
+from engine.motion.motion_warp import lift_pops, reachable_lift
 from engine.motion.placement import HitWindow, turn_on_ground, yaw_degrees
 
 
@@ -111,9 +115,10 @@ def _facing(db, hit: int, frm: np.ndarray, to: np.ndarray) -> float:
 
 
 def _queue_hit(ctx, match: _Match, number: int, hit: int, facing: float, stand: np.ndarray, contact_tick: int,
-               contact_frame: int, ball_from: int | None = None) -> None:
+               contact_frame: int, ball_from: int | None = None, lift: Lift | None = None) -> None:
     """Step 5: queue the player's hit so `contact_frame` is drawn at time contact_tick * dt.
-    A receiver watches the player the ball comes from (ball_from) until it turns to its hit."""
+    A receiver watches the player the ball comes from (ball_from) until it turns to its hit,
+    and meets the ball with its foot lifted (`lift`) when the ball comes in the air."""
     t = ctx.resource(MotionTables)
     db = t.db
     clip = int(db.hits.clip[hit])
@@ -123,6 +128,12 @@ def _queue_hit(ctx, match: _Match, number: int, hit: int, facing: float, stand: 
     plan.start_tick = contact_tick - 1 - (contact_frame - first)
     plan.first, plan.last = first, int(db.hits.last[hit])
     plan.contact = contact_frame
+    plan.lift = 0.0 if lift is None else lift.height
+    plan.lift_leg = -1 if lift is None else lift.leg
+    rise, fall = _lift_span(t, hit, contact_frame)
+    plan.lift_peak_tick = contact_tick - 1                                      # the tick that plays contact_frame
+    plan.lift_from_tick = plan.lift_peak_tick - rise
+    plan.lift_to_tick = plan.lift_peak_tick + fall
     plan.yaw = facing - float(db.clips.forward_yaw[clip])
     start_facing = db.facing[first]  # the clip's own facing at the hit's first frame, turned by yaw
     plan.facing = plan.yaw + float(yaw_degrees(start_facing))
@@ -134,13 +145,78 @@ def _queue_hit(ctx, match: _Match, number: int, hit: int, facing: float, stand: 
     plan.anchor = stand
 
 
+@dataclass(frozen=True)
+class Lift:
+    """A reception's kick lifted to meet the ball in the air."""
+    height: float   # m, the kicking foot's rise on the contact frame
+    leg: int        # a FootTables.legs row
+
+
+def _joint_at(db, hit: int, facing: float, stand: np.ndarray, row: int, joint: int) -> np.ndarray:
+    """Where a joint is on row `row` of a hit's S_B as the hit is placed (facing, stand)."""
+    clip = int(db.hits.clip[hit])
+    first = int(db.hits.S_B_first[hit]) - int(db.clip_start[clip])
+    pos, _ = db.placed(clip, slice(first, first + row + 1), joint, facing, (stand[0], stand[2]))
+    return pos[-1]
+
+
+def _lift(ctx, recv, row: int, wanted: float) -> Lift:
+    """The lift that brings the receiver's contact on S_B row `row` to a ball centre at
+    height `wanted`, as far as its kicking leg reaches without folding past its limit."""
+    db, feet = ctx.resource(MotionTables).db, ctx.resource(FootTables)
+    hit, _, facing, stand, window = recv
+    leg = 0 if feet.moves_with_ankle[0, int(db.hits.bone[hit])] else 1
+    hip, knee, ankle = (_joint_at(db, hit, facing, stand, row, int(j)) for j in feet.legs[leg, :3])
+    length = float(np.linalg.norm(knee - hip) + np.linalg.norm(ankle - knee))
+    centre = ball_centre(window.positions[row], window.velocities[row], ctx.resource(BallPhysics).radius)
+    height = reachable_lift(hip, ankle, wanted - float(centre[1]), length, feet.params.max_reach,
+                            feet.params.min_fold)
+    t = ctx.resource(MotionTables)
+    contact = int(db.hits.S_B_first[hit]) + row
+    rise, fall = _lift_span(t, hit, contact)
+    last = min(contact + fall, int(db.clip_start[int(db.hits.clip[hit]) + 1]) - 1)  # (what follows, in its clip)
+    for _ in range(LIFT_TRIES):  # a fast kick lifted high would swing the knee faster than any clip
+        if not lift_pops(t.positions, contact - rise, contact, last, height, feet.legs[leg], feet.moves_with_ankle[leg],
+                         feet.params.max_reach, feet.step_limits, feet.params.max_step_ratio):
+            return Lift(height, leg)
+        height *= LIFT_BACK_OFF
+    return Lift(0.0, leg)
+
+
+LIFT_TRIES, LIFT_BACK_OFF = 4, 0.6  # a lift that would pop is tried again this much lower, so often
+
+
+def _lift_span(tables, hit: int, contact: int) -> tuple[int, int]:
+    """(frames rising before the contact, frames falling after it) of a lifted kick: from its
+    last step, lift_lead_frames before its S_H, to at least lift_fall_frames after."""
+    db, pb = tables.db, tables.playback
+    rise_from = max(_segment_first(tables, hit), int(db.hits.first[hit]) - pb.lift_lead_frames)
+    return contact - rise_from, max(int(db.hits.last[hit]) - contact, pb.lift_fall_frames)
+
+
+def _wanted_height(ctx, hit: int) -> float:
+    """A reception's ball height, drawn from the sport's range for the receiver's kick class."""
+    db = ctx.resource(MotionTables).db
+    lo, hi = ctx.resource(RallyRules).contact_heights[int(db.hits.kick_class[hit])]
+    return lo + (hi - lo) * float(ctx.rng.random()) if hi > 0.0 else 0.0
+
+
+def _lifted(recv, lift: Lift):
+    """The receiver's side with its hit window raised by the lift (the window's rows are
+    candidate contacts; the lift's displacement map is flat on the contact frame)."""
+    hit, d_m, facing, stand, window = recv
+    raised = window.positions + np.array([0.0, lift.height, 0.0])
+    return hit, d_m, facing, stand, HitWindow(raised, window.velocities)
+
+
 def _variant(db, hit: int, facing: float) -> int:
     return db.nearest_variant(int(db.hits.clip[hit]), facing)
 
 
 @system(reads=(Player, PlayerNumber, DrawnPose), writes=(Rally, HitPlan, KickChoice, Ball, Position, Velocity),
         listens=(PassLaunched,), emits=(PassPlanned,),
-        resources=(MotionTables, BallPhysics, ContactModel, FlightChoice, RallyRules), commands=True, rng=True)
+        resources=(MotionTables, FootTables, BallPhysics, ContactModel, FlightChoice, RallyRules), commands=True,
+        rng=True)
 def rally(ctx):
     q = ctx.query(Rally)
     if not len(q):
@@ -226,9 +302,22 @@ def _serve(ctx, match: int, r) -> None:
     server, receiver = order[r.turn % len(order)], order[(r.turn + 1) % len(order)]
     s_hit, s_class, s_dm, s_facing, s_stand, s_window = _kicker(ctx, m, server, receiver)
     recv, lead, next_target = _receiver_side(ctx, m, r, receiver)
-    plan = plan_pass(s_window, recv[4], next_target, ctx.resource(ContactModel).gain, physics, ctx.dt, flight.bounces,
-                     rules.max_launch_speed[s_class], max(min_ticks, lead), max_ticks, flight.rule,
-                     flight.bounce_fraction)
+    gain = ctx.resource(ContactModel).gain
+    wanted = _wanted_height(ctx, recv[0])
+
+    def planned(lift: Lift):
+        return plan_pass(s_window, _lifted(recv, lift)[4], next_target, gain, physics, ctx.dt, flight.bounces,
+                         rules.max_launch_speed[s_class], max(min_ticks, lead), max_ticks, flight.rule,
+                         flight.bounce_fraction)
+
+    first_row, _, _ = choose(recv[4], next_target, gain, physics, ctx.dt, max_ticks)     # step 3, on the ground
+    lift = _lift(ctx, recv, first_row, wanted)
+    plan = planned(lift)
+    if not isinstance(plan, SolveFailure) and plan.receiver_frame != first_row:  # the lifted window chose another row
+        there = _lift(ctx, recv, plan.receiver_frame, wanted)
+        if there.height < lift.height:
+            lift, plan = there, planned(there)
+    recv = _lifted(recv, lift)
     if isinstance(plan, SolveFailure):
         r.serve_tick = ctx.tick + 1 + int(rules.restart_delay_seconds / ctx.dt)
         return
@@ -240,7 +329,7 @@ def _serve(ctx, match: int, r) -> None:
     ctx.column(Ball.in_flight)[ball] = False  # held by the server's pending hit
     ctx.column(Position.value)[ctx.rows_of(Position, np.array([r.ball]))[0]] = plan.trajectory.p0
     ctx.column(Velocity.value)[ctx.rows_of(Velocity, np.array([r.ball]))[0]] = 0.0
-    _commit(ctx, m, match, r, server, receiver, (s_hit, _variant(db, s_hit, s_facing), s_class, s_dm), recv,
+    _commit(ctx, m, match, r, server, receiver, (s_hit, _variant(db, s_hit, s_facing), s_class, s_dm), recv, lift,
             plan.receiver_frame, launch, plan.travel_ticks, plan.trajectory)
 
 
@@ -255,8 +344,10 @@ def _next_pass(ctx, match: int, r) -> None:
     kick_class = KickClass(int(db.hits.kick_class[r.next_hit]))  # chosen for this kick when it was received
     kick = (r.next_hit, r.next_variant, kick_class, r.next_dm)
     recv, lead, next_target = _receiver_side(ctx, m, r, receiver)
+    f_h2, _, _ = choose(recv[4], next_target, gain, phys, ctx.dt, max_ticks)      # step 3
+    lift = _lift(ctx, recv, f_h2, _wanted_height(ctx, recv[0]))                     # in the air, as the sport wants
+    recv = _lifted(recv, lift)
     r_window = recv[4]
-    f_h2, _, _ = choose(r_window, next_target, gain, phys, ctx.dt, max_ticks)      # step 3
     p_h2 = ball_centre(r_window.positions[f_h2], r_window.velocities[f_h2], phys.radius)
     here = HitWindow(np.array([r.launch_bone]), np.array([r.launch_foot_velocity]))
     _, ticks, _ = choose(here, p_h2, gain, phys, ctx.dt, max_ticks)
@@ -269,12 +360,12 @@ def _next_pass(ctx, match: int, r) -> None:
         r.serve_tick = ctx.tick + 1 + int(rules.restart_delay_seconds / ctx.dt)
         return
     travel, trajectory = found
-    _commit(ctx, m, match, r, passer, receiver, kick, recv, f_h2, r.launch_tick, travel, trajectory)
+    _commit(ctx, m, match, r, passer, receiver, kick, recv, lift, f_h2, r.launch_tick, travel, trajectory)
 
 
-def _commit(ctx, m, match, r, passer, receiver, kick, recv, receiver_row, launch, travel, trajectory) -> None:
+def _commit(ctx, m, match, r, passer, receiver, kick, recv, lift, receiver_row, launch, travel, trajectory) -> None:
     """Queue the receiver's hit (step 5), spawn the PendingPass, and note where the next pass
-    leaves. kick = the passer's (hit, variant, class, D_m); recv = _receiver_side's."""
+    leaves. kick = the passer's (hit, variant, class, D_m); recv = _receiver_side's, lifted by `lift`."""
     db = ctx.resource(MotionTables).db
     rules = ctx.resource(RallyRules)
     p_hit, p_variant, p_class, p_dm = kick
@@ -284,7 +375,7 @@ def _commit(ctx, m, match, r, passer, receiver, kick, recv, receiver_row, launch
     scorer = m.team(passer)
     winner = m.team(receiver) != scorer and ctx.rng.random() < rules.winner_chance
     if not winner:
-        _queue_hit(ctx, m, receiver, r_hit, r_facing, r_stand, arrival, r_contact, ball_from=passer)
+        _queue_hit(ctx, m, receiver, r_hit, r_facing, r_stand, arrival, r_contact, ball_from=passer, lift=lift)
     pending = ctx.commands.spawn({PendingPass: {
         "passer": m.entity[passer], "receiver": m.entity[receiver], "ball": r.ball, "launch_tick": launch,
         "arrival_tick": arrival, "p0": trajectory.p0, "v0": trajectory.v0, "target": trajectory.target,

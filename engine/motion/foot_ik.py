@@ -20,6 +20,7 @@ import numpy as np
 
 from engine.ecs.jit import kernel
 from engine.motion.kinematics import central_velocity
+from engine.motion.quality import step_limits
 
 
 @dataclass(frozen=True)
@@ -33,6 +34,8 @@ class FootLockParams:
     hold_frames: int                              # a low foot's pause in planting shorter than this holds
     adjust_ratio: float                           # with a foot planted, the body moves at most this x the clip's speed
     floor: float                                  # m: no foot joint is shown lower
+    min_fold: float                               # a leg folds no tighter: hip to ankle >= this x thigh + shin
+    max_step_ratio: float                         # a lifted kick moves no leg joint faster than this x in the clips
 
 
 def planted_frames(positions: np.ndarray, toe: int, fps: float, height: float, speed: float,
@@ -183,4 +186,6 @@ class FootTables:
         self.grounded = np.ascontiguousarray(db.positions[:, self.legs[:, 3], 1] < params.contact_height)
         self.slack = steering_slack(db.positions, self.grounded, int(np.flatnonzero(parents < 0)[0]),
                                     params.adjust_ratio)
+        # The most each joint moves in one frame in the clips: what a lifted kick keeps under.
+        self.step_limits = step_limits(db.positions, db.clip_start)
         self.params = params

@@ -87,6 +87,8 @@ class Playback:
     face_hit_seconds: float      # a receiver faces the ball until this long before its hit, then the hit's facing
     planted_turn_rate: float     # degrees per second a player turns with both feet planted (about their midpoint)
     home_distance: float         # m: a player with no hit queued farther than this from its spot turns to walk back
+    lift_lead_frames: int        # a lifted kick starts rising this long before its S_H (the foot's last step)
+    lift_fall_frames: int        # ... and comes down over at least this long after its contact
     run_up_margin: float         # m: a planned run-up keeps this far inside spot_radius (the blend's residual)
 
 

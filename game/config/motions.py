@@ -110,6 +110,8 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
                         face_hit_seconds=pb.number("face_hit_seconds", 0, 60),
                         planted_turn_rate=pb.number("planted_turn_rate", 0, 100_000),
                         run_up_margin=pb.number("run_up_margin", 0, 1),
+                        lift_lead_frames=pb.integer("lift_lead_frames", 0, 10_000),
+                        lift_fall_frames=pb.integer("lift_fall_frames", 1, 10_000),
                         home_distance=pb.number("home_distance", 0, 100))
     pb.done()
     fl = root.table("foot_lock")
@@ -126,7 +128,9 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
                                max_slip=fl.number("max_slip", 0, 10),
                                hold_frames=fl.integer("hold_frames", 0, 10_000),
                                adjust_ratio=fl.number("adjust_ratio", 0, 10),
-                               floor=fl.number("floor", -1, 0))
+                               floor=fl.number("floor", -1, 0),
+                               min_fold=fl.number("min_fold", 0, 1),
+                               max_step_ratio=fl.number("max_step_ratio", 1, 100))
     fl.done()
     if min_link < window:
         raise DataError(f"{root.path}: analysis.min_link_frames ({min_link}) must be at least "

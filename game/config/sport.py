@@ -90,6 +90,14 @@ def load_sport(path: str | Path = SPORT_FILE) -> SportConfig:
     kicks = root.table("kicks")
     limits = tuple(kicks.number(k.name.lower(), 0, 1000, low_open=True) for k in KickClass)
     kicks.done()
+    t = root.table("contact_heights")
+    heights = []
+    for k in KickClass:
+        lo, hi = t.numbers(k.name.lower(), 2)
+        if not 0.0 <= lo <= hi <= 3.0:
+            raise t.error(k.name.lower(), f"expected [low, high] metres with 0 <= low <= high <= 3, got {[lo, hi]}")
+        heights.append((float(lo), float(hi)))
+    t.done()
     t = root.table("trajectory")
     rule = t.string("rule")
     if rule not in TRAJECTORY_RULES:
@@ -127,7 +135,7 @@ def load_sport(path: str | Path = SPORT_FILE) -> SportConfig:
     rally = RallyRules(order=order, serve_delay_seconds=t.number("serve_delay_seconds", 0, 60),
                        restart_delay_seconds=t.number("restart_delay_seconds", 0, 60),
                        near_distance=t.number("near_distance", 0, 1000), winner_chance=winner_chance,
-                       max_launch_speed=limits)
+                       max_launch_speed=limits, contact_heights=tuple(heights))
     t.done()
     root.done()
     return SportConfig(path=Path(path), name=name, motions=motions, physics=physics, contact=contact, flight=flight,

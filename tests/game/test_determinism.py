@@ -44,10 +44,11 @@ def test_seed_and_user_input_each_change_the_run():
     quiet = match(11, user=False)
     quiet.run(3000)
     first_user_pass = next(i for i, p in enumerate(base.passes) if p["D_m"] is not None)
-    # The user's kick is chosen when a pass to the user's player is planned: the first such
-    # pass after the kick is the first the user changes.
+    # The user's kick is chosen when the user's player's next kick is planned: on a pass to it
+    # or on its serve. The first such plan after the kick is the first the user changes.
     user, heard = base.sport.user_player, base.user_kicks[0]["detected_tick"]
-    same = next(i for i, p in enumerate(base.passes) if p["receiver"] == user and p["arrival_tick"] > heard)
+    to_user = next(i for i, p in enumerate(base.passes) if p["receiver"] == user and p["arrival_tick"] > heard)
+    same = min(to_user, first_user_pass)
     assert quiet.passes[:same] == base.passes[:same]  # the same until the user's kick
     assert quiet.passes[same] != base.passes[same]
     assert quiet.passes[first_user_pass]["D_m"] is None
