@@ -158,13 +158,12 @@ def measure(scene: Scene, limits: np.ndarray, cfg: QaConfig) -> dict:
         bone = scene.players[c["player"]][r, names.index(c["joint"])]
         touch.append({**{key: c[key] for key in ("pass", "player", "tick", "kind")},
                       "error": float(np.linalg.norm(scene.ball[r] - bone) - radius), "height": float(scene.ball[r, 1])})
-    flights = _flights(scene, radius)
     errors = np.abs([t["error"] for t in touch])
     report = {
         "scene": str(scene.folder), "frames": int(scene.ball.shape[0]), "fps": fps, "players": players,
         "ball_body_events": events, "contacts": touch,
         "contact_error": q.percentiles(errors), "contact_height": q.percentiles(np.array([t["height"] for t in touch])),
-        "kick_classes": flights, "bounces_per_pass": _bounce_counts(scene, radius),
+        "kick_classes": _flights(scene), "bounces_per_pass": _bounce_counts(scene, radius),
     }
     report["aims"] = _aims(report, cfg)
     return report
@@ -182,14 +181,19 @@ def _worst_pops(steps: np.ndarray, limits: np.ndarray, pops: np.ndarray, names: 
 POPS_LISTED = 10
 
 
-def _flights(scene: Scene, radius: float) -> dict:
+def _flown(scene: Scene):
+    """(pass, launch row, arrival row) of every pass whose whole flight the scene holds."""
+    for p in scene.manifest["passes"]:
+        a, b = scene.row(p["launch_tick"]), scene.row(p["arrival_tick"])
+        if a is not None and b is not None:
+            yield p, a, b
+
+
+def _flights(scene: Scene) -> dict:
     """Per kick class: flight times (s) and apex heights (m, the ball's centre) of its passes."""
     fps = float(scene.manifest["fps"])
     by_class: dict[str, tuple[list, list]] = {}
-    for p in scene.manifest["passes"]:
-        a, b = scene.row(p["launch_tick"]), scene.row(p["arrival_tick"])
-        if a is None or b is None:
-            continue
+    for p, a, b in _flown(scene):
         times, apexes = by_class.setdefault(p["class"], ([], []))
         times.append((b - a) / fps)
         apexes.append(float(scene.ball[a:b + 1, 1].max()))
@@ -201,10 +205,7 @@ def _bounce_counts(scene: Scene, radius: float) -> dict:
     """{bounces: passes}: the ground touches of the ball between each pass's launch and arrival."""
     counts: dict[str, int] = {}
     y = scene.ball[:, 1]
-    for p in scene.manifest["passes"]:
-        a, b = scene.row(p["launch_tick"]), scene.row(p["arrival_tick"])
-        if a is None or b is None:
-            continue
+    for _, a, b in _flown(scene):
         seg = y[a:b + 1]
         lows = (seg[1:-1] <= seg[:-2]) & (seg[1:-1] < seg[2:]) & (seg[1:-1] < radius + 0.01)
         key = str(int(lows.sum()))

@@ -16,12 +16,11 @@ def kick_warp_kernel(rows_hp, rows_dp, lift, leg_of, from_tick, peak_tick, to_ti
     for i in range(rows_hp.shape[0]):
         hp, dp = rows_hp[i], rows_dp[i]
         leg = leg_of[hp]
-        if lift[hp] == 0.0 or leg < 0 or not from_tick[hp] < tick < to_tick[hp] and tick != peak_tick[hp]:
+        if lift[hp] == 0.0 or leg < 0:
             continue
-        w = warp_weight(tick, from_tick[hp], peak_tick[hp], to_tick[hp])
+        w = warp_weight(tick, from_tick[hp], peak_tick[hp], to_tick[hp])   # 0 outside the map
         if w > 0.0:
-            lift_leg(shown_joints[dp], legs[leg, 0], legs[leg, 1], legs[leg, 2], legs[leg, 3], moves_with_ankle[leg],
-                     w * lift[hp], max_reach)
+            lift_leg(shown_joints[dp], legs[leg], moves_with_ankle[leg], w * lift[hp], max_reach)
 
 
 @system(reads=(HitPlan,), writes=(DrawnPose,), resources=(FootTables,))

@@ -258,13 +258,12 @@ def keep_within(pose, anchor, sx, sz, radius, root):
 def player_motion(ctx):
     t = ctx.resource(MotionTables)
     feet = ctx.resource(FootTables)
-    foot_tables = (feet.grounded, feet.legs[:, 3].copy(), feet.slack)
     q = ctx.query(Player, PoseState, HitPlan, Inertialization, DrawnPose)
     if not len(q):
         return
     rows = tuple(q.rows[c] for c in (Player, PoseState, HitPlan, Inertialization, DrawnPose))
     player_motion_kernel(rows, ctx.columns(Player), ctx.columns(PoseState), ctx.columns(HitPlan),
-                         ctx.columns(Inertialization), ctx.columns(DrawnPose), t.kernel_tables, foot_tables,
+                         ctx.columns(Inertialization), ctx.columns(DrawnPose), t.kernel_tables, feet.steering_tables,
                          _params(t.playback, feet, ctx.dt),
                          ctx.tick, ctx.dt)
 

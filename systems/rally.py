@@ -163,7 +163,8 @@ def _joint_at(db, hit: int, facing: float, stand: np.ndarray, row: int, joint: i
 def _lift(ctx, recv, row: int, wanted: float) -> Lift:
     """The lift that brings the receiver's contact on S_B row `row` to a ball centre at
     height `wanted`, as far as its kicking leg reaches without folding past its limit."""
-    db, feet = ctx.resource(MotionTables).db, ctx.resource(FootTables)
+    t, feet = ctx.resource(MotionTables), ctx.resource(FootTables)
+    db = t.db
     hit, _, facing, stand, window = recv
     leg = 0 if feet.moves_with_ankle[0, int(db.hits.bone[hit])] else 1
     hip, knee, ankle = (_joint_at(db, hit, facing, stand, row, int(j)) for j in feet.legs[leg, :3])
@@ -171,7 +172,6 @@ def _lift(ctx, recv, row: int, wanted: float) -> Lift:
     centre = ball_centre(window.positions[row], window.velocities[row], ctx.resource(BallPhysics).radius)
     height = reachable_lift(hip, ankle, wanted - float(centre[1]), length, feet.params.max_reach,
                             feet.params.min_fold)
-    t = ctx.resource(MotionTables)
     contact = int(db.hits.S_B_first[hit]) + row
     rise, fall = _lift_span(t, hit, contact)
     last = min(contact + fall, int(db.clip_start[int(db.hits.clip[hit]) + 1]) - 1)  # (what follows, in its clip)

@@ -5,8 +5,9 @@ controller. A foot is planted where the clip itself has it still and low.
     planted    the clip's toe below contact_height and slower than contact_speed, and the
                shorter pauses between two such runs while the toe stays low (a shuffle
                on the spot is not a step: letting go there would drag the foot)
-    lock       on planting, the toe's drawn position is kept; the lock's weight rises
-               to 1 over blend_seconds, and falls to 0 over the same when the clip lifts it
+    lock       on planting, the toe's drawn position on the ground plane is kept (its
+               height stays the clip's); the lock takes hold at once, and its weight falls
+               to 0 over blend_seconds when the clip lifts the foot
     IK         the ankle is put where the locked toe needs it; the knee bends in its own
                plane to reach (thigh and shin keep their lengths); beyond max_reach of
                the leg's length the lock gives way and follows the foot
@@ -89,6 +90,24 @@ def two_bone(pose, hip, knee, ankle, gx, gy, gz, fx, fz, max_reach):
 
 
 @kernel
+def move_ankle(pose, leg, foot_joints, dx, dy, dz, max_reach):
+    """Move one leg's ankle by (dx, dy, dz), or as near as the leg reaches (two_bone), the
+    foot (foot_joints: the ankle and everything below it) moving rigidly with it. leg: the
+    hip, knee, ankle and toe rows. Returns the ankle's move."""
+    ankle, toe = leg[2], leg[3]
+    fx, fz = pose[toe, 0] - pose[ankle, 0], pose[toe, 2] - pose[ankle, 2]
+    fn = max(np.sqrt(fx * fx + fz * fz), 1e-9)
+    sx, sy, sz = two_bone(pose, leg[0], leg[1], ankle, pose[ankle, 0] + dx, pose[ankle, 1] + dy, pose[ankle, 2] + dz,
+                          fx / fn, fz / fn, max_reach)
+    for j in range(foot_joints.shape[0]):  # the skeleton's joints (a pose may hold more rows)
+        if foot_joints[j]:
+            pose[j, 0] += sx
+            pose[j, 1] += sy
+            pose[j, 2] += sz
+    return sx, sy, sz
+
+
+@kernel
 def lock_feet(pose, down, target, weight, locked, shown, legs, moves_with_ankle, step, max_reach, max_slip, floor):
     """One player's two feet for one tick, the lock's state machine and its IK.
 
@@ -103,7 +122,7 @@ def lock_feet(pose, down, target, weight, locked, shown, legs, moves_with_ankle,
     follows the foot (so letting go is never a jump). Last, a foot below `floor` is lifted
     onto it by the same IK (blends and locks can push a toe into the sand)."""
     for foot in range(2):
-        knee, ankle, toe = legs[foot, 1], legs[foot, 2], legs[foot, 3]
+        toe = legs[foot, 3]
         tg = target[foot]
         if down[foot] and not locked[foot]:  # planted where it is seen, mid-blend or not
             for a in range(3):
@@ -122,15 +141,7 @@ def lock_feet(pose, down, target, weight, locked, shown, legs, moves_with_ankle,
         w = 1.0 if down[foot] else max(0.0, weight[foot] - step)
         weight[foot] = w
         if w > 0.0:
-            fx, fz = pose[toe, 0] - pose[ankle, 0], pose[toe, 2] - pose[ankle, 2]
-            fn = max(np.sqrt(fx * fx + fz * fz), 1e-9)
-            sx, sy, sz = two_bone(pose, legs[foot, 0], knee, ankle, pose[ankle, 0] + gx * w,
-                                  pose[ankle, 1] + gy * w, pose[ankle, 2] + gz * w, fx / fn, fz / fn, max_reach)
-            for j in range(moves_with_ankle.shape[1]):  # the skeleton's joints (a pose may hold more rows)
-                if moves_with_ankle[foot, j]:
-                    pose[j, 0] += sx
-                    pose[j, 1] += sy
-                    pose[j, 2] += sz
+            move_ankle(pose, legs[foot], moves_with_ankle[foot], gx * w, gy * w, gz * w, max_reach)
             if down[foot]:  # out of reach: the lock gives way to where the foot could go
                 for a in range(3):
                     tg[a] = pose[toe, a] + (tg[a] - pose[toe, a]) * (1.0 - w)
@@ -139,15 +150,7 @@ def lock_feet(pose, down, target, weight, locked, shown, legs, moves_with_ankle,
             if moves_with_ankle[foot, j]:
                 lowest = min(lowest, pose[j, 1])
         if lowest < floor:
-            fx, fz = pose[toe, 0] - pose[ankle, 0], pose[toe, 2] - pose[ankle, 2]
-            fn = max(np.sqrt(fx * fx + fz * fz), 1e-9)
-            sx, sy, sz = two_bone(pose, legs[foot, 0], knee, ankle, pose[ankle, 0], pose[ankle, 1] + floor - lowest,
-                                  pose[ankle, 2], fx / fn, fz / fn, max_reach)
-            for j in range(moves_with_ankle.shape[1]):
-                if moves_with_ankle[foot, j]:
-                    pose[j, 0] += sx
-                    pose[j, 1] += sy
-                    pose[j, 2] += sz
+            move_ankle(pose, legs[foot], moves_with_ankle[foot], 0.0, floor - lowest, 0.0, max_reach)
         for a in range(3):
             shown[foot, a] = pose[toe, a]
 
@@ -182,10 +185,12 @@ class FootTables:
             planted_frames(db.positions, int(self.legs[f, 3]), fps, params.contact_height, params.contact_speed,
                            params.hold_frames)
             for f in range(2)]))
-        # Steering reads where the clip's feet are on the ground, planted or landing.
+        # Steering reads where the clip's feet are on the ground, planted or landing; the
+        # motion kernel takes these once-built tables as one tuple.
         self.grounded = np.ascontiguousarray(db.positions[:, self.legs[:, 3], 1] < params.contact_height)
         self.slack = steering_slack(db.positions, self.grounded, int(np.flatnonzero(parents < 0)[0]),
                                     params.adjust_ratio)
+        self.steering_tables = (self.grounded, np.ascontiguousarray(self.legs[:, 3]), self.slack)
         # The most each joint moves in one frame in the clips: what a lifted kick keeps under.
         self.step_limits = step_limits(db.positions, db.clip_start)
         self.params = params

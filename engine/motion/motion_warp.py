@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from engine.ecs.jit import kernel
-from engine.motion.foot_ik import two_bone
+from engine.motion.foot_ik import move_ankle
 
 
 @kernel
@@ -39,20 +39,12 @@ def warp_weight(t, first, peak, last):
 
 
 @kernel
-def lift_leg(pose, hip, knee, ankle, toe, moves_with_ankle, height, max_reach):
+def lift_leg(pose, leg, foot_joints, height, max_reach):
     """Raise one leg's ankle (and the foot with it) by `height` in pose (J, 3), by two-bone
-    IK, the knee bending the way the foot points. Returns how far short of it the ankle
-    stayed (0 when the leg reaches)."""
-    fx, fz = pose[toe, 0] - pose[ankle, 0], pose[toe, 2] - pose[ankle, 2]
-    fn = max(np.sqrt(fx * fx + fz * fz), 1e-9)
-    gx, gy, gz = pose[ankle, 0], pose[ankle, 1] + height, pose[ankle, 2]
-    sx, sy, sz = two_bone(pose, hip, knee, ankle, gx, gy, gz, fx / fn, fz / fn, max_reach)
-    for j in range(moves_with_ankle.shape[0]):
-        if moves_with_ankle[j]:
-            pose[j, 0] += sx
-            pose[j, 1] += sy
-            pose[j, 2] += sz
-    return np.sqrt((gx - pose[ankle, 0]) ** 2 + (gy - pose[ankle, 1]) ** 2 + (gz - pose[ankle, 2]) ** 2)
+    IK (foot_ik.move_ankle; leg: hip, knee, ankle, toe rows). Returns how far short of it
+    the ankle stayed (0 when the leg reaches)."""
+    sx, sy, sz = move_ankle(pose, leg, foot_joints, 0.0, height, 0.0, max_reach)
+    return np.sqrt(sx * sx + (height - sy) ** 2 + sz * sz)
 
 
 def reachable_lift(hip: np.ndarray, ankle: np.ndarray, wanted: float, leg: float, max_reach: float,
@@ -82,7 +74,7 @@ def lift_pops(positions, first, peak, last, height, leg, moves_with_ankle, max_r
         pose[:] = positions[f]
         w = warp_weight(f, first, peak, last)
         if w > 0.0:
-            lift_leg(pose, leg[0], leg[1], leg[2], leg[3], moves_with_ankle, w * height, max_reach)
+            lift_leg(pose, leg, moves_with_ankle, w * height, max_reach)
         if f > first:
             for j in range(joints):
                 if j == leg[1] or moves_with_ankle[j]:

@@ -17,6 +17,9 @@ def test_the_weight_rises_to_one_on_the_peak_and_falls_back_flat():
     assert warp_weight(5, 5, 5, 9) == 1.0                                   # a peak on the first tick
 
 
+LEG = np.array([0, 1, 2, 3])   # hip, knee, ankle, toe rows
+
+
 def _leg():
     """Hip at 1 m, knee 0.45 m below, ankle 0.45 m below that; toe 0.15 m ahead."""
     pose = np.array([[0.0, 1.0, 0.0], [0.0, 0.55, 0.02], [0.0, 0.10, 0.0], [0.0, 0.05, 0.15]])
@@ -26,7 +29,7 @@ def _leg():
 def test_lifting_a_leg_raises_ankle_and_foot_together_and_keeps_its_bones():
     pose, foot = _leg()
     before = pose.copy()
-    short = lift_leg(pose, 0, 1, 2, 3, foot, 0.3, 0.98)
+    short = lift_leg(pose, LEG, foot, 0.3, 0.98)
     assert short == pytest.approx(0.0, abs=1e-9)
     np.testing.assert_allclose(pose[2] - before[2], [0.0, 0.3, 0.0], atol=1e-9)
     np.testing.assert_allclose(pose[3] - pose[2], before[3] - before[2], atol=1e-12)   # the foot moves rigidly
@@ -37,7 +40,7 @@ def test_lifting_a_leg_raises_ankle_and_foot_together_and_keeps_its_bones():
 
 def test_a_leg_asked_beyond_its_reach_stops_short_and_says_how_far():
     pose, foot = _leg()
-    short = lift_leg(pose, 0, 1, 2, 3, foot, -0.5, 0.98)                  # down, through the straight leg
+    short = lift_leg(pose, LEG, foot, -0.5, 0.98)                  # down, through the straight leg
     assert short > 0.4
     assert np.linalg.norm(pose[2] - pose[0]) == pytest.approx(0.98 * 0.9, rel=1e-3)
 
