@@ -11,6 +11,7 @@ from benches.timing import figure, per_call
 from components.players import MAX_JOINTS
 from engine.ecs import Schedule, World
 from engine.motion import motion_db
+from engine.motion.foot_ik import FootTables
 from engine.motion.motion_tables import MotionTables
 from game.config import load_motions
 from game.players import player_components
@@ -21,12 +22,15 @@ SPOTS = [(-4.0, -2.0), (-4.0, 2.0), (4.0, -2.0), (4.0, 2.0), (-8.0, 0.0), (8.0, 
 
 def per_tick(matches: int, ticks: int) -> tuple[float, float]:
     spec = load_motions()
-    tables = MotionTables(motion_db.cached(spec)[0], spec.playback, spec.transition, MAX_JOINTS)
+    db = motion_db.cached(spec)[0]
+    tables = MotionTables(db, spec.playback, spec.transition, MAX_JOINTS)
+    feet = FootTables(db, spec.foot_lock, float(db.clips.fps[0]))
     world = World()
     world.insert_resource(tables)
+    world.insert_resource(feet)
     for m in range(matches):
         for i, s in enumerate(SPOTS):
-            world.spawn(player_components(tables, i % 2, np.array(s) + (30.0 * m, 0.0), 90.0 if s[0] < 0 else -90.0))
+            world.spawn(player_components(tables, feet, i % 2, np.array(s) + (30.0 * m, 0.0), 90.0 if s[0] < 0 else -90.0))
     bound = Schedule(("motion",)).add("motion", player_motion).bind(world)
     for _ in range(50):
         bound.run_tick()

@@ -15,6 +15,7 @@ from components.rally import SERVE, PassPlanned, PlayerNumber, Rally
 from components.user import KickChoice, UserKickDetected, UserStream
 from engine.ecs import NULL, InputQueue, World
 from engine.motion import motion_db
+from engine.motion.foot_ik import FootTables
 from engine.motion.motion_db import side_of
 from engine.motion.motion_tables import MotionTables
 from game.config import DATA_DIR, TEAMS_FILE, load_engine, load_motions, load_sport, load_teams
@@ -73,7 +74,7 @@ class Match:
                         Velocity: {"value": (0.0, 0.0, 0.0)}})
         players = []
         for i, p in enumerate(self.sport.players):
-            comps = player_components(tables, p.team, np.array(p.spot) + shift, p.home_yaw)
+            comps = player_components(tables, w.resource(FootTables), p.team, np.array(p.spot) + shift, p.home_yaw)
             comps[PlayerNumber] = {"match": match, "number": i}
             comps[KickChoice] = {"hit": -1, "d_m": float("nan")}
             if k == 0 and i == self.user_player:

@@ -5,12 +5,13 @@ from __future__ import annotations
 import numpy as np
 
 from components.players import LINK, MAX_JOINTS, DrawnPose, FootLock, HitPlan, Inertialization, Player, PoseState
+from engine.motion.foot_ik import FootTables
 from engine.motion.motion_tables import MotionTables
 from engine.motion.placement import place
 from engine.motion.transitions import choose_jump
 
 
-def player_components(t: MotionTables, team: int, spot, home_yaw: float) -> dict:
+def player_components(t: MotionTables, feet: FootTables, team: int, spot, home_yaw: float) -> dict:
     db, root = t.db, t.root
     frame, link = int(t.link_first[0]), 0
     clip = int(np.searchsorted(db.clip_start, frame, side="right") - 1)
@@ -19,8 +20,11 @@ def player_components(t: MotionTables, team: int, spot, home_yaw: float) -> dict
     anchor = np.array([spot[0], 0.0, spot[1]])
     joints = np.zeros((MAX_JOINTS, 3))
     place(t.positions, frame, yaw, pivot, anchor, joints)
-    jump = choose_jump(link, frame, t.playback.min_link_frames_played, t.link_last, db.T_from, db.T_to, db.T_cost,
-                       t.fallback_to, t.fallback_link)
+    pb = t.playback
+    jump = choose_jump(link, frame, pb.min_link_frames_played, t.link_last, db.T_from, db.T_to, db.T_cost,
+                       t.fallback_to, t.fallback_link, (t.positions, t.facings, t.ahead, root, yaw, pivot, anchor),
+                       (float(spot[0]), float(spot[1]), pb.home_distance, pb.goal_weight),
+                       (feet.planted, feet.legs[:, 3], pb.foot_weight))
     return {
         Player: {"team": team, "spot": spot, "home_yaw": home_yaw},
         PoseState: {"frame": frame, "mode": LINK, "link": link, "segment_last": int(t.link_last[link]),

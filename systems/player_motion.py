@@ -20,7 +20,8 @@ spread over the run-up by the feet's slack (FootTables.slack), complete on the c
 frame, so the contact stays exact without the body sliding over planted feet.
 
 No played root is farther than spot_radius from its spot, except between a run-up's
-contact frame and the plan (which keeps run-ups run_up_margin inside it).
+contact frame and the plan (which keeps run-ups run_up_margin inside it); a body carried
+out over a planted foot is turned back about that foot before it is moved.
 
 Placement: a database frame's joints p are drawn at R(yaw) (p - pivot) + anchor, the
 same placement as MotionDatabase.placed(), so a planned hit meets the ball where planned.
@@ -32,10 +33,10 @@ the pose played (DrawnPose.played), which the blends start from, is kept as blen
 
 import numpy as np
 
-from components.players import HIT, LINK, DrawnPose, HitPlan, Inertialization, Player, PoseState
+from components.players import HIT, LINK, DrawnPose, FootLock, HitPlan, Inertialization, Player, PoseState
 from engine.ecs import system
 from engine.ecs.jit import kernel
-from engine.motion.foot_ik import FootTables
+from engine.motion.foot_ik import FootTables, move_ankle
 from engine.motion.inertialization import inertialize_transition, inertialize_update
 from engine.motion.kinematics import keep_bone_lengths
 from engine.motion.motion_tables import MotionTables
@@ -44,12 +45,13 @@ from engine.motion.transitions import choose_jump, nearest_link_frame
 
 
 @kernel
-def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, drawn_pose, tables, feet, params, tick,
-                         dt):
+def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, drawn_pose, foot_lock, tables, feet,
+                         params, tick, dt):
     """One frame more for every player. The component arguments are each component's columns
-    in declared order (SystemContext.columns), `tables` is MotionTables.kernel_tables and
-    `params` the playback numbers (_params); each is unpacked by name first."""
-    rows_pl, rows_ps, rows_hp, rows_in, rows_dp = rows
+    in declared order (SystemContext.columns), `tables` is MotionTables.kernel_tables, `feet`
+    FootTables.feet_tables and `params` the playback numbers (_params); each is unpacked by
+    name first."""
+    rows_pl, rows_ps, rows_hp, rows_in, rows_dp, rows_fl = rows
     _, spot, _ = player
     frame, mode, link, segment_last, jump_from, jump_to, jump_link, yaw, pivot, anchor, correction, corrected_by = \
         pose_state
@@ -57,15 +59,19 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, dr
      _, _, _, _, _) = hit_plan   # (the lift's columns are kick_warp's)
     offset, offset_velocity = inertialization
     shown_joints, played, played_velocity = drawn_pose
+    lock_target, _, locked, _ = foot_lock   # last tick's locks (foot_lock runs after this system)
     (positions, facings, link_first, link_last, link_of_frame, t_from, t_to, t_cost, feat_pos, feat_vel, w_p, w_v,
-     fallback_to, fallback_link, end_to, end_link, parents, bone_lengths, root) = tables
-    grounded, toes, slack = feet
+     fallback_to, fallback_link, end_to, end_link, parents, bone_lengths, root, ahead) = tables
+    grounded, planted, legs, moves_with_ankle, slack = feet
+    toes = legs[:, 3]
     (half_link, half_hit, return_speed, min_frames, turn_rate, approach_speed, spot_radius, face_hit_ticks,
-     adjust_ratio, planted_turn_rate, home_distance) = params
+     adjust_ratio, planted_turn_rate, home_distance, max_reach, goal_weight, max_gap,
+     contact_height, foot_weight) = params
     joints = positions.shape[1]
     raw = np.empty((joints, 3))
+    down = np.empty(2, np.bool_)
     for i in range(rows_ps.shape[0]):
-        ps, hp, it, dp = rows_ps[i], rows_hp[i], rows_in[i], rows_dp[i]
+        pl, ps, hp, it, dp, fl = rows_pl[i], rows_ps[i], rows_hp[i], rows_in[i], rows_dp[i], rows_fl[i]
         switched = False
         if hp_start_tick[hp] == tick:  # the queued hit section starts now
             frame[ps], mode[ps], link[ps], segment_last[ps] = hp_first[hp], HIT, -1, hp_last[hp]
@@ -83,7 +89,7 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, dr
             switched = True
         elif mode[ps] == LINK and frame[ps] == jump_from[ps]:  # take the transition S_T
             jump(ps, jump_to[ps], jump_link[ps], frame, link, segment_last, yaw, pivot, anchor, positions,
-                 facings, link_last, played[dp, root], root)
+                 facings, link_last, played[dp, root], root, locked[fl] & planted[jump_to[ps]], lock_target[fl], toes)
             switched = True
         else:
             frame[ps] += 1
@@ -99,13 +105,18 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, dr
                     frame[ps] -= 1
                     mode[ps] = LINK
                     jump(ps, to, k, frame, link, segment_last, yaw, pivot, anchor, positions, facings,
-                         link_last, played[dp, root], root)
+                         link_last, played[dp, root], root, locked[fl] & planted[to], lock_target[fl], toes)
                     switched = True
         if mode[ps] == LINK and (switched or frame[ps] == link_first[link[ps]] or jump_from[ps] < frame[ps]):
-            jump_from[ps], jump_to[ps], jump_link[ps] = choose_jump(link[ps], frame[ps], min_frames, link_last,
-                                                                    t_from, t_to, t_cost, fallback_to, fallback_link)
+            if hp_start_tick[hp] >= 0:  # towards where the queued hit starts, else home
+                gx, gz = root_at(positions, hp_first[hp], hp_yaw[hp], hp_pivot[hp], hp_anchor[hp], root)
+                goal = (gx, gz, 0.0, goal_weight)
+            else:
+                goal = (spot[pl, 0], spot[pl, 1], home_distance, goal_weight)
+            jump_from[ps], jump_to[ps], jump_link[ps] = choose_jump(
+                link[ps], frame[ps], min_frames, link_last, t_from, t_to, t_cost, fallback_to, fallback_link,
+                (positions, facings, ahead, root, yaw[ps], pivot[ps], anchor[ps]), goal, (planted, toes, foot_weight))
         f = frame[ps]
-        pl = rows_pl[i]
         if mode[ps] == HIT and 0 <= corrected_by[ps] and not switched:
             spread_correction(anchor, correction, ps, slack, f, corrected_by[ps])
             if f >= corrected_by[ps]:
@@ -113,22 +124,25 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, dr
         elif mode[ps] == LINK:
             corrected_by[ps] = -1
         yaw_before, ax_before, az_before = yaw[ps], anchor[ps, 0], anchor[ps, 2]
+        held_feet = (locked[fl], lock_target[fl], played[dp], toes, max_gap)
+        for foot in range(2):  # on the ground in the clip, or as played (a blend can hold a lifted foot down)
+            down[foot] = grounded[f, foot] or played[dp, toes[foot], 1] < contact_height
         if mode[ps] == LINK and hp_start_tick[hp] >= 0:
             # the ball, then the hit: face where it comes from until face_hit_ticks before the hit
             facing = hp_facing[hp] if hp_start_tick[hp] - tick <= face_hit_ticks else hp_watch[hp]
             turn_on_feet(yaw, anchor, ps, positions, facings, f, pivot[ps], facing, turn_rate * dt,
-                         planted_turn_rate * dt, grounded[f], toes, root)
+                         planted_turn_rate * dt, down, toes, root)
             tx, tz = root_at(positions, hp_first[hp], hp_yaw[hp], hp_pivot[hp], hp_anchor[hp], root)
             approach(anchor, ps, positions, f, yaw[ps], pivot[ps], tx, tz,
-                     steer_step(positions, f, grounded[f], approach_speed * dt, adjust_ratio, root), root)
+                     steer_step(positions, f, down, approach_speed * dt, adjust_ratio, root), root, held_feet)
         elif mode[ps] == LINK:
             x, z = root_at(positions, f, yaw[ps], pivot[ps], anchor[ps], root)
             if (spot[pl, 0] - x) ** 2 + (spot[pl, 1] - z) ** 2 > home_distance ** 2:  # walk back, not slide back
                 turn_on_feet(yaw, anchor, ps, positions, facings, f, pivot[ps],
                              np.rad2deg(np.arctan2(spot[pl, 0] - x, spot[pl, 1] - z)), turn_rate * dt,
-                             planted_turn_rate * dt, grounded[f], toes, root)
+                             planted_turn_rate * dt, down, toes, root)
             approach(anchor, ps, positions, f, yaw[ps], pivot[ps], spot[pl, 0], spot[pl, 1],
-                     steer_step(positions, f, grounded[f], return_speed * dt, adjust_ratio, root), root)
+                     steer_step(positions, f, down, return_speed * dt, adjust_ratio, root), root, held_feet)
         place(positions, f, yaw[ps], pivot[ps], anchor[ps], raw)
         if switched:  # the old pose carried on one tick is the source; the new frame and the next, the destination
             # ... moving as it will be shown: the clip's next frame with this tick's steering
@@ -151,9 +165,14 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, dr
                 played[dp, j, a] = blended
         # Held within the spot radius (as played, blend included), but never on or just before a
         # contact: in a run-up being corrected what the hold moves is taken off the correction
-        # left, so the contact frame still lands where planned.
+        # left, so the contact frame still lands where planned. Out of a run-up, a body carried
+        # past the radius over a held foot is first turned back about it (at turn_rate): moving
+        # it would drag the foot.
         correcting = mode[ps] == HIT and 0 <= corrected_by[ps] and f < corrected_by[ps]
         if mode[ps] == LINK or f > hp_contact[hp] or correcting:
+            if not correcting:
+                pivot_within(played[dp, :joints], anchor, yaw, ps, spot[pl, 0], spot[pl, 1], spot_radius,
+                             turn_rate * dt, locked[fl], lock_target[fl], root)
             mx, mz = keep_within(played[dp, :joints], anchor[ps], spot[pl, 0], spot[pl, 1], spot_radius, root)
             if correcting:
                 correction[ps, 0] -= mx
@@ -162,16 +181,40 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, dr
         # (systems after this one may adjust it further).
         shown_joints[dp, root] = played[dp, root]
         keep_bone_lengths(shown_joints[dp], played[dp], parents, bone_lengths)
+        # ... except the feet: re-lengthening from the root down adds up every bone's error at
+        # the toes (over 10 cm mid-blend, a foot dragged through the sand), so each foot goes
+        # back where the blend has its toe, the leg bending to reach it.
+        for foot in range(2):
+            toe = legs[foot, 3]
+            move_ankle(shown_joints[dp], legs[foot], moves_with_ankle[foot], played[dp, toe, 0] - shown_joints[dp, toe, 0],
+                       played[dp, toe, 1] - shown_joints[dp, toe, 1], played[dp, toe, 2] - shown_joints[dp, toe, 2],
+                       max_reach)
 
 
 @kernel
-def jump(ps, to, to_link, frame, link, segment_last, yaw, pivot, anchor, positions, facings, link_last, here, root):
+def jump(ps, to, to_link, frame, link, segment_last, yaw, pivot, anchor, positions, facings, link_last, here, root,
+         held, lock_target, toes):
     """Land on frame `to` of link section `to_link`: keep the world facing (D_p matches poses
-    in their own root frames) and put the new frame's root where the player is."""
+    in their own root frames) and place the new frame where the feet are: a foot held on
+    the ground that the new frame has planted too lands on its lock (both such feet: their
+    midpoint on the locks' midpoint), so the inertialization blends the body over a foot that
+    stays, not the foot over the ground; with no such foot, the new root goes where the
+    player is."""
     yaw[ps] += heading_of(facings, frame[ps]) - heading_of(facings, to)
     frame[ps], link[ps], segment_last[ps] = to, to_link, link_last[to_link]
     pivot[ps, 0], pivot[ps, 1], pivot[ps, 2] = positions[to, root, 0], 0.0, positions[to, root, 2]
     anchor[ps, 0], anchor[ps, 1], anchor[ps, 2] = here[0], 0.0, here[2]
+    n = 0
+    gx, gz = 0.0, 0.0
+    for foot in range(2):
+        if held[foot]:
+            tx, tz = root_at(positions, to, yaw[ps], pivot[ps], anchor[ps], toes[foot])
+            gx += lock_target[foot, 0] - tx
+            gz += lock_target[foot, 2] - tz
+            n += 1
+    if n:
+        anchor[ps, 0] += gx / n
+        anchor[ps, 2] += gz / n
 
 
 @kernel
@@ -225,15 +268,17 @@ def turn_on_feet(yaw, anchor, ps, positions, facings, frame, pivot, target, max_
 
 
 @kernel
-def approach(anchor, ps, positions, frame, yaw, pivot, tx, tz, max_step, root):
-    """Move the played clip by at most max_step so its root comes towards (tx, tz)."""
+def approach(anchor, ps, positions, frame, yaw, pivot, tx, tz, max_step, root, held_feet):
+    """Move the played clip by at most max_step so its root comes towards (tx, tz), as far
+    as the held feet allow (feet_allow)."""
     x, z = root_at(positions, frame, yaw, pivot, anchor[ps], root)
     dx, dz = tx - x, tz - z
     d = np.sqrt(dx * dx + dz * dz)
     if d > max_step:
         dx, dz = dx * max_step / d, dz * max_step / d
-    anchor[ps, 0] += dx
-    anchor[ps, 2] += dz
+    k = feet_allow(dx, dz, held_feet)
+    anchor[ps, 0] += k * dx
+    anchor[ps, 2] += k * dz
 
 
 @kernel
@@ -254,16 +299,78 @@ def keep_within(pose, anchor, sx, sz, radius, root):
     return mx, mz
 
 
-@system(reads=(Player,), writes=(PoseState, HitPlan, Inertialization, DrawnPose), resources=(MotionTables, FootTables))
+@kernel
+def pivot_within(pose, anchor, yaw, ps, sx, sz, radius, max_turn, held, lock_target, root):
+    """Turn a played pose (and its placement) about its held feet (one: its lock; both:
+    their midpoint) by at most max_turn degrees, as little as brings its root to at most
+    `radius` from the spot (sx, sz), so a body carried out over a planted foot comes back
+    without dragging it. Nothing when no foot is held or turning does not bring it nearer."""
+    n = 0
+    cx, cz = 0.0, 0.0
+    for foot in range(2):
+        if held[foot]:
+            cx += lock_target[foot, 0]
+            cz += lock_target[foot, 2]
+            n += 1
+    if n == 0:
+        return
+    cx, cz = cx / n, cz / n
+    rx, rz = pose[root, 0] - cx, pose[root, 2] - cz
+    now = (pose[root, 0] - sx) ** 2 + (pose[root, 2] - sz) ** 2
+    if now <= radius * radius:
+        return
+    best, best_d = 0.0, now
+    for k in range(1, 9):  # the smallest turn (in eighths of max_turn, either way) that is enough
+        for sign in (-1.0, 1.0):
+            turn = sign * max_turn * k / 8.0
+            c, s = np.cos(np.deg2rad(turn)), np.sin(np.deg2rad(turn))
+            d = (cx + c * rx + s * rz - sx) ** 2 + (cz - s * rx + c * rz - sz) ** 2
+            if d < best_d:
+                best, best_d = turn, d
+        if best_d <= radius * radius:
+            break
+    if best == 0.0:
+        return
+    c, s = np.cos(np.deg2rad(best)), np.sin(np.deg2rad(best))
+    for j in range(pose.shape[0]):
+        x, z = pose[j, 0] - cx, pose[j, 2] - cz
+        pose[j, 0], pose[j, 2] = cx + c * x + s * z, cz - s * x + c * z
+    ax, az = anchor[ps, 0] - cx, anchor[ps, 2] - cz
+    anchor[ps, 0], anchor[ps, 2] = cx + c * ax + s * az, cz - s * ax + c * az
+    yaw[ps] += best
+
+
+@kernel
+def feet_allow(mx, mz, held_feet):
+    """The share (1, 1/2, 1/4 or 0) of a body move (mx, mz) the held feet allow: the foot lock
+    keeps a held foot where it was put, so moving the body moves the played foot away from
+    its lock, and the leg bends to bridge the gap; a move may leave each held foot's gap at
+    most max_gap (or no wider than it is). held_feet: (held (2,), lock targets (2, 3), the
+    played pose, toe rows, max_gap); max_gap inf: any move."""
+    held, lock_target, pose, toes, max_gap = held_feet
+    k = 1.0
+    for foot in range(2):
+        if not held[foot]:
+            continue
+        gx, gz = lock_target[foot, 0] - pose[toes[foot], 0], lock_target[foot, 2] - pose[toes[foot], 2]
+        limit = max(max_gap * max_gap, gx * gx + gz * gz)
+        while k > 0.0 and (gx - k * mx) ** 2 + (gz - k * mz) ** 2 > limit:
+            k = 0.0 if k < 0.3 else 0.5 * k
+    return k
+
+
+@system(reads=(Player, FootLock), writes=(PoseState, HitPlan, Inertialization, DrawnPose),
+        resources=(MotionTables, FootTables))
 def player_motion(ctx):
     t = ctx.resource(MotionTables)
     feet = ctx.resource(FootTables)
-    q = ctx.query(Player, PoseState, HitPlan, Inertialization, DrawnPose)
+    q = ctx.query(Player, PoseState, HitPlan, Inertialization, DrawnPose, FootLock)
     if not len(q):
         return
-    rows = tuple(q.rows[c] for c in (Player, PoseState, HitPlan, Inertialization, DrawnPose))
+    rows = tuple(q.rows[c] for c in (Player, PoseState, HitPlan, Inertialization, DrawnPose, FootLock))
     player_motion_kernel(rows, ctx.columns(Player), ctx.columns(PoseState), ctx.columns(HitPlan),
-                         ctx.columns(Inertialization), ctx.columns(DrawnPose), t.kernel_tables, feet.steering_tables,
+                         ctx.columns(Inertialization), ctx.columns(DrawnPose), ctx.columns(FootLock), t.kernel_tables,
+                         feet.feet_tables,
                          _params(t.playback, feet, ctx.dt),
                          ctx.tick, ctx.dt)
 
@@ -272,4 +379,5 @@ def _params(pb, feet: FootTables, dt: float) -> tuple:
     """The playback numbers the kernel unpacks, in its order."""
     return (pb.blend_half_life, pb.hit_blend_half_life, pb.return_speed, pb.min_link_frames_played, pb.turn_rate,
             pb.approach_speed, pb.spot_radius, int(round(pb.face_hit_seconds / dt)), feet.params.adjust_ratio,
-            pb.planted_turn_rate, pb.home_distance)
+            pb.planted_turn_rate, pb.home_distance, feet.params.max_reach, pb.goal_weight,
+            feet.params.max_gap, feet.params.contact_height, pb.foot_weight)

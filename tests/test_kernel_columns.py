@@ -10,6 +10,7 @@ import importlib
 import pytest
 
 from engine.ecs import Component
+from engine.motion.foot_ik import FootTables
 from engine.motion.motion_tables import MotionTables
 from tests.support import ROOT
 
@@ -51,12 +52,15 @@ def check_module(source: str, components: dict[str, type]) -> list[str]:
 
 
 def _columns_of(node: ast.AST, components: dict[str, type]) -> list[str] | None:
-    """The field names a call argument carries: ctx.columns(C), or a prebuilt kernel_tables."""
+    """The field names a call argument carries: ctx.columns(C), or a prebuilt table tuple
+    (MotionTables.kernel_tables, FootTables.feet_tables)."""
     if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == "columns"
             and len(node.args) == 1 and isinstance(node.args[0], ast.Name)):
         return [f.name for f in components[node.args[0].id].fields]
     if isinstance(node, ast.Attribute) and node.attr == "kernel_tables":
         return list(MotionTables.KERNEL_TABLES)
+    if isinstance(node, ast.Attribute) and node.attr == "feet_tables":
+        return list(FootTables.KERNEL_TABLES)
     return None
 
 

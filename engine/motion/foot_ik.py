@@ -2,7 +2,8 @@
 the leg bends to keep it there (two-bone IK on positions), as in Holden's Motion-Matching
 controller. A foot is planted where the clip itself has it still and low.
 
-    planted    the clip's toe below contact_height and slower than contact_speed, and the
+    planted    the clip's toe below contact_height and slower than contact_speed, or below
+               touch_height (a landing toe the clip sweeps along the ground), and the
                shorter pauses between two such runs while the toe stays low (a shuffle
                on the spot is not a step: letting go there would drag the foot)
     lock       on planting, the toe's drawn position on the ground plane is kept (its
@@ -29,24 +30,27 @@ class FootLockParams:
     legs: tuple[tuple[str, str, str, str], ...]   # per foot: hip, knee, ankle, toe joint names
     contact_height: float                         # m
     contact_speed: float                          # m/s
+    touch_height: float                           # m: a toe this low is planted however fast the clip moves it
     blend_seconds: float
     max_reach: float                              # share of thigh + shin the leg may stretch to
     max_slip: float                               # m: a lock this far from the played foot is dragged
+    max_gap: float                                # m: steering leaves a held foot at most this far from its lock
     hold_frames: int                              # a low foot's pause in planting shorter than this holds
     adjust_ratio: float                           # with a foot planted, the body moves at most this x the clip's speed
+    slack_cap: float                              # m: a run-up's correction is spread by slack of at most this per frame
     floor: float                                  # m: no foot joint is shown lower
     min_fold: float                               # a leg folds no tighter: hip to ankle >= this x thigh + shin
     max_step_ratio: float                         # a lifted kick moves no leg joint faster than this x in the clips
 
 
 def planted_frames(positions: np.ndarray, toe: int, fps: float, height: float, speed: float,
-                   hold_frames: int) -> np.ndarray:
+                   hold_frames: int, touch_height: float) -> np.ndarray:
     """(frames,) bool: the database's toe is planted (per frame of the concatenated clips;
     speeds across a clip boundary are one frame wrong at worst)."""
     pos = np.ascontiguousarray(positions[:, toe])
     v = np.linalg.norm(central_velocity(pos, fps)[:, [0, 2]], axis=1)
     low = pos[:, 1] < height
-    planted = low & (v < speed)
+    planted = low & ((v < speed) | (pos[:, 1] < touch_height))
     edges = np.flatnonzero(np.diff(planted.astype(np.int8)))   # a pause: from a fall (1 -> 0) to a rise (0 -> 1)
     for a, b in zip(edges[:-1], edges[1:]):
         if planted[a] and not planted[a + 1] and b - a <= hold_frames and low[a + 1:b + 1].all():
@@ -155,20 +159,25 @@ def lock_feet(pose, down, target, weight, locked, shown, legs, moves_with_ankle,
             shown[foot, a] = pose[toe, a]
 
 
-def steering_slack(positions: np.ndarray, grounded: np.ndarray, root: int, adjust_ratio: float) -> np.ndarray:
+def steering_slack(positions: np.ndarray, grounded: np.ndarray, root: int, adjust_ratio: float,
+                   step_cap: float) -> np.ndarray:
     """(frames,) cumulative: how far the body may be moved, per frame, without dragging a
-    foot on the ground: the clip's own root step in the flight phase of a step, adjust_ratio
-    of it with a foot on the ground, and a hair (1e-4 m) where the clip stands still, so a correction
-    spread by it is always complete. A correction c applied between frames a and b moves
+    foot on the ground or rushing the motion: the clip's own root step in the flight phase
+    of a step, adjust_ratio of it with a foot on the ground, never more than step_cap (a
+    fast frame moved faster pops), and a hair (1e-4 m) where the clip stands still, so a
+    correction spread by it is always complete. A correction c applied between frames a and b moves
     by c (slack[f] - slack[a]) / (slack[b] - slack[a]) at frame f."""
     step = np.zeros(positions.shape[0])
     d = np.diff(positions[:, root], axis=0)
-    step[1:] = np.hypot(d[:, 0], d[:, 2]) * np.where(grounded[1:].any(axis=1), adjust_ratio, 1.0) + 1e-4
+    step[1:] = np.minimum(np.hypot(d[:, 0], d[:, 2]) * np.where(grounded[1:].any(axis=1), adjust_ratio, 1.0),
+                          step_cap) + 1e-4
     return np.cumsum(step)
 
 
 class FootTables:
     """Which database frames have each foot planted, and the legs' joints (a resource)."""
+
+    KERNEL_TABLES = ("grounded", "planted", "legs", "moves_with_ankle", "slack")   # feet_tables, in order
 
     def __init__(self, db, params: FootLockParams, fps: float):
         names = db.joint_names
@@ -183,14 +192,15 @@ class FootTables:
                 self.moves_with_ankle[foot, j] = k >= 0
         self.planted = np.ascontiguousarray(np.column_stack([
             planted_frames(db.positions, int(self.legs[f, 3]), fps, params.contact_height, params.contact_speed,
-                           params.hold_frames)
+                           params.hold_frames, params.touch_height)
             for f in range(2)]))
-        # Steering reads where the clip's feet are on the ground, planted or landing; the
-        # motion kernel takes these once-built tables as one tuple.
         self.grounded = np.ascontiguousarray(db.positions[:, self.legs[:, 3], 1] < params.contact_height)
         self.slack = steering_slack(db.positions, self.grounded, int(np.flatnonzero(parents < 0)[0]),
-                                    params.adjust_ratio)
-        self.steering_tables = (self.grounded, np.ascontiguousarray(self.legs[:, 3]), self.slack)
+                                    params.adjust_ratio, params.slack_cap)
+        # The motion kernel reads where the clip's feet are on the ground (steering), where
+        # they are planted (a transition lands on them) and the legs (the blended feet kept
+        # as blended): these once-built tables, as one tuple.
+        self.feet_tables = tuple(getattr(self, n) for n in self.KERNEL_TABLES)
         # The most each joint moves in one frame in the clips: what a lifted kick keeps under.
         self.step_limits = step_limits(db.positions, db.clip_start)
         self.params = params

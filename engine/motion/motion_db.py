@@ -90,6 +90,9 @@ class Playback:
     lift_lead_frames: int        # a lifted kick starts rising this long before its S_H (the foot's last step)
     lift_fall_frames: int        # ... and comes down over at least this long after its contact
     run_up_margin: float         # m: a planned run-up keeps this far inside spot_radius (the blend's residual)
+    look_ahead_frames: int       # a transition is judged by where its motion takes the root this far on ...
+    goal_weight: float           # ... at this cost (D_p units) per metre outside home or off the next hit's start
+    foot_weight: float           # D_p units per metre a transition lands a planted foot away from where it was
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ class MotionTables:
 
     KERNEL_TABLES = ("positions", "facings", "link_first", "link_last", "link_of_frame", "t_from", "t_to", "t_cost",
                      "feat_pos", "feat_vel", "w_p", "w_v", "fallback_to", "fallback_link", "end_to", "end_link",
-                     "parents", "bone_lengths", "root")
+                     "parents", "bone_lengths", "root", "ahead")
 
     def __init__(self, db: MotionDatabase, playback: Playback, weights: TransitionParams, max_joints: int):
         if len(db.joint_names) > max_joints:
@@ -51,6 +51,12 @@ class MotionTables:
             if last + 1 >= frames or self.link_of_frame[last + 1] < 0:
                 self.end_to[last], self.end_link[last] = nearest_link_frame(
                     int(last), -1, self.link_first, self.link_last, db.feat_pos, db.feat_vel, w_p, w_v)
+        # Where each frame's clip takes the root (x, z, in the clip) over the next
+        # look_ahead_frames, or to its clip's end: the trajectory a transition is chosen by.
+        ends = np.append(db.clip_start[1:], frames).astype(np.int64)
+        clip_end = np.repeat(ends, np.diff(np.append(db.clip_start, frames)))
+        later = np.minimum(np.arange(frames) + playback.look_ahead_frames, clip_end - 1)
+        self.ahead = np.ascontiguousarray((db.positions[later, self.root] - db.positions[:, self.root])[:, [0, 2]])
         # The constant tables the kernel unpacks, in the order KERNEL_TABLES names them.
         named = dict(vars(self), t_from=db.T_from, t_to=db.T_to, t_cost=db.T_cost, feat_pos=db.feat_pos,
                      feat_vel=db.feat_vel, w_p=w_p, w_v=w_v)

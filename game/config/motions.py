@@ -112,7 +112,10 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
                         run_up_margin=pb.number("run_up_margin", 0, 1),
                         lift_lead_frames=pb.integer("lift_lead_frames", 0, 10_000),
                         lift_fall_frames=pb.integer("lift_fall_frames", 1, 10_000),
-                        home_distance=pb.number("home_distance", 0, 100))
+                        home_distance=pb.number("home_distance", 0, 100),
+                        look_ahead_frames=pb.integer("look_ahead_frames", 1, 10_000),
+                        goal_weight=pb.number("goal_weight", 0, 1e6),
+                        foot_weight=pb.number("foot_weight", 0, 1e6))
     pb.done()
     fl = root.table("foot_lock")
     legs: list[tuple[str, str, str, str]] = []
@@ -123,11 +126,14 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
         legs.append((chain[0], chain[1], chain[2], chain[3]))
     foot_lock = FootLockParams(legs=(legs[0], legs[1]), contact_height=fl.number("contact_height", 0, 1),
                                contact_speed=fl.number("contact_speed", 0, 100),
+                               touch_height=fl.number("touch_height", 0, 1),
                                blend_seconds=fl.number("blend_seconds", 0, 10, low_open=True),
                                max_reach=fl.number("max_reach", 0, 1, low_open=True),
                                max_slip=fl.number("max_slip", 0, 10),
+                               max_gap=fl.number("max_gap", 0, 10),
                                hold_frames=fl.integer("hold_frames", 0, 10_000),
                                adjust_ratio=fl.number("adjust_ratio", 0, 10),
+                               slack_cap=fl.number("slack_cap", 0, 1, low_open=True),
                                floor=fl.number("floor", -1, 0),
                                min_fold=fl.number("min_fold", 0, 1),
                                max_step_ratio=fl.number("max_step_ratio", 1, 100))

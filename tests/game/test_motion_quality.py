@@ -51,12 +51,12 @@ def test_footvolley_is_played_in_the_air(runs):
     assert max(heights) <= 0.65 + 0.11                    # never above the sport's highest (plus a ball's radius)
 
 
-def test_planted_feet_hold_far_better_than_sliding(runs):
-    # Regression bounds, not the aims (median 3 cm and p95 10 cm per player: not met yet; on
-    # this run the medians are 2-7 cm, the p95s 23-43 cm). The steering used to drag planted
-    # feet by a median 40 cm per stance, p95 71-76 cm.
+def test_planted_feet_stay_planted(runs):
+    # The aims, per player: stance drift median at most 3 cm, p95 at most 10 cm (the
+    # source clips: median 1.8 cm, max 14 cm). The steering used to drag planted feet by a
+    # median 40 cm per stance, p95 71-76 cm.
     _, qa = runs
     for p in qa["players"]:
         assert p["stance_drift"]["count"] >= 20, p["name"]
-        assert p["stance_drift"]["median"] <= 0.10, p["name"]
-        assert p["stance_drift"]["p95"] <= 0.60, p["name"]
+        assert p["stance_drift"]["median"] <= 0.03, p["name"]
+        assert p["stance_drift"]["p95"] <= 0.10, p["name"]

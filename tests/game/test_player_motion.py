@@ -28,7 +28,7 @@ def six_players(tables, seed=0):
     world = World(seed=seed)
     world.insert_resource(tables)
     world.insert_resource(tables.feet)
-    ids = [world.spawn(player_components(tables, i % 2, np.array(s), 90.0 if s[0] < 0 else -90.0))
+    ids = [world.spawn(player_components(tables, tables.feet, i % 2, np.array(s), 90.0 if s[0] < 0 else -90.0))
            for i, s in enumerate(SPOTS)]
     return world, ids, Schedule(("motion",)).add("motion", player_motion).bind(world)
 
