@@ -29,14 +29,15 @@ from components.passes import PendingPass
 from components.players import DrawnPose, HitPlan, Player
 from components.rally import PLAY, SERVE, KickClass, PassPlanned, PlayerNumber, Rally, RallyRules
 from components.user import KickChoice
-from engine.ball.ballistics import BallPhysics
+from engine.ball.ballistics import BallPhysics, sample_path
 from engine.ball.pass_planning import ContactModel, ball_centre, choose, plan_pass, solve_nearest_time
 from engine.ball.trajectory import FlightChoice, SolveFailure
 from engine.ecs import system
 from engine.motion.foot_ik import FootTables
 from engine.motion.motion_tables import MotionTables
-from engine.motion.motion_warp import lift_pops, reachable_lift
-from engine.motion.placement import HitWindow, turn_on_ground, yaw_degrees
+from engine.motion.motion_warp import lift_pops, reachable_lift, warp_weight
+from engine.motion.placement import HitWindow, turn_about_y, turn_on_ground, yaw_degrees
+from engine.motion.quality import clearance
 
 
 class _Match:
@@ -58,6 +59,11 @@ class _Match:
         root = self.ctx.resource(MotionTables).root
         p = self.ctx.column(DrawnPose.joints)[self._pose_row[number], root]
         return np.array([p[0], 0.0, p[2]])
+
+    def pose(self, number: int) -> np.ndarray:
+        """The player's shown joints, now."""
+        joints = len(self.ctx.resource(MotionTables).db.joint_names)
+        return self.ctx.column(DrawnPose.joints)[self._pose_row[number], :joints]
 
     def team(self, number: int) -> int:
         return int(self.ctx.column(Player.team)[self._player_row[number]])
@@ -330,40 +336,189 @@ def _serve(ctx, match: int, r) -> None:
     ctx.column(Position.value)[ctx.rows_of(Position, np.array([r.ball]))[0]] = plan.trajectory.p0
     ctx.column(Velocity.value)[ctx.rows_of(Velocity, np.array([r.ball]))[0]] = 0.0
     _commit(ctx, m, match, r, server, receiver, (s_hit, _variant(db, s_hit, s_facing), s_class, s_dm), recv, lift,
-            plan.receiver_frame, launch, plan.travel_ticks, plan.trajectory)
+            plan.receiver_frame, launch, plan.travel_ticks, plan.trajectory, _winner(ctx, m, server, receiver))
 
 
 def _next_pass(ctx, match: int, r) -> None:
-    db = ctx.resource(MotionTables).db
-    rules, flight, phys = ctx.resource(RallyRules), ctx.resource(FlightChoice), ctx.resource(BallPhysics)
-    gain = ctx.resource(ContactModel).gain
-    min_ticks, max_ticks = _limits(ctx)
+    db, pb = ctx.resource(MotionTables).db, ctx.resource(MotionTables).playback
+    rules = ctx.resource(RallyRules)
     order = rules.order
     m = _Match(ctx, match)
     passer, receiver = order[r.turn % len(order)], order[(r.turn + 1) % len(order)]
     kick_class = KickClass(int(db.hits.kick_class[r.next_hit]))  # chosen for this kick when it was received
     kick = (r.next_hit, r.next_variant, kick_class, r.next_dm)
+    winner = _winner(ctx, m, passer, receiver)
+    best = None
+    for _ in range(1 + pb.body_retry_hits):  # a flight through somebody: the receiver tries another of its hits
+        planned = _reception(ctx, m, r, passer, receiver, kick_class, winner)
+        if planned is not None and (best is None or planned[0] > best[0]):
+            best = planned
+        if best is not None and (best[0] >= pb.body_margin or winner or not np.isnan(best[1][1])):  # (a user's kick
+            # is kept; a winner is played by nobody)
+            break
+    if best is None:
+        r.state = SERVE  # a dead ball: the next serve is the receiver's
+        r.turn = (r.turn + 1) % len(order)
+        r.serve_tick = ctx.tick + 1 + int(rules.restart_delay_seconds / ctx.dt)
+        return
+    _, recv, lift, f_h2, (travel, trajectory) = best
+    _commit(ctx, m, match, r, passer, receiver, kick, recv, lift, f_h2, r.launch_tick, travel, trajectory, winner)
+
+
+def _winner(ctx, m: _Match, passer: int, receiver: int) -> bool:
+    """Whether this kick is a winner: an attack the receiver does not return."""
+    return m.team(receiver) != m.team(passer) and ctx.rng.random() < ctx.resource(RallyRules).winner_chance
+
+
+def _reception(ctx, m: _Match, r, passer: int, receiver: int, kick_class: KickClass, winner: bool):
+    """Steps 3-4 for the pass leaving now: (its least body clearance, the receiver's lifted
+    side, the lift, the receiver's contact row, (ticks, Trajectory)), or None when no
+    flight can be made. A winner is aimed winner_miss beside where the receiver's foot
+    would meet it, and the receiver stands."""
+    rules, flight, phys = ctx.resource(RallyRules), ctx.resource(FlightChoice), ctx.resource(BallPhysics)
+    gain = ctx.resource(ContactModel).gain
+    min_ticks, max_ticks = _limits(ctx)
     recv, lead, next_target = _receiver_side(ctx, m, r, receiver)
     f_h2, _, _ = choose(recv[4], next_target, gain, phys, ctx.dt, max_ticks)      # step 3
     lift = _lift(ctx, recv, f_h2, _wanted_height(ctx, recv[0]))                     # in the air, as the sport wants
     recv = _lifted(recv, lift)
     r_window = recv[4]
     p_h2 = ball_centre(r_window.positions[f_h2], r_window.velocities[f_h2], phys.radius)
+    if winner:
+        p_h2 = _beside(m.ground(receiver), p_h2, ctx.resource(MotionTables).playback.winner_miss)
     here = HitWindow(np.array([r.launch_bone]), np.array([r.launch_foot_velocity]))
     _, ticks, _ = choose(here, p_h2, gain, phys, ctx.dt, max_ticks)
-    found = solve_nearest_time(np.array(r.launch_point), p_h2, ticks, max(min_ticks, lead), max_ticks, ctx.dt,
-                               flight.bounces, phys, rules.max_launch_speed[kick_class], flight.rule,
-                               flight.bounce_fraction, np.array(r.launch_foot_velocity))   # step 4
+
+    def solve_at(preferred: int):   # step 4: the exact flight nearest `preferred` ticks
+        return solve_nearest_time(np.array(r.launch_point), p_h2, preferred, max(min_ticks, lead), max_ticks, ctx.dt,
+                                  flight.bounces, phys, rules.max_launch_speed[kick_class], flight.rule,
+                                  flight.bounce_fraction, np.array(r.launch_foot_velocity))
+
+    found = solve_at(ticks)
     if isinstance(found, SolveFailure):
-        r.state = SERVE  # a dead ball: the next serve is the receiver's
-        r.turn = (r.turn + 1) % len(order)
-        r.serve_tick = ctx.tick + 1 + int(rules.restart_delay_seconds / ctx.dt)
-        return
-    travel, trajectory = found
-    _commit(ctx, m, match, r, passer, receiver, kick, recv, lift, f_h2, r.launch_tick, travel, trajectory)
+        return None
+    gap, found = _clearest(ctx, m, (passer, r.next_hit, -1 if winner else receiver, recv, f_h2, lift),
+                           r.launch_tick, found, solve_at)
+    return gap, recv, lift, f_h2, found
 
 
-def _commit(ctx, m, match, r, passer, receiver, kick, recv, lift, receiver_row, launch, travel, trajectory) -> None:
+def _beside(body: np.ndarray, point: np.ndarray, miss: float) -> np.ndarray:
+    """`point` moved `miss` further out from `body`'s root, on the ground plane (a ball the
+    player lets go passes beside it, not through it)."""
+    out = (point - body) * np.array([1.0, 0.0, 1.0])
+    n = float(np.linalg.norm(out))
+    return point + (out / n if n > 1e-9 else np.array([1.0, 0.0, 0.0])) * miss
+
+
+def _clearest(ctx, m: _Match, sides, launch: int, found, solve_at):
+    """The flight `found` (ticks, Trajectory) leaving on tick `launch` if the ball clears
+    every body on its way by body_margin, else the first of the flight times
+    body_retry_ticks away (solve_at(preferred ticks)) that does, or the clearest of them:
+    (least clearance, flight)."""
+    pb = ctx.resource(MotionTables).playback
+    best, best_gap = found, _body_clearance(ctx, m, sides, found[0], found[1], launch)
+    for shift in pb.body_retry_ticks:
+        if best_gap >= pb.body_margin:
+            break
+        other = solve_at(found[0] + shift)
+        if isinstance(other, SolveFailure):
+            continue
+        gap = _body_clearance(ctx, m, sides, other[0], other[1], launch)
+        if gap > best_gap:
+            best, best_gap = other, gap
+    return best_gap, best
+
+
+def _body_clearance(ctx, m: _Match, sides, travel: int, trajectory, launch: int) -> float:
+    """The least clearance (m, ball surface to bone) of a planned flight leaving on tick
+    `launch` from the players' bodies, capsules along the bones (engine.motion.quality.
+    clearance), each as it will be: the receiver playing its hit into the contact, a player
+    with a hit queued playing it (_planned_poses), the rest as they stand now. Left out: the
+    passer's and receiver's kicking legs own_contact_frames from their contacts. Only the
+    ticks the ball is within body_reach of a player's root are measured. sides: (passer,
+    its hit, receiver (-1: nobody plays it), _receiver_side's hit side, the receiver's contact
+    row of its S_B, its Lift)."""
+    t, feet, phys = ctx.resource(MotionTables), ctx.resource(FootTables), ctx.resource(BallPhysics)
+    db, pb = t.db, t.playback
+    ball, _ = sample_path(trajectory.p0, trajectory.v0, phys, ctx.dt, travel)
+    ticks = launch + np.arange(travel + 1)
+    passer, passer_hit, receiver, (hit, _, facing, stand, _), receiver_row, lift = sides
+    own = min(pb.own_contact_frames, travel)
+    least = np.inf
+    for number in m.entity:
+        excluded = np.zeros((travel + 1, len(db.joint_names)), np.bool_)
+        if number == receiver:  # its contact frame drawn on the tick before arrival, as queued
+            contact = int(db.hits.S_B_first[hit]) + receiver_row
+            first, peak = _segment_first(t, hit), int(ticks[-1]) - 1   # as _queue_hit will queue it
+            rise, fall = _lift_span(t, hit, contact)
+            poses = _planned_poses(ctx, m, number, ticks, HitPlanned(
+                first=first, last=int(db.hits.last[hit]), start_tick=peak - (contact - first),
+                yaw=facing - float(db.clips.forward_yaw[int(db.hits.clip[hit])]),
+                pivot=t.positions[int(db.hits.S_B_first[hit]), t.root] * np.array([1.0, 0.0, 1.0]), anchor=stand,
+                lift=lift.height, lift_leg=lift.leg, lift_ticks=(peak - rise, peak, peak + fall)))
+            excluded[travel - own:, _kicking_leg(feet, int(db.hits.bone[hit]))] = True
+        else:
+            poses = _planned_poses(ctx, m, number, ticks, HitPlanned.of(ctx.row_view(HitPlan, m.entity[number])))
+            if number == passer:
+                excluded[:own + 1, _kicking_leg(feet, int(db.hits.bone[passer_hit]))] = True
+        near = np.hypot(ball[:, 0] - poses[:, t.root, 0], ball[:, 2] - poses[:, t.root, 2]) < pb.body_reach
+        if near.any():
+            gap = clearance(ball[near], poses[near], t.parents, t.body_bones, excluded[near]).gap
+            least = min(least, float(gap.min()) - phys.radius)
+    return least
+
+
+@dataclass(frozen=True)
+class HitPlanned:
+    """A hit as queued (HitPlan's placement and lift): frame `first` drawn on start_tick, on
+    to `last`; the lift's leg raised by warp_weight x lift between lift_ticks (from, peak, to)."""
+    first: int
+    last: int
+    start_tick: int     # -1: none queued
+    yaw: float
+    pivot: np.ndarray
+    anchor: np.ndarray
+    lift: float = 0.0
+    lift_leg: int = -1
+    lift_ticks: tuple[int, int, int] = (0, 0, 0)
+
+    @staticmethod
+    def of(plan) -> HitPlanned:
+        return HitPlanned(first=int(plan.first), last=int(plan.last), start_tick=int(plan.start_tick),
+                          yaw=float(plan.yaw), pivot=np.array(plan.pivot), anchor=np.array(plan.anchor),
+                          lift=float(plan.lift), lift_leg=int(plan.lift_leg),
+                          lift_ticks=(int(plan.lift_from_tick), int(plan.lift_peak_tick), int(plan.lift_to_tick)))
+
+
+def _planned_poses(ctx, m: _Match, number: int, ticks: np.ndarray, plan: HitPlanned) -> np.ndarray:
+    """(len(ticks), joints, 3): the player's joints on those ticks as far as the planner knows
+    them: its queued hit placed as player_motion places it (from start_tick, held on its
+    last frame after), else its pose now."""
+    t = ctx.resource(MotionTables)
+    poses = np.repeat(m.pose(number)[None], ticks.shape[0], axis=0)
+    if plan.start_tick < 0:
+        return poses
+    playing = ticks >= plan.start_tick
+    frames = np.minimum(plan.first + (ticks[playing] - plan.start_tick), plan.last)
+    rel = t.positions[frames] - plan.pivot
+    poses[playing] = turn_about_y(rel.reshape(-1, 3), plan.yaw).reshape(rel.shape) + plan.anchor
+    if plan.lift > 0.0 and plan.lift_leg >= 0:  # the foot raised as kick_warp raises it (the knee as played)
+        raised = ctx.resource(FootTables).moves_with_ankle[plan.lift_leg]
+        w = np.array([warp_weight(int(k), *plan.lift_ticks) for k in ticks])
+        poses[:, raised, 1] += (w * plan.lift)[:, None]
+    return poses
+
+
+def _kicking_leg(feet: FootTables, bone: int) -> np.ndarray:
+    """(joints,) bool: the leg (thigh, shin and foot) that holds the hit bone."""
+    k = 0 if feet.moves_with_ankle[0, bone] else 1
+    leg = feet.moves_with_ankle[k].copy()
+    leg[feet.legs[k, :2]] = True
+    return leg
+
+
+def _commit(ctx, m, match, r, passer, receiver, kick, recv, lift, receiver_row, launch, travel, trajectory,
+            winner: bool) -> None:
     """Queue the receiver's hit (step 5), spawn the PendingPass, and note where the next pass
     leaves. kick = the passer's (hit, variant, class, D_m); recv = _receiver_side's, lifted by `lift`."""
     db = ctx.resource(MotionTables).db
@@ -373,7 +528,6 @@ def _commit(ctx, m, match, r, passer, receiver, kick, recv, lift, receiver_row, 
     r_contact = int(db.hits.S_B_first[r_hit]) + receiver_row
     arrival = launch + travel
     scorer = m.team(passer)
-    winner = m.team(receiver) != scorer and ctx.rng.random() < rules.winner_chance
     if not winner:
         _queue_hit(ctx, m, receiver, r_hit, r_facing, r_stand, arrival, r_contact, ball_from=passer, lift=lift)
     pending = ctx.commands.spawn({PendingPass: {

@@ -61,7 +61,7 @@ def planted_frames(positions: np.ndarray, toe: int, fps: float, height: float, s
 @kernel
 def two_bone(pose, hip, knee, ankle, gx, gy, gz, fx, fz, max_reach):
     """Bend the leg of `pose` (joint rows hip, knee, ankle) so the ankle goes to (gx, gy, gz),
-    or as near as max_reach lets it: thigh and shin keep their lengths, the knee bends the
+    or as near as max_reach (or the leg's own extension, if straighter) lets it: thigh and shin keep their lengths, the knee bends the
     way it was (towards the foot's direction (fx, 0, fz) when the leg is nearly straight,
     so a knee never flips). Moves the knee in place; returns the ankle's move.
     Scalar arithmetic only: it runs for every planted foot of every player each tick."""
@@ -75,7 +75,10 @@ def two_bone(pose, hip, knee, ankle, gx, gy, gz, fx, fz, max_reach):
     if d < 1e-9 or l1 < 1e-9 or l2 < 1e-9:
         return 0.0, 0.0, 0.0
     ux, uy, uz = tx / d, ty / d, tz / d
-    d = min(max(d, abs(l1 - l2) + 1e-6), max_reach * (l1 + l2))
+    # Never straighter than max_reach, but a leg the clip already has straighter stays as
+    # straight (bending it for a small move, then not at all, would snap the knee).
+    now = np.sqrt((ax - hx) ** 2 + (ay - hy) ** 2 + (az - hz) ** 2)
+    d = min(max(d, abs(l1 - l2) + 1e-6), max(max_reach * (l1 + l2), min(now, l1 + l2)))
     px = kx - 0.5 * (hx + ax) + 0.05 * l1 * fx          # the pole: where the knee points
     py = ky - 0.5 * (hy + ay)
     pz = kz - 0.5 * (hz + az) + 0.05 * l1 * fz

@@ -8,6 +8,7 @@ import numpy as np
 
 from engine.motion.errors import MotionError
 from engine.motion.motion_db import MotionDatabase, Playback, TransitionParams
+from engine.motion.quality import bones_of
 from engine.motion.transitions import nearest_link_frame
 
 
@@ -36,6 +37,7 @@ class MotionTables:
         child = np.flatnonzero(self.parents >= 0)
         self.bone_lengths = np.zeros(self.parents.shape[0])  # any frame of the rigid clips gives them
         self.bone_lengths[child] = np.linalg.norm(db.positions[0, child] - db.positions[0, self.parents[child]], axis=1)
+        self.body_bones = bones_of(self.parents, db.positions)   # the capsules a planned flight must clear
         # The motion-matching searches the kernel would otherwise run mid-game (each a scan of
         # every link frame by D_p), done once: from each link section's last frame, and from
         # the last frame of each hit that ends its clip.

@@ -115,7 +115,13 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
                         home_distance=pb.number("home_distance", 0, 100),
                         look_ahead_frames=pb.integer("look_ahead_frames", 1, 10_000),
                         goal_weight=pb.number("goal_weight", 0, 1e6),
-                        foot_weight=pb.number("foot_weight", 0, 1e6))
+                        foot_weight=pb.number("foot_weight", 0, 1e6),
+                        body_margin=pb.number("body_margin", 0, 1),
+                        body_reach=pb.number("body_reach", 0, 10),
+                        own_contact_frames=pb.integer("own_contact_frames", 0, 10_000),
+                        body_retry_ticks=tuple(pb.integers("body_retry_ticks")),
+                        body_retry_hits=pb.integer("body_retry_hits", 0, 100),
+                        winner_miss=pb.number("winner_miss", 0, 10))
     pb.done()
     fl = root.table("foot_lock")
     legs: list[tuple[str, str, str, str]] = []

@@ -115,8 +115,8 @@ def test_planted_feet_stay_put(long_rally):
     slide = long_rally[5]
     shown, played = slide["joints"], slide["played"]
     assert shown.shape[0] > 10_000
-    assert np.median(played) > 0.2                       # what the locks have to hold against (steering over a
-                                                         # planted foot is bounded by adjust_ratio now)
+    assert np.median(played) > 0.1                       # what the locks have to hold against (steering over a
+                                                         # planted foot is bounded by adjust_ratio and max_gap now)
     assert np.median(shown) < 0.05                       # m/s: a planted foot is still
     assert np.percentile(shown, 75) < 0.6 * np.percentile(played, 75)
 
@@ -159,3 +159,13 @@ def test_a_receiver_watches_the_ball_come_then_turns_to_its_kick():
     assert np.median(apart) > 30.0            # the ball comes from elsewhere than the kick goes
     assert np.median(watched) < 20.0          # facing the player the ball comes from ...
     assert np.median(turned) < 20.0           # ... then the way its own kick starts
+
+
+def test_a_winner_is_aimed_beside_the_receiver_not_through_it():
+    from systems.rally import _beside
+
+    body = np.array([1.0, 0.0, 2.0])
+    foot = np.array([1.3, 0.4, 2.4])                       # 0.5 m out from the root on the ground plane
+    aimed = _beside(body, foot, 1.0)
+    assert np.allclose(aimed, [1.3 + 0.6, 0.4, 2.4 + 0.8])  # a metre further out, at the same height
+    assert np.allclose(_beside(body, body + [0.0, 0.5, 0.0], 1.0), body + [1.0, 0.5, 0.0])   # straight above: +x
