@@ -1,15 +1,17 @@
 """Motion phase: every player plays one more frame of the motion database.
 
-A player in a link section S_L plays on until the frame of its chosen transition S_T (the
-cheapest precomputed one that leaves it at least `min_link_frames_played` to play) and
-jumps there; a hit section S_H queued in HitPlan starts on its tick; a hit section runs
-on into the link section that follows it in its clip. Every jump adds the pose difference
-as an offset that a critically damped spring decays (engine.inertialization), so no joint
-jumps.
+A player in a link section S_L plays on until the frame of its chosen transition S_T (of
+the precomputed ones that leave it at least `min_link_frames_played` to play, the
+cheapest by D_p, where it takes the player and where it lands a planted foot:
+transitions.choose_jump) and jumps there, the new frame placed on the feet held down; a
+hit section S_H queued in HitPlan starts on its tick; a hit section runs on into the link
+section that follows it in its clip. Every jump adds the pose difference as an offset
+that a critically damped spring decays (engine.inertialization), so no joint jumps.
 
 Steering moves the body only where the feet allow (FootTables.grounded: the clip's toes
-on the ground): freely in the flight phase of a step, and with a foot down by at most
-adjust_ratio of the clip's own root move; a turn pivots about the planted foot (both
+on the ground, or a toe the blend holds down): freely in the flight phase of a step, with
+a foot down by at most adjust_ratio of the clip's own root move, and over a held foot only
+while its lock stays within max_gap (feet_allow); a turn pivots about the planted foot (both
 feet down: slowly, about their midpoint). A player with no hit to go to is moved back
 towards its spot (at return_speed), and farther than home_distance turns to walk back.
 While a hit is queued, a player in a link section faces where the ball comes from, then,
@@ -131,7 +133,7 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, dr
             # the ball, then the hit: face where it comes from until face_hit_ticks before the hit
             facing = hp_facing[hp] if hp_start_tick[hp] - tick <= face_hit_ticks else hp_watch[hp]
             turn_on_feet(yaw, anchor, ps, positions, facings, f, pivot[ps], facing, turn_rate * dt,
-                         planted_turn_rate * dt, down, toes, root)
+                         planted_turn_rate * dt, grounded[f], toes, root)
             tx, tz = root_at(positions, hp_first[hp], hp_yaw[hp], hp_pivot[hp], hp_anchor[hp], root)
             approach(anchor, ps, positions, f, yaw[ps], pivot[ps], tx, tz,
                      steer_step(positions, f, down, approach_speed * dt, adjust_ratio, root), root, held_feet)
@@ -140,7 +142,7 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, dr
             if (spot[pl, 0] - x) ** 2 + (spot[pl, 1] - z) ** 2 > home_distance ** 2:  # walk back, not slide back
                 turn_on_feet(yaw, anchor, ps, positions, facings, f, pivot[ps],
                              np.rad2deg(np.arctan2(spot[pl, 0] - x, spot[pl, 1] - z)), turn_rate * dt,
-                             planted_turn_rate * dt, down, toes, root)
+                             planted_turn_rate * dt, grounded[f], toes, root)
             approach(anchor, ps, positions, f, yaw[ps], pivot[ps], spot[pl, 0], spot[pl, 1],
                      steer_step(positions, f, down, return_speed * dt, adjust_ratio, root), root, held_feet)
         place(positions, f, yaw[ps], pivot[ps], anchor[ps], raw)
@@ -346,7 +348,7 @@ def feet_allow(mx, mz, held_feet):
     keeps a held foot where it was put, so moving the body moves the played foot away from
     its lock, and the leg bends to bridge the gap; a move may leave each held foot's gap at
     most max_gap (or no wider than it is). held_feet: (held (2,), lock targets (2, 3), the
-    played pose, toe rows, max_gap); max_gap inf: any move."""
+    played pose, toe rows, max_gap)."""
     held, lock_target, pose, toes, max_gap = held_feet
     k = 1.0
     for foot in range(2):

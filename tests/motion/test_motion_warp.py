@@ -40,9 +40,16 @@ def test_lifting_a_leg_raises_ankle_and_foot_together_and_keeps_its_bones():
 
 def test_a_leg_asked_beyond_its_reach_stops_short_and_says_how_far():
     pose, foot = _leg()
-    short = lift_leg(pose, LEG, foot, -0.5, 0.98)                  # down, through the straight leg
+    short = lift_leg(pose, LEG, foot, -0.5, 0.98)                  # down, through the nearly straight leg
     assert short > 0.4
-    assert np.linalg.norm(pose[2] - pose[0]) == pytest.approx(0.98 * 0.9, rel=1e-3)
+    # no straighter than the leg already was (0.9 m hip to ankle; max_reach alone would bend
+    # it to 0.98 x 0.9, and the knee would snap back once the IK let go)
+    assert np.linalg.norm(pose[2] - pose[0]) == pytest.approx(0.9, rel=1e-3)
+    bent, foot = _leg()
+    bent[2] = (0.0, 0.3, 0.2)                                       # a bent leg straightens to max_reach, no more
+    legs = np.linalg.norm(bent[1] - bent[0]) + np.linalg.norm(bent[2] - bent[1])
+    lift_leg(bent, LEG, foot, -0.5, 0.98)
+    assert np.linalg.norm(bent[2] - bent[0]) == pytest.approx(0.98 * legs, rel=1e-6)
 
 
 def test_reachable_lift_keeps_the_ankle_within_reach_and_the_knee_unfolded():
