@@ -68,7 +68,7 @@ def long_rally():
 def test_every_pass_meets_its_receiver(long_rally):
     match = long_rally[0]
     arrived = [p for p in match.passes if p["contact_error"] is not None]
-    assert len(arrived) >= 20   # (24 in these 10,000 ticks: the planner flies some passes longer to clear bodies)
+    assert len(arrived) >= 20   # (24 in these 10,000 ticks; at least 25 before the planner checked bodies)
     assert max(abs(p["contact_error"]) for p in arrived) <= 0.02          # within 2 cm of the hit bone
     assert all(p["hit_frame_error"] == 0 for p in arrived)                # its hit frame, on the arrival tick
     assert all(p["arrived_tick"] == p["arrival_tick"] for p in arrived)
