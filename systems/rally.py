@@ -444,6 +444,7 @@ def _body_clearance(ctx, m: _Match, sides, travel: int, trajectory, launch: int)
     ticks = launch + np.arange(travel + 1)
     passer, passer_hit, receiver, (hit, _, facing, stand, _), receiver_row, lift = sides
     own = min(pb.own_contact_frames, travel)
+    everyone, root = np.arange(len(db.joint_names)), np.array([t.root])
     least = np.inf
     for number in m.entity:
         excluded = np.zeros((travel + 1, len(db.joint_names)), np.bool_)
@@ -451,19 +452,21 @@ def _body_clearance(ctx, m: _Match, sides, travel: int, trajectory, launch: int)
             contact = int(db.hits.S_B_first[hit]) + receiver_row
             first, peak = _segment_first(t, hit), int(ticks[-1]) - 1   # as _queue_hit will queue it
             rise, fall = _lift_span(t, hit, contact)
-            poses = _planned_poses(ctx, m, number, ticks, HitPlanned(
+            plan = HitPlanned(
                 first=first, last=int(db.hits.last[hit]), start_tick=peak - (contact - first),
                 yaw=facing - float(db.clips.forward_yaw[int(db.hits.clip[hit])]),
                 pivot=t.positions[int(db.hits.S_B_first[hit]), t.root] * np.array([1.0, 0.0, 1.0]), anchor=stand,
-                lift=lift.height, lift_leg=lift.leg, lift_ticks=(peak - rise, peak, peak + fall)))
+                lift=lift.height, lift_leg=lift.leg, lift_ticks=(peak - rise, peak, peak + fall))
             excluded[travel - own:, _kicking_leg(feet, int(db.hits.bone[hit]))] = True
         else:
-            poses = _planned_poses(ctx, m, number, ticks, HitPlanned.of(ctx.row_view(HitPlan, m.entity[number])))
+            plan = HitPlanned.of(ctx.row_view(HitPlan, m.entity[number]))
             if number == passer:
                 excluded[:own + 1, _kicking_leg(feet, int(db.hits.bone[passer_hit]))] = True
-        near = np.hypot(ball[:, 0] - poses[:, t.root, 0], ball[:, 2] - poses[:, t.root, 2]) < pb.body_reach
+        track = _planned_poses(ctx, m, number, ticks, plan, root)[:, 0]   # the root first: where to look
+        near = np.hypot(ball[:, 0] - track[:, 0], ball[:, 2] - track[:, 2]) < pb.body_reach
         if near.any():
-            gap = clearance(ball[near], poses[near], t.parents, t.body_bones, excluded[near]).gap
+            poses = _planned_poses(ctx, m, number, ticks[near], plan, everyone)
+            gap = clearance(ball[near], poses, t.parents, t.body_bones, excluded[near]).gap
             least = min(least, float(gap.min()) - phys.radius)
     return least
 
@@ -490,20 +493,21 @@ class HitPlanned:
                           lift_ticks=(int(plan.lift_from_tick), int(plan.lift_peak_tick), int(plan.lift_to_tick)))
 
 
-def _planned_poses(ctx, m: _Match, number: int, ticks: np.ndarray, plan: HitPlanned) -> np.ndarray:
-    """(len(ticks), joints, 3): the player's joints on those ticks as far as the planner knows
-    them: its queued hit placed as player_motion places it (from start_tick, held on its
-    last frame after), else its pose now."""
+def _planned_poses(ctx, m: _Match, number: int, ticks: np.ndarray, plan: HitPlanned,
+                   joints: np.ndarray) -> np.ndarray:
+    """(len(ticks), len(joints), 3): those joints of the player on those ticks as far as the
+    planner knows them: its queued hit placed as player_motion places it (from start_tick,
+    held on its last frame after), else its pose now."""
     t = ctx.resource(MotionTables)
-    poses = np.repeat(m.pose(number)[None], ticks.shape[0], axis=0)
+    poses = np.repeat(m.pose(number)[joints][None], ticks.shape[0], axis=0)
     if plan.start_tick < 0:
         return poses
     playing = ticks >= plan.start_tick
     frames = np.minimum(plan.first + (ticks[playing] - plan.start_tick), plan.last)
-    rel = t.positions[frames] - plan.pivot
+    rel = t.positions[frames][:, joints] - plan.pivot
     poses[playing] = turn_about_y(rel.reshape(-1, 3), plan.yaw).reshape(rel.shape) + plan.anchor
     if plan.lift > 0.0 and plan.lift_leg >= 0:  # the foot raised as kick_warp raises it (the knee as played)
-        raised = ctx.resource(FootTables).moves_with_ankle[plan.lift_leg]
+        raised = ctx.resource(FootTables).moves_with_ankle[plan.lift_leg][joints]
         w = np.array([warp_weight(int(k), *plan.lift_ticks) for k in ticks])
         poses[:, raised, 1] += (w * plan.lift)[:, None]
     return poses
