@@ -126,29 +126,36 @@ def _queue_hit(ctx, match: _Match, number: int, hit: int, facing: float, stand: 
     A receiver watches the player the ball comes from (ball_from) until it turns to its hit,
     and meets the ball with its foot lifted (`lift`) when the ball comes in the air."""
     t = ctx.resource(MotionTables)
-    db = t.db
-    clip = int(db.hits.clip[hit])
-    first = _segment_first(t, hit)
-    sb_first = int(db.hits.S_B_first[hit])
+    queued = _hit_planned(t, hit, facing, stand, contact_tick, contact_frame, lift)
     plan = ctx.row_view(HitPlan, match.entity[number])
-    plan.start_tick = contact_tick - 1 - (contact_frame - first)
-    plan.first, plan.last = first, int(db.hits.last[hit])
+    plan.start_tick, plan.first, plan.last = queued.start_tick, queued.first, queued.last
     plan.contact = contact_frame
-    plan.lift = 0.0 if lift is None else lift.height
-    plan.lift_leg = -1 if lift is None else lift.leg
-    rise, fall = _lift_span(t, hit, contact_frame)
-    plan.lift_peak_tick = contact_tick - 1                                      # the tick that plays contact_frame
-    plan.lift_from_tick = plan.lift_peak_tick - rise
-    plan.lift_to_tick = plan.lift_peak_tick + fall
-    plan.yaw = facing - float(db.clips.forward_yaw[clip])
-    start_facing = db.facing[first]  # the clip's own facing at the hit's first frame, turned by yaw
+    plan.lift, plan.lift_leg = queued.lift, queued.lift_leg
+    plan.lift_from_tick, plan.lift_peak_tick, plan.lift_to_tick = queued.lift_ticks
+    plan.yaw = queued.yaw
+    start_facing = t.db.facing[queued.first]  # the clip's own facing at the hit's first frame, turned by yaw
     plan.facing = plan.yaw + float(yaw_degrees(start_facing))
     plan.watch = plan.facing
     if ball_from is not None:
         d = match.ground(ball_from) - match.ground(number)
         plan.watch = float(yaw_degrees(d[[0, 2]]))
-    plan.pivot = t.positions[sb_first, t.root] * np.array([1.0, 0.0, 1.0])  # as MotionDatabase.placed
-    plan.anchor = stand
+    plan.pivot = queued.pivot
+    plan.anchor = queued.anchor
+
+
+def _hit_planned(t, hit: int, facing: float, stand: np.ndarray, contact_tick: int, contact_frame: int,
+                 lift: Lift | None) -> HitPlanned:
+    """A hit placed (facing, stand) and timed so `contact_frame` is drawn on the tick before
+    contact_tick (what _queue_hit queues, and what the planner's body check plays ahead)."""
+    db = t.db
+    first = _segment_first(t, hit)
+    rise, fall = _lift_span(t, hit, contact_frame)
+    peak = contact_tick - 1                                                      # the tick that plays contact_frame
+    return HitPlanned(first=first, last=int(db.hits.last[hit]), start_tick=peak - (contact_frame - first),
+                      yaw=facing - float(db.clips.forward_yaw[int(db.hits.clip[hit])]),
+                      pivot=t.positions[int(db.hits.S_B_first[hit]), t.root] * np.array([1.0, 0.0, 1.0]),  # as placed
+                      anchor=np.asarray(stand, np.float64), lift=0.0 if lift is None else lift.height,
+                      lift_leg=-1 if lift is None else lift.leg, lift_ticks=(peak - rise, peak, peak + fall))
 
 
 @dataclass(frozen=True)
@@ -172,7 +179,7 @@ def _lift(ctx, recv, row: int, wanted: float) -> Lift:
     t, feet = ctx.resource(MotionTables), ctx.resource(FootTables)
     db = t.db
     hit, _, facing, stand, window = recv
-    leg = 0 if feet.moves_with_ankle[0, int(db.hits.bone[hit])] else 1
+    leg = _leg_of(feet, int(db.hits.bone[hit]))
     hip, knee, ankle = (_joint_at(db, hit, facing, stand, row, int(j)) for j in feet.legs[leg, :3])
     length = float(np.linalg.norm(knee - hip) + np.linalg.norm(ankle - knee))
     centre = ball_centre(window.positions[row], window.velocities[row], ctx.resource(BallPhysics).radius)
@@ -340,8 +347,8 @@ def _serve(ctx, match: int, r) -> None:
 
 
 def _next_pass(ctx, match: int, r) -> None:
-    db, pb = ctx.resource(MotionTables).db, ctx.resource(MotionTables).playback
-    rules = ctx.resource(RallyRules)
+    tables, rules = ctx.resource(MotionTables), ctx.resource(RallyRules)
+    db, pb = tables.db, tables.playback
     order = rules.order
     m = _Match(ctx, match)
     passer, receiver = order[r.turn % len(order)], order[(r.turn + 1) % len(order)]
@@ -448,15 +455,9 @@ def _body_clearance(ctx, m: _Match, sides, travel: int, trajectory, launch: int)
     least = np.inf
     for number in m.entity:
         excluded = np.zeros((travel + 1, len(db.joint_names)), np.bool_)
-        if number == receiver:  # its contact frame drawn on the tick before arrival, as queued
-            contact = int(db.hits.S_B_first[hit]) + receiver_row
-            first, peak = _segment_first(t, hit), int(ticks[-1]) - 1   # as _queue_hit will queue it
-            rise, fall = _lift_span(t, hit, contact)
-            plan = HitPlanned(
-                first=first, last=int(db.hits.last[hit]), start_tick=peak - (contact - first),
-                yaw=facing - float(db.clips.forward_yaw[int(db.hits.clip[hit])]),
-                pivot=t.positions[int(db.hits.S_B_first[hit]), t.root] * np.array([1.0, 0.0, 1.0]), anchor=stand,
-                lift=lift.height, lift_leg=lift.leg, lift_ticks=(peak - rise, peak, peak + fall))
+        if number == receiver:  # its hit as _queue_hit will queue it, the contact on the arrival
+            plan = _hit_planned(t, hit, facing, stand, int(ticks[-1]), int(db.hits.S_B_first[hit]) + receiver_row,
+                                lift)
             excluded[travel - own:, _kicking_leg(feet, int(db.hits.bone[hit]))] = True
         else:
             plan = HitPlanned.of(ctx.row_view(HitPlan, m.entity[number]))
@@ -513,9 +514,14 @@ def _planned_poses(ctx, m: _Match, number: int, ticks: np.ndarray, plan: HitPlan
     return poses
 
 
+def _leg_of(feet: FootTables, bone: int) -> int:
+    """The FootTables.legs row whose foot holds the hit bone."""
+    return 0 if feet.moves_with_ankle[0, bone] else 1
+
+
 def _kicking_leg(feet: FootTables, bone: int) -> np.ndarray:
     """(joints,) bool: the leg (thigh, shin and foot) that holds the hit bone."""
-    k = 0 if feet.moves_with_ankle[0, bone] else 1
+    k = _leg_of(feet, bone)
     leg = feet.moves_with_ankle[k].copy()
     leg[feet.legs[k, :2]] = True
     return leg

@@ -61,8 +61,8 @@ def planted_frames(positions: np.ndarray, toe: int, fps: float, height: float, s
 @kernel
 def two_bone(pose, hip, knee, ankle, gx, gy, gz, fx, fz, max_reach):
     """Bend the leg of `pose` (joint rows hip, knee, ankle) so the ankle goes to (gx, gy, gz),
-    or as near as max_reach (or the leg's own extension, if straighter) lets it: thigh and shin keep their lengths, the knee bends the
-    way it was (towards the foot's direction (fx, 0, fz) when the leg is nearly straight,
+    or as near as max_reach (or the leg's own extension, if straighter) lets it: thigh and
+    shin keep their lengths, the knee bends the way it was (towards the foot's direction (fx, 0, fz) when the leg is nearly straight,
     so a knee never flips). Moves the knee in place; returns the ankle's move.
     Scalar arithmetic only: it runs for every planted foot of every player each tick."""
     hx, hy, hz = pose[hip, 0], pose[hip, 1], pose[hip, 2]
