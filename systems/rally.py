@@ -35,9 +35,9 @@ from engine.ball.trajectory import FlightChoice, SolveFailure
 from engine.ecs import system
 from engine.motion.foot_ik import FootTables
 from engine.motion.motion_tables import MotionTables
-from engine.motion.motion_warp import lift_pops, reachable_lift, warp_weight
-from engine.motion.placement import HitWindow, turn_about_y, turn_on_ground, yaw_degrees
-from engine.motion.quality import clearance
+from engine.motion.motion_warp import lift_pops, reachable_lift
+from engine.motion.placement import HitWindow, turn_on_ground, yaw_degrees
+from engine.motion.planned_bodies import PlannedBodies, least_clearance_of
 
 
 class _Match:
@@ -45,13 +45,14 @@ class _Match:
     structural change happens inside the system)."""
 
     def __init__(self, ctx, match: int):
-        q = ctx.query(PlayerNumber, Player, DrawnPose)
+        q = ctx.query(PlayerNumber, Player, DrawnPose, HitPlan)
         rows = q.rows[PlayerNumber]
         mine = np.flatnonzero(ctx.column(PlayerNumber.match)[rows] == match)  # one match of many
         nums = ctx.column(PlayerNumber.number)[rows[mine]].tolist()
         self.entity = dict(zip(nums, q.entities[mine].tolist()))
         self._player_row = dict(zip(nums, q.rows[Player][mine].tolist()))
         self._pose_row = dict(zip(nums, q.rows[DrawnPose][mine].tolist()))
+        self.plan_row = dict(zip(nums, q.rows[HitPlan][mine].tolist()))
         self.ctx = ctx
 
     def ground(self, number: int) -> np.ndarray:
@@ -438,38 +439,33 @@ def _clearest(ctx, m: _Match, sides, launch: int, found, solve_at):
 
 def _body_clearance(ctx, m: _Match, sides, travel: int, trajectory, launch: int) -> float:
     """The least clearance (m, ball surface to bone) of a planned flight leaving on tick
-    `launch` from the players' bodies, capsules along the bones (engine.motion.quality.
-    clearance), each as it will be: the receiver playing its hit into the contact, a player
-    with a hit queued playing it (_planned_poses), the rest as they stand now. Left out: the
-    passer's and receiver's kicking legs own_contact_frames from their contacts. Only the
-    ticks the ball is within body_reach of a player's root are measured. sides: (passer,
-    its hit, receiver (-1: nobody plays it), _receiver_side's hit side, the receiver's contact
+    `launch` from the players' bodies, capsules along the bones (engine.motion.planned_bodies),
+    each as it will be: the receiver playing its hit into the contact, a player with a hit
+    queued playing it, the rest as they stand now. Left out: the passer's and receiver's
+    kicking legs own_contact_frames from their contacts. A flight that clears every body by
+    body_margin reports body_margin (how much more does not matter). sides: (passer, its
+    hit, receiver (-1: nobody plays it), _receiver_side's hit side, the receiver's contact
     row of its S_B, its Lift)."""
     t, feet, phys = ctx.resource(MotionTables), ctx.resource(FootTables), ctx.resource(BallPhysics)
     db, pb = t.db, t.playback
     ball, _ = sample_path(trajectory.p0, trajectory.v0, phys, ctx.dt, travel)
-    ticks = launch + np.arange(travel + 1)
     passer, passer_hit, receiver, (hit, _, facing, stand, _), receiver_row, lift = sides
     own = min(pb.own_contact_frames, travel)
-    everyone, root = np.arange(len(db.joint_names)), np.array([t.root])
-    least = np.inf
-    for number in m.entity:
-        excluded = np.zeros((travel + 1, len(db.joint_names)), np.bool_)
+    numbers = sorted(m.entity)
+    bodies = _bodies_as_queued(ctx, m, numbers)
+    for k, number in enumerate(numbers):
         if number == receiver:  # its hit as _queue_hit will queue it, the contact on the arrival
-            plan = _hit_planned(t, hit, facing, stand, int(ticks[-1]), int(db.hits.S_B_first[hit]) + receiver_row,
-                                lift)
-            excluded[travel - own:, _kicking_leg(feet, int(db.hits.bone[hit]))] = True
-        else:
-            plan = HitPlanned.of(ctx.row_view(HitPlan, m.entity[number]))
-            if number == passer:
-                excluded[:own + 1, _kicking_leg(feet, int(db.hits.bone[passer_hit]))] = True
-        track = _planned_poses(ctx, m, number, ticks, plan, root)[:, 0]   # the root first: where to look
-        near = np.hypot(ball[:, 0] - track[:, 0], ball[:, 2] - track[:, 2]) < pb.body_reach
-        if near.any():
-            poses = _planned_poses(ctx, m, number, ticks[near], plan, everyone)
-            gap = clearance(ball[near], poses, t.parents, t.body_bones, excluded[near]).gap
-            least = min(least, float(gap.min()) - phys.radius)
-    return least
+            _replace_row(bodies, k, _hit_planned(t, hit, facing, stand, launch + travel,
+                                                 int(db.hits.S_B_first[hit]) + receiver_row, lift), feet)
+            bodies.own_from[k], bodies.own_to[k] = travel - own, travel + 1
+            bodies.own[k] = _kicking_leg(feet, int(db.hits.bone[hit]))
+        elif number == passer:
+            bodies.own_from[k], bodies.own_to[k] = 0, own + 1
+            bodies.own[k] = _kicking_leg(feet, int(db.hits.bone[passer_hit]))
+    enough = pb.body_margin + phys.radius   # ball centre to bone
+    least = least_clearance_of(ball, launch + np.arange(travel + 1, dtype=np.int64), t.positions, bodies, t.parents,
+                               t.body_bones, t.root, t.reach_from_root, enough)
+    return pb.body_margin if least >= enough else least - phys.radius
 
 
 @dataclass(frozen=True)
@@ -486,32 +482,30 @@ class HitPlanned:
     lift_leg: int = -1
     lift_ticks: tuple[int, int, int] = (0, 0, 0)
 
-    @staticmethod
-    def of(plan) -> HitPlanned:
-        return HitPlanned(first=int(plan.first), last=int(plan.last), start_tick=int(plan.start_tick),
-                          yaw=float(plan.yaw), pivot=np.array(plan.pivot), anchor=np.array(plan.anchor),
-                          lift=float(plan.lift), lift_leg=int(plan.lift_leg),
-                          lift_ticks=(int(plan.lift_from_tick), int(plan.lift_peak_tick), int(plan.lift_to_tick)))
+
+def _bodies_as_queued(ctx, m: _Match, numbers: list[int]) -> PlannedBodies:
+    """The players (in `numbers`' order) as their HitPlans have them queued; nothing left out."""
+    rows = np.array([m.plan_row[n] for n in numbers], np.int64)
+    joints = len(ctx.resource(MotionTables).db.joint_names)
+    lift, leg = ctx.column(HitPlan.lift)[rows], ctx.column(HitPlan.lift_leg)[rows]
+    raised = ctx.resource(FootTables).moves_with_ankle[np.maximum(leg, 0)] & ((lift > 0.0) & (leg >= 0))[:, None]
+    return PlannedBodies(
+        now=np.stack([m.pose(n) for n in numbers]), first=ctx.column(HitPlan.first)[rows],
+        last=ctx.column(HitPlan.last)[rows], start_tick=ctx.column(HitPlan.start_tick)[rows],
+        yaw=ctx.column(HitPlan.yaw)[rows], pivot=ctx.column(HitPlan.pivot)[rows],
+        anchor=ctx.column(HitPlan.anchor)[rows], lift=lift, raised=raised,
+        lift_ticks=np.stack([ctx.column(HitPlan.lift_from_tick)[rows], ctx.column(HitPlan.lift_peak_tick)[rows],
+                             ctx.column(HitPlan.lift_to_tick)[rows]], axis=1),
+        own_from=np.zeros(len(numbers), np.int64), own_to=np.zeros(len(numbers), np.int64),
+        own=np.zeros((len(numbers), joints), np.bool_))
 
 
-def _planned_poses(ctx, m: _Match, number: int, ticks: np.ndarray, plan: HitPlanned,
-                   joints: np.ndarray) -> np.ndarray:
-    """(len(ticks), len(joints), 3): those joints of the player on those ticks as far as the
-    planner knows them: its queued hit placed as player_motion places it (from start_tick,
-    held on its last frame after), else its pose now."""
-    t = ctx.resource(MotionTables)
-    poses = np.repeat(m.pose(number)[joints][None], ticks.shape[0], axis=0)
-    if plan.start_tick < 0:
-        return poses
-    playing = ticks >= plan.start_tick
-    frames = np.minimum(plan.first + (ticks[playing] - plan.start_tick), plan.last)
-    rel = t.positions[frames][:, joints] - plan.pivot
-    poses[playing] = turn_about_y(rel.reshape(-1, 3), plan.yaw).reshape(rel.shape) + plan.anchor
-    if plan.lift > 0.0 and plan.lift_leg >= 0:  # the foot raised as kick_warp raises it (the knee as played)
-        raised = ctx.resource(FootTables).moves_with_ankle[plan.lift_leg][joints]
-        w = np.array([warp_weight(int(k), *plan.lift_ticks) for k in ticks])
-        poses[:, raised, 1] += (w * plan.lift)[:, None]
-    return poses
+def _replace_row(bodies: PlannedBodies, k: int, plan: HitPlanned, feet: FootTables) -> None:
+    """Row k of `bodies` playing `plan` instead of what is queued."""
+    bodies.first[k], bodies.last[k], bodies.start_tick[k] = plan.first, plan.last, plan.start_tick
+    bodies.yaw[k], bodies.pivot[k], bodies.anchor[k] = plan.yaw, plan.pivot, plan.anchor
+    bodies.lift[k], bodies.lift_ticks[k] = plan.lift, plan.lift_ticks
+    bodies.raised[k] = feet.moves_with_ankle[plan.lift_leg] if plan.lift > 0.0 and plan.lift_leg >= 0 else False
 
 
 def _leg_of(feet: FootTables, bone: int) -> int:

@@ -38,6 +38,7 @@ class MotionTables:
         self.bone_lengths = np.zeros(self.parents.shape[0])  # any frame of the rigid clips gives them
         self.bone_lengths[child] = np.linalg.norm(db.positions[0, child] - db.positions[0, self.parents[child]], axis=1)
         self.body_bones = bones_of(self.parents, db.positions)   # the capsules a planned flight must clear
+        self.reach_from_root = chain_reach(self.parents, self.bone_lengths, self.root)
         # The motion-matching searches the kernel would otherwise run mid-game (each a scan of
         # every link frame by D_p), done once: from each link section's last frame, and from
         # the last frame of each hit that ends its clip.
@@ -63,3 +64,14 @@ class MotionTables:
         named = dict(vars(self), t_from=db.T_from, t_to=db.T_to, t_cost=db.T_cost, feat_pos=db.feat_pos,
                      feat_vel=db.feat_vel, w_p=w_p, w_v=w_v)
         self.kernel_tables = tuple(named[n] for n in self.KERNEL_TABLES)
+
+
+def chain_reach(parents: np.ndarray, bone_lengths: np.ndarray, root: int) -> float:
+    """The longest chain of bones from the root (m): in any pose with these bone lengths,
+    no joint is farther from the root than this."""
+    along = np.full(parents.shape[0], -1.0)
+    along[root] = 0.0
+    while (along < 0.0).any():   # parents first, in whatever order the skeleton lists them
+        ready = (along < 0.0) & (along[parents] >= 0.0) & (parents >= 0)
+        along[ready] = along[parents[ready]] + bone_lengths[ready]
+    return float(along.max())

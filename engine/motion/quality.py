@@ -18,6 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from engine.ecs.jit import kernel
+
 
 def runs(mask: np.ndarray, min_length: int) -> list[tuple[int, int]]:
     """[(first, last)] of every run of True in `mask` at least min_length long."""
@@ -67,13 +69,15 @@ def pop_frames(positions: np.ndarray, limits: np.ndarray, factor: float) -> np.n
     return np.flatnonzero(over.any(axis=1)) + 1
 
 
-def segment_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distances (..., segments) from points (..., 3) to the segments a-b (..., segments, 3)."""
-    ab = b - a
-    ap = points[..., None, :] - a
-    length2 = np.maximum(np.einsum("...i,...i->...", ab, ab), 1e-18)
-    t = np.clip(np.einsum("...i,...i->...", ap, ab) / length2, 0.0, 1.0)
-    return np.linalg.norm(ap - t[..., None] * ab, axis=-1)
+@kernel
+def segment_distance(point, a, b):
+    """The distance from a point (3,) to the segment a-b (each (3,)): to its nearest point."""
+    ab0, ab1, ab2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    ap0, ap1, ap2 = point[0] - a[0], point[1] - a[1], point[2] - a[2]
+    t = (ap0 * ab0 + ap1 * ab1 + ap2 * ab2) / max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-18)
+    t = min(max(t, 0.0), 1.0)
+    d0, d1, d2 = ap0 - t * ab0, ap1 - t * ab1, ap2 - t * ab2
+    return np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
 
 
 def bones_of(parents: np.ndarray, positions: np.ndarray, min_length: float = 1e-6) -> np.ndarray:
@@ -94,12 +98,27 @@ def clearance(ball: np.ndarray, positions: np.ndarray, parents: np.ndarray, bone
               excluded: np.ndarray | None = None) -> Clearance:
     """The ball (frames, 3) against one body (frames, joints, 3), over the bones listed;
     excluded (frames, joints) bool masks bones out (a player's own contact)."""
-    parents = np.asarray(parents)
-    d = segment_distance(ball, positions[:, parents[bones]], positions[:, bones])
-    if excluded is not None:
-        d = np.where(excluded[:, bones], np.inf, d)
-    k = np.argmin(d, axis=1)
-    return Clearance(gap=d[np.arange(d.shape[0]), k], bone=bones[k])
+    if excluded is None:
+        excluded = np.zeros(positions.shape[:2], np.bool_)
+    gap, bone = _nearest_bones(np.ascontiguousarray(ball, np.float64), np.ascontiguousarray(positions, np.float64),
+                               np.asarray(parents, np.int64), np.asarray(bones, np.int64),
+                               np.ascontiguousarray(excluded, np.bool_))
+    return Clearance(gap=gap, bone=bone)
+
+
+@kernel
+def _nearest_bones(ball, positions, parents, bones, excluded):
+    """clearance's loop: per frame the nearest bone not excluded (inf and the first bone when all are)."""
+    gap = np.full(ball.shape[0], np.inf)
+    bone = np.full(ball.shape[0], bones[0], np.int64)
+    for i in range(ball.shape[0]):
+        for j in bones:
+            if excluded[i, j]:
+                continue
+            d = segment_distance(ball[i], positions[i, parents[j]], positions[i, j])
+            if d < gap[i]:
+                gap[i], bone[i] = d, j
+    return gap, bone
 
 
 def percentiles(values: np.ndarray) -> dict:

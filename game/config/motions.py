@@ -117,7 +117,6 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
                         goal_weight=pb.number("goal_weight", 0, 1e6),
                         foot_weight=pb.number("foot_weight", 0, 1e6),
                         body_margin=pb.number("body_margin", 0, 1),
-                        body_reach=pb.number("body_reach", 0, 10),
                         own_contact_frames=pb.integer("own_contact_frames", 0, 10_000),
                         body_retry_ticks=tuple(pb.integers("body_retry_ticks")),
                         body_retry_hits=pb.integer("body_retry_hits", 0, 100),

@@ -45,11 +45,11 @@ def test_a_joint_that_jumps_once_pops_on_that_frame_only():
 
 
 def test_segment_distance_is_to_the_nearest_point_of_the_segment():
-    a = np.array([[0.0, 0.0, 0.0]])
-    b = np.array([[1.0, 0.0, 0.0]])
+    a, b = np.array([0.0, 0.0, 0.0]), np.array([1.0, 0.0, 0.0])
     points = np.array([[0.5, 0.3, 0.0], [2.0, 0.0, 0.0], [-1.0, 0.0, 1.0]])
-    d = q.segment_distance(points, np.broadcast_to(a, (3, 1, 3)), np.broadcast_to(b, (3, 1, 3)))
-    np.testing.assert_allclose(d[:, 0], [0.3, 1.0, np.sqrt(2.0)])
+    d = [q.segment_distance(p, a, b) for p in points]          # beside it, past its end, before its start
+    np.testing.assert_allclose(d, [0.3, 1.0, np.sqrt(2.0)])
+    assert np.isclose(q.segment_distance(points[0], a, a), np.hypot(0.5, 0.3))   # a zero-length bone: a point
 
 
 def test_clearance_finds_the_bone_the_ball_is_in_and_respects_exclusions():
