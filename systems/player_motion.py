@@ -14,12 +14,19 @@ a foot down by at most adjust_ratio of the clip's own root move, and over a held
 while its lock stays within max_gap (feet_allow); a turn pivots about the planted foot (both
 feet down: slowly, about their midpoint). A player with no hit to go to is moved back
 towards its spot (at return_speed), and farther than home_distance turns to walk back.
-While a hit is queued, a player in a link section faces where the ball comes from, then,
-face_hit_seconds before the hit, turns towards the facing the hit starts with (at
-`turn_rate`) and moves towards where the hit's root must start (at `approach_speed`).
-The hit then starts where the player is, and the way left to where the plan put it is
-spread over the run-up by the feet's slack (FootTables.slack), complete on the contact
-frame, so the contact stays exact without the body sliding over planted feet.
+While a hit is queued, a player in a link section moves (at `approach_speed`) towards
+where the hit is entered: the hit may be entered early, through its clip's lead-in (up to
+early_entry_frames before it, each frame drawn on the tick that keeps the contact on its
+tick: entry_frame), as soon as the player is within entry_turn of how the lead-in faces
+then and so near where it has the root that the way there, spread over the run-up left,
+is at most entry_rate a frame. Until twice face_hit_seconds before the hit's start, a
+player farther than home_distance from there turns to walk there (at walk_turn_rate, and
+steered only as much as a planted foot allows: a run's fastest frames would pop), and one
+near it faces as the lead-in does once it can be entered soon; otherwise it faces where
+the ball comes from, and face_hit_seconds before the start as the hit starts (turns at
+`turn_rate`). The hit then starts where the player is, and the way left to where the plan
+put it is spread over the run-up by the feet's slack (FootTables.slack), complete on the
+contact frame, so the contact stays exact without the body sliding over planted feet.
 
 No played root is farther than spot_radius from its spot, except between a run-up's
 contact frame and the plan (which keeps run-ups run_up_margin inside it); a body carried
@@ -63,18 +70,30 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, dr
     shown_joints, played, played_velocity = drawn_pose
     lock_target, _, locked, _ = foot_lock   # last tick's locks (foot_lock runs after this system)
     (positions, facings, link_first, link_last, link_of_frame, t_from, t_to, t_cost, feat_pos, feat_vel, w_p, w_v,
-     fallback_to, fallback_link, end_to, end_link, parents, bone_lengths, root, ahead) = tables
+     fallback_to, fallback_link, end_to, end_link, parents, bone_lengths, root, ahead, clip_first) = tables
     grounded, planted, legs, moves_with_ankle, slack = feet
     toes = legs[:, 3]
     (half_link, half_hit, return_speed, min_frames, turn_rate, approach_speed, spot_radius, face_hit_ticks,
      adjust_ratio, planted_turn_rate, home_distance, max_reach, goal_weight, max_gap,
-     contact_height, foot_weight) = params
+     contact_height, foot_weight, early_entry_frames, entry_rate, entry_turn, walk_turn_rate) = params
     joints = positions.shape[1]
     raw = np.empty((joints, 3))
     down = np.empty(2, np.bool_)
+    feet_down = np.ones(2, np.bool_)   # steering as if a foot were planted
     for i in range(rows_ps.shape[0]):
         pl, ps, hp, it, dp, fl = rows_pl[i], rows_ps[i], rows_hp[i], rows_in[i], rows_dp[i], rows_fl[i]
         switched = False
+        entry, entry_open = hp_first[hp], False   # a queued hit's frame to enter now (entry_open) or to wait at
+        if mode[ps] == LINK and hp_start_tick[hp] > tick:
+            entry, entry_open = entry_frame(positions, clip_first, hp_first[hp], hp_start_tick[hp] - tick,
+                                            early_entry_frames, hp_yaw[hp], hp_pivot[hp], hp_anchor[hp],
+                                            spot[pl, 0], spot[pl, 1], spot_radius, root)
+            ex, ez = root_at(positions, entry, hp_yaw[hp], hp_pivot[hp], hp_anchor[hp], root)
+            turn = wrap_degrees(yaw[ps] + heading_of(facings, frame[ps]) - hp_yaw[hp] - heading_of(facings, entry))
+            run_up = entry_rate * (hp_contact[hp] - entry)   # the correction that run-up spreads thin enough
+            if entry_open and (played[dp, root, 0] - ex) ** 2 + (played[dp, root, 2] - ez) ** 2 <= run_up ** 2 \
+                    and abs(turn) <= entry_turn:   # near where and as the hit's lead-in has it now: enter it early
+                hp_first[hp], hp_start_tick[hp] = entry, tick
         if hp_start_tick[hp] == tick:  # the queued hit section starts now
             frame[ps], mode[ps], link[ps], segment_last[ps] = hp_first[hp], HIT, -1, hp_last[hp]
             yaw[ps] = hp_yaw[hp]
@@ -110,8 +129,8 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, dr
                          link_last, played[dp, root], root, locked[fl] & planted[to], lock_target[fl], toes)
                     switched = True
         if mode[ps] == LINK and (switched or frame[ps] == link_first[link[ps]] or jump_from[ps] < frame[ps]):
-            if hp_start_tick[hp] >= 0:  # towards where the queued hit starts, else home
-                gx, gz = root_at(positions, hp_first[hp], hp_yaw[hp], hp_pivot[hp], hp_anchor[hp], root)
+            if hp_start_tick[hp] >= 0:  # towards where the queued hit is entered, else home
+                gx, gz = root_at(positions, entry, hp_yaw[hp], hp_pivot[hp], hp_anchor[hp], root)
                 goal = (gx, gz, 0.0, goal_weight)
             else:
                 goal = (spot[pl, 0], spot[pl, 1], home_distance, goal_weight)
@@ -130,13 +149,31 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, dr
         for foot in range(2):  # on the ground in the clip, or as played (a blend can hold a lifted foot down)
             down[foot] = grounded[f, foot] or played[dp, toes[foot], 1] < contact_height
         if mode[ps] == LINK and hp_start_tick[hp] >= 0:
-            # the ball, then the hit: face where it comes from until face_hit_ticks before the hit
-            facing = hp_facing[hp] if hp_start_tick[hp] - tick <= face_hit_ticks else hp_watch[hp]
-            turn_on_feet(yaw, anchor, ps, positions, facings, f, pivot[ps], facing, turn_rate * dt,
+            # the ball, then the hit: face where it comes from, and face_hit_ticks before the
+            # hit as it starts; earlier than twice that, farther than home_distance from where
+            # the hit is entered, turn to walk there, and near it face as the lead-in does
+            # there from face_hit_ticks before it can be entered
+            opens_in = 0 if entry_open else hp_start_tick[hp] - tick - (hp_first[hp] - entry)
+            tx, tz = root_at(positions, entry, hp_yaw[hp], hp_pivot[hp], hp_anchor[hp], root)
+            x, z = root_at(positions, f, yaw[ps], pivot[ps], anchor[ps], root)
+            rate, walking = turn_rate, False
+            if hp_start_tick[hp] - tick <= face_hit_ticks:
+                facing = hp_facing[hp]
+            elif hp_start_tick[hp] - tick <= 2 * face_hit_ticks:
+                facing = hp_watch[hp]
+            elif (tx - x) ** 2 + (tz - z) ** 2 > home_distance ** 2:
+                facing = np.rad2deg(np.arctan2(tx - x, tz - z))
+                rate = walk_turn_rate   # a walk or run there is turned gently and not pushed as
+                walking = True          # a flight phase may be (its fastest frames would pop)
+            elif opens_in <= face_hit_ticks:
+                facing = hp_yaw[hp] + heading_of(facings, entry)
+            else:
+                facing = hp_watch[hp]
+            turn_on_feet(yaw, anchor, ps, positions, facings, f, pivot[ps], facing, rate * dt,
                          planted_turn_rate * dt, grounded[f], toes, root)
-            tx, tz = root_at(positions, hp_first[hp], hp_yaw[hp], hp_pivot[hp], hp_anchor[hp], root)
             approach(anchor, ps, positions, f, yaw[ps], pivot[ps], tx, tz,
-                     steer_step(positions, f, down, approach_speed * dt, adjust_ratio, root), root, held_feet)
+                     steer_step(positions, f, feet_down if walking else down, approach_speed * dt, adjust_ratio,
+                                root), root, held_feet)
         elif mode[ps] == LINK:
             x, z = root_at(positions, f, yaw[ps], pivot[ps], anchor[ps], root)
             if (spot[pl, 0] - x) ** 2 + (spot[pl, 1] - z) ** 2 > home_distance ** 2:  # walk back, not slide back
@@ -284,6 +321,23 @@ def approach(anchor, ps, positions, frame, yaw, pivot, tx, tz, max_step, root, h
 
 
 @kernel
+def entry_frame(positions, clip_first, first, lead, max_early, yaw, pivot, anchor, sx, sz, radius, root):
+    """Where a hit queued to start on frame `first` in `lead` ticks may be entered: (frame,
+    open). Its lead-in (the frames of its clip before `first`, at most max_early, each with
+    its root inside `radius` of the spot as the plan places it) may be played from the frame
+    that keeps the contact on its tick, first - lead (open); when that is earlier than the
+    lead-in goes, the lead-in's first frame, to wait at (not open)."""
+    c, s = np.cos(np.deg2rad(yaw)), np.sin(np.deg2rad(yaw))   # root_at's placement, turned once
+    earliest = first
+    while earliest - 1 >= max(clip_first[first], first - max_early, first - lead):
+        x, z = positions[earliest - 1, root, 0] - pivot[0], positions[earliest - 1, root, 2] - pivot[2]
+        if (c * x + s * z + anchor[0] - sx) ** 2 + (-s * x + c * z + anchor[2] - sz) ** 2 > radius * radius:
+            return earliest, False   # the lead-in leaves the spot here
+        earliest -= 1
+    return earliest, earliest == first - lead
+
+
+@kernel
 def keep_within(pose, anchor, sx, sz, radius, root):
     """Move a played pose (and its placement's anchor) so its root is at most `radius` from
     the spot (sx, sz): the clip's own root motion stops at the edge (it walks on the spot
@@ -382,4 +436,5 @@ def _params(pb, feet: FootTables, dt: float) -> tuple:
     return (pb.blend_half_life, pb.hit_blend_half_life, pb.return_speed, pb.min_link_frames_played, pb.turn_rate,
             pb.approach_speed, pb.spot_radius, int(round(pb.face_hit_seconds / dt)), feet.params.adjust_ratio,
             pb.planted_turn_rate, pb.home_distance, feet.params.max_reach, pb.goal_weight,
-            feet.params.max_gap, feet.params.contact_height, pb.foot_weight)
+            feet.params.max_gap, feet.params.contact_height, pb.foot_weight, pb.early_entry_frames, pb.entry_rate,
+            pb.entry_turn, pb.walk_turn_rate)

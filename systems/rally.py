@@ -26,7 +26,7 @@ import numpy as np
 from components.ball import Ball, PassLaunched
 from components.body import Position, Velocity
 from components.passes import PendingPass
-from components.players import DrawnPose, HitPlan, Player
+from components.players import HIT, DrawnPose, HitPlan, Player, PoseState
 from components.rally import PLAY, SERVE, KickClass, PassPlanned, PlayerNumber, Rally, RallyRules
 from components.user import KickChoice
 from engine.ball.ballistics import BallPhysics, sample_path
@@ -37,7 +37,7 @@ from engine.motion.foot_ik import FootTables
 from engine.motion.motion_tables import MotionTables
 from engine.motion.motion_warp import lift_pops, reachable_lift
 from engine.motion.placement import HitWindow, turn_on_ground, yaw_degrees
-from engine.motion.planned_bodies import PlannedBodies, least_clearance_of
+from engine.motion.planned_bodies import QUEUED, PlannedBodies, least_clearance_of
 
 
 class _Match:
@@ -45,7 +45,7 @@ class _Match:
     structural change happens inside the system)."""
 
     def __init__(self, ctx, match: int):
-        q = ctx.query(PlayerNumber, Player, DrawnPose, HitPlan)
+        q = ctx.query(PlayerNumber, Player, DrawnPose, HitPlan, PoseState)
         rows = q.rows[PlayerNumber]
         mine = np.flatnonzero(ctx.column(PlayerNumber.match)[rows] == match)  # one match of many
         nums = ctx.column(PlayerNumber.number)[rows[mine]].tolist()
@@ -53,6 +53,7 @@ class _Match:
         self._player_row = dict(zip(nums, q.rows[Player][mine].tolist()))
         self._pose_row = dict(zip(nums, q.rows[DrawnPose][mine].tolist()))
         self.plan_row = dict(zip(nums, q.rows[HitPlan][mine].tolist()))
+        self.state_row = dict(zip(nums, q.rows[PoseState][mine].tolist()))
         self.ctx = ctx
 
     def ground(self, number: int) -> np.ndarray:
@@ -60,11 +61,6 @@ class _Match:
         root = self.ctx.resource(MotionTables).root
         p = self.ctx.column(DrawnPose.joints)[self._pose_row[number], root]
         return np.array([p[0], 0.0, p[2]])
-
-    def pose(self, number: int) -> np.ndarray:
-        """The player's shown joints, now."""
-        joints = len(self.ctx.resource(MotionTables).db.joint_names)
-        return self.ctx.column(DrawnPose.joints)[self._pose_row[number], :joints]
 
     def team(self, number: int) -> int:
         return int(self.ctx.column(Player.team)[self._player_row[number]])
@@ -227,7 +223,7 @@ def _variant(db, hit: int, facing: float) -> int:
     return db.nearest_variant(int(db.hits.clip[hit]), facing)
 
 
-@system(reads=(Player, PlayerNumber, DrawnPose), writes=(Rally, HitPlan, KickChoice, Ball, Position, Velocity),
+@system(reads=(Player, PlayerNumber, DrawnPose, PoseState), writes=(Rally, HitPlan, KickChoice, Ball, Position, Velocity),
         listens=(PassLaunched,), emits=(PassPlanned,),
         resources=(MotionTables, FootTables, BallPhysics, ContactModel, FlightChoice, RallyRules), commands=True,
         rng=True)
@@ -456,7 +452,7 @@ def _body_clearance(ctx, m: _Match, sides, travel: int, trajectory, launch: int)
     for k, number in enumerate(numbers):
         if number == receiver:  # its hit as _queue_hit will queue it, the contact on the arrival
             _replace_row(bodies, k, _hit_planned(t, hit, facing, stand, launch + travel,
-                                                 int(db.hits.S_B_first[hit]) + receiver_row, lift), feet)
+                                                 int(db.hits.S_B_first[hit]) + receiver_row, lift))
             bodies.own_from[k], bodies.own_to[k] = travel - own, travel + 1
             bodies.own[k] = _kicking_leg(feet, int(db.hits.bone[hit]))
         elif number == passer:
@@ -464,7 +460,7 @@ def _body_clearance(ctx, m: _Match, sides, travel: int, trajectory, launch: int)
             bodies.own[k] = _kicking_leg(feet, int(db.hits.bone[passer_hit]))
     enough = pb.body_margin + phys.radius   # ball centre to bone
     least = least_clearance_of(ball, launch + np.arange(travel + 1, dtype=np.int64), t.positions, bodies, t.parents,
-                               t.body_bones, t.root, t.reach_from_root, enough)
+                               t.body_bones, t.root, t.reach_from_root, enough, feet)
     return pb.body_margin if least >= enough else least - phys.radius
 
 
@@ -484,28 +480,39 @@ class HitPlanned:
 
 
 def _bodies_as_queued(ctx, m: _Match, numbers: list[int]) -> PlannedBodies:
-    """The players (in `numbers`' order) as their HitPlans have them queued; nothing left out."""
-    rows = np.array([m.plan_row[n] for n in numbers], np.int64)
-    joints = len(ctx.resource(MotionTables).db.joint_names)
-    lift, leg = ctx.column(HitPlan.lift)[rows], ctx.column(HitPlan.lift_leg)[rows]
-    raised = ctx.resource(FootTables).moves_with_ankle[np.maximum(leg, 0)] & ((lift > 0.0) & (leg >= 0))[:, None]
+    """The players (in `numbers`' order) playing on what they play now (this tick's
+    player_motion draws the frame after PoseState's, on to its hit's end or its next jump,
+    its run-up's correction included) and then the hit their HitPlans have queued; nothing
+    left out."""
+    plan_rows = np.array([m.plan_row[n] for n in numbers], np.int64)
+    pose_rows = np.array([m.state_row[n] for n in numbers], np.int64)
+    joints, players = len(ctx.resource(MotionTables).db.joint_names), len(numbers)
+    frame = ctx.column(PoseState.frame)[pose_rows]
+    ends = np.where(ctx.column(PoseState.mode)[pose_rows] == HIT, ctx.column(PoseState.segment_last)[pose_rows],
+                    ctx.column(PoseState.jump_from)[pose_rows])
+    def both(playing: np.ndarray, queued: np.ndarray) -> np.ndarray:
+        return np.stack([playing, queued], axis=1)
     return PlannedBodies(
-        now=np.stack([m.pose(n) for n in numbers]), first=ctx.column(HitPlan.first)[rows],
-        last=ctx.column(HitPlan.last)[rows], start_tick=ctx.column(HitPlan.start_tick)[rows],
-        yaw=ctx.column(HitPlan.yaw)[rows], pivot=ctx.column(HitPlan.pivot)[rows],
-        anchor=ctx.column(HitPlan.anchor)[rows], lift=lift, raised=raised,
-        lift_ticks=np.stack([ctx.column(HitPlan.lift_from_tick)[rows], ctx.column(HitPlan.lift_peak_tick)[rows],
-                             ctx.column(HitPlan.lift_to_tick)[rows]], axis=1),
-        own_from=np.zeros(len(numbers), np.int64), own_to=np.zeros(len(numbers), np.int64),
-        own=np.zeros((len(numbers), joints), np.bool_))
+        now_tick=ctx.tick, first=both(frame + 1, ctx.column(HitPlan.first)[plan_rows]),
+        last=both(np.maximum(ends, frame + 1), ctx.column(HitPlan.last)[plan_rows]),
+        start_tick=ctx.column(HitPlan.start_tick)[plan_rows],
+        yaw=both(ctx.column(PoseState.yaw)[pose_rows], ctx.column(HitPlan.yaw)[plan_rows]),
+        pivot=both(ctx.column(PoseState.pivot)[pose_rows], ctx.column(HitPlan.pivot)[plan_rows]),
+        anchor=both(ctx.column(PoseState.anchor)[pose_rows], ctx.column(HitPlan.anchor)[plan_rows]),
+        correction=ctx.column(PoseState.correction)[pose_rows], corrected_by=ctx.column(PoseState.corrected_by)[pose_rows],
+        lift=ctx.column(HitPlan.lift)[plan_rows], lift_leg=ctx.column(HitPlan.lift_leg)[plan_rows],
+        lift_ticks=np.stack([ctx.column(HitPlan.lift_from_tick)[plan_rows],
+                             ctx.column(HitPlan.lift_peak_tick)[plan_rows],
+                             ctx.column(HitPlan.lift_to_tick)[plan_rows]], axis=1),
+        own_from=np.zeros(players, np.int64), own_to=np.zeros(players, np.int64),
+        own=np.zeros((players, joints), np.bool_))
 
 
-def _replace_row(bodies: PlannedBodies, k: int, plan: HitPlanned, feet: FootTables) -> None:
-    """Row k of `bodies` playing `plan` instead of what is queued."""
-    bodies.first[k], bodies.last[k], bodies.start_tick[k] = plan.first, plan.last, plan.start_tick
-    bodies.yaw[k], bodies.pivot[k], bodies.anchor[k] = plan.yaw, plan.pivot, plan.anchor
-    bodies.lift[k], bodies.lift_ticks[k] = plan.lift, plan.lift_ticks
-    bodies.raised[k] = feet.moves_with_ankle[plan.lift_leg] if plan.lift > 0.0 and plan.lift_leg >= 0 else False
+def _replace_row(bodies: PlannedBodies, k: int, plan: HitPlanned) -> None:
+    """Row k of `bodies` with `plan` queued instead of what is."""
+    bodies.first[k, QUEUED], bodies.last[k, QUEUED], bodies.start_tick[k] = plan.first, plan.last, plan.start_tick
+    bodies.yaw[k, QUEUED], bodies.pivot[k, QUEUED], bodies.anchor[k, QUEUED] = plan.yaw, plan.pivot, plan.anchor
+    bodies.lift[k], bodies.lift_leg[k], bodies.lift_ticks[k] = plan.lift, plan.lift_leg, plan.lift_ticks
 
 
 def _leg_of(feet: FootTables, bone: int) -> int:

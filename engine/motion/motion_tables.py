@@ -17,7 +17,7 @@ class MotionTables:
 
     KERNEL_TABLES = ("positions", "facings", "link_first", "link_last", "link_of_frame", "t_from", "t_to", "t_cost",
                      "feat_pos", "feat_vel", "w_p", "w_v", "fallback_to", "fallback_link", "end_to", "end_link",
-                     "parents", "bone_lengths", "root", "ahead")
+                     "parents", "bone_lengths", "root", "ahead", "clip_first")
 
     def __init__(self, db: MotionDatabase, playback: Playback, weights: TransitionParams, max_joints: int):
         if len(db.joint_names) > max_joints:
@@ -58,6 +58,7 @@ class MotionTables:
         # look_ahead_frames, or to its clip's end: the trajectory a transition is chosen by.
         ends = np.append(db.clip_start[1:], frames).astype(np.int64)
         clip_end = np.repeat(ends, np.diff(np.append(db.clip_start, frames)))
+        self.clip_first = np.repeat(db.clip_start.astype(np.int64), np.diff(np.append(db.clip_start, frames)))
         later = np.minimum(np.arange(frames) + playback.look_ahead_frames, clip_end - 1)
         self.ahead = np.ascontiguousarray((db.positions[later, self.root] - db.positions[:, self.root])[:, [0, 2]])
         # The constant tables the kernel unpacks, in the order KERNEL_TABLES names them.

@@ -1,10 +1,13 @@
 """The players' bodies over a planned flight, as far as the planner knows them, and the
 ball's least clearance from them (the rally planner's body check, one kernel per flight).
 
-A player with a hit queued plays it as player_motion places it: frame `first` drawn on
-`start_tick`, on to `last` and held there, each joint turned by `yaw` about `pivot` and
-moved onto `anchor`, the lifted leg raised by warp_weight x lift (kick_warp's map). Before
-its start, or with nothing queued (start_tick < 0), it stands as it is now.
+Each player has two placed segments (database frames, each joint turned by `yaw` about
+`pivot` and put on `anchor`, as player_motion places them): the one it plays now (PLAYING:
+its frame `first` drawn on `now_tick`, on to `last`: a hit's end, a link section's next
+jump; a run-up's correction still to come spread as player_motion spreads it, by the feet's
+slack) and a hit queued (QUEUED: from `start_tick`, on to the hit's last frame). Each is
+held on its last frame after it. A lifted kick's leg is raised by warp_weight x lift as kick_warp
+raises it (two-bone IK on the placed pose).
 """
 
 from __future__ import annotations
@@ -14,22 +17,27 @@ from dataclasses import dataclass
 import numpy as np
 
 from engine.ecs.jit import kernel
-from engine.motion.motion_warp import warp_weight
+from engine.motion.foot_ik import FootTables
+from engine.motion.motion_warp import lift_leg, warp_weight
 from engine.motion.quality import segment_distance
+
+PLAYING, QUEUED = 0, 1   # the segment columns' second index
 
 
 @dataclass(frozen=True)
 class PlannedBodies:
-    """Per player (rows in one order): its pose now and its queued hit's placement."""
-    now: np.ndarray          # (players, joints, 3) the shown pose
-    first: np.ndarray        # (players,) int64 the hit's frame drawn on start_tick
-    last: np.ndarray         # (players,) int64 the frame it holds after
-    start_tick: np.ndarray   # (players,) int64, -1: nothing queued
-    yaw: np.ndarray          # (players,) degrees
-    pivot: np.ndarray        # (players, 3) the clip point turned about
-    anchor: np.ndarray       # (players, 3) where the pivot is put
-    lift: np.ndarray         # (players,) m the lifted leg rises at the peak (0: none)
-    raised: np.ndarray       # (players, joints) bool: the joints the lift raises
+    """Per player (rows in one order), its two segments (PLAYING, QUEUED) and its lift."""
+    now_tick: int            # the tick that draws each PLAYING segment's `first`
+    first: np.ndarray        # (players, 2) int64 the first frame drawn
+    last: np.ndarray         # (players, 2) int64 the frame held after
+    start_tick: np.ndarray   # (players,) int64 the QUEUED hit's first tick; -1: none queued
+    yaw: np.ndarray          # (players, 2) degrees
+    pivot: np.ndarray        # (players, 2, 3) the clip point turned about
+    anchor: np.ndarray       # (players, 2, 3) where the pivot is put
+    correction: np.ndarray   # (players, 3) the PLAYING run-up's move still to spread ...
+    corrected_by: np.ndarray  # (players,) int64 ... complete on this frame; -1: none
+    lift: np.ndarray         # (players,) m the kicking ankle rises at the peak (0: none) ...
+    lift_leg: np.ndarray     # (players,) int64 ... on this leg (a FootTables.legs row; -1: none)
     lift_ticks: np.ndarray   # (players, 3) int64 the lift's (from, peak, to) ticks
     own_from: np.ndarray     # (players,) int64 first flight sample where `own` bones are left out
     own_to: np.ndarray       # (players,) int64 and the sample after the last
@@ -37,12 +45,9 @@ class PlannedBodies:
 
 
 @kernel
-def planned_joint(positions, now, frame, c, s, pivot, anchor, joint, out):
-    """One player's joint into out (3,): database `frame` turned (c, s: the cosine and sine
-    of the yaw) about `pivot` and put on `anchor`, or (frame < 0) the joint as it is `now`."""
-    if frame < 0:
-        out[0], out[1], out[2] = now[joint, 0], now[joint, 1], now[joint, 2]
-        return
+def planned_joint(positions, frame, c, s, pivot, anchor, joint, out):
+    """One joint of database `frame` into out (3,), turned (c, s: the cosine and sine of the
+    yaw) about `pivot` and put on `anchor`."""
     x = positions[frame, joint, 0] - pivot[0]
     z = positions[frame, joint, 2] - pivot[2]
     out[0] = c * x + s * z + anchor[0]
@@ -51,33 +56,53 @@ def planned_joint(positions, now, frame, c, s, pivot, anchor, joint, out):
 
 
 @kernel
-def least_clearance(ball, ticks, positions, now, first, last, start_tick, yaw, pivot, anchor, lift, raised,
-                    lift_ticks, own_from, own_to, own, parents, bones, root, extent, enough):
+def corrected_share(slack, played, frame, last):
+    """How much of a run-up's correction left after frame `played` is applied by `frame`:
+    player_motion's spread_correction, frame by frame, adds up to the slack between them
+    over the slack left to `last` (all of it from `last` on)."""
+    left = slack[last] - slack[played]
+    if frame >= last or left <= 0.0:
+        return 1.0
+    return (slack[frame] - slack[played]) / left
+
+
+@kernel
+def least_clearance(ball, ticks, positions, now_tick, first, last, start_tick, yaw, pivot, anchor, correction,
+                    corrected_by, lift, lifted_leg, lift_ticks, own_from, own_to, own, parents, bones, root, extent,
+                    enough, legs, moves_with_ankle, max_reach, slack):
     """The least distance (m) from the ball's centre (samples, 3; sample i on ticks[i]) to
     any bone of any player (PlannedBodies' columns), or `enough` if it is at least that
     (beyond it the exact figure is not needed). A player's pose is placed only on the
-    samples its root is within `extent` (every joint's farthest from the root, plus the
-    player's lift) of beating the least found so far."""
+    samples its root is within `extent` (every joint's farthest from the root: the lift
+    keeps the bone lengths) of beating the least found so far. legs, moves_with_ankle,
+    max_reach, slack: FootTables', for the lift and the correction."""
     least = enough
-    pose = np.zeros((now.shape[1], 3))
-    for p in range(now.shape[0]):
-        yaw_rad = np.deg2rad(yaw[p])
-        c, s = np.cos(yaw_rad), np.sin(yaw_rad)
-        now_p, pivot_p, anchor_p = now[p], pivot[p], anchor[p]
+    pose = np.zeros((positions.shape[1], 3))
+    c, s = np.empty(2), np.empty(2)
+    placed = np.empty(3)
+    for p in range(first.shape[0]):
+        for k in range(2):
+            c[k], s[k] = np.cos(np.deg2rad(yaw[p, k])), np.sin(np.deg2rad(yaw[p, k]))
         for i in range(ball.shape[0]):
             tick = ticks[i]
-            frame = min(first[p] + (tick - start_tick[p]), last[p]) if 0 <= start_tick[p] <= tick else -1
-            planned_joint(positions, now_p, frame, c, s, pivot_p, anchor_p, root, pose[root])
+            k = QUEUED if 0 <= start_tick[p] <= tick else PLAYING
+            frame = min(first[p, k] + (tick - (start_tick[p] if k == QUEUED else now_tick)), last[p, k])
+            placed[:] = anchor[p, k]
+            if k == PLAYING and corrected_by[p] >= 0:
+                share = corrected_share(slack, first[p, PLAYING] - 1, frame, corrected_by[p])
+                placed[0] += share * correction[p, 0]
+                placed[2] += share * correction[p, 2]
+            planned_joint(positions, frame, c[k], s[k], pivot[p, k], placed, root, pose[root])
             d0, d1, d2 = ball[i, 0] - pose[root, 0], ball[i, 1] - pose[root, 1], ball[i, 2] - pose[root, 2]
-            if np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - (extent + lift[p]) >= least:
+            if np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - extent >= least:
                 continue   # no bone of this body can come nearer
-            rise = 0.0
-            if lift[p] > 0.0:   # kick_warp's displacement map
-                rise = warp_weight(tick, lift_ticks[p, 0], lift_ticks[p, 1], lift_ticks[p, 2]) * lift[p]
-            for j in range(now.shape[1]):
-                planned_joint(positions, now_p, frame, c, s, pivot_p, anchor_p, j, pose[j])
-                if raised[p, j]:
-                    pose[j, 1] += rise
+            for j in range(positions.shape[1]):
+                planned_joint(positions, frame, c[k], s[k], pivot[p, k], placed, j, pose[j])
+            leg = lifted_leg[p]
+            if lift[p] > 0.0 and leg >= 0:   # kick_warp's displacement map
+                w = warp_weight(tick, lift_ticks[p, 0], lift_ticks[p, 1], lift_ticks[p, 2])
+                if w > 0.0:
+                    lift_leg(pose, legs[leg], moves_with_ankle[leg], w * lift[p], max_reach)
             skip = own_from[p] <= i < own_to[p]
             for j in bones:
                 if not (skip and own[p, j]):
@@ -86,9 +111,12 @@ def least_clearance(ball, ticks, positions, now, first, last, start_tick, yaw, p
 
 
 def least_clearance_of(ball: np.ndarray, ticks: np.ndarray, positions: np.ndarray, bodies: PlannedBodies,
-                       parents: np.ndarray, bones: np.ndarray, root: int, extent: float, enough: float) -> float:
+                       parents: np.ndarray, bones: np.ndarray, root: int, extent: float, enough: float,
+                       feet: FootTables) -> float:
     """least_clearance over PlannedBodies (its columns in their declared order)."""
-    return float(least_clearance(ball, ticks, positions, bodies.now, bodies.first, bodies.last, bodies.start_tick,
-                                 bodies.yaw, bodies.pivot, bodies.anchor, bodies.lift, bodies.raised,
+    return float(least_clearance(ball, ticks, positions, bodies.now_tick, bodies.first, bodies.last, bodies.start_tick,
+                                 bodies.yaw, bodies.pivot, bodies.anchor, bodies.correction, bodies.corrected_by,
+                                 bodies.lift, bodies.lift_leg,
                                  bodies.lift_ticks, bodies.own_from, bodies.own_to, bodies.own, parents, bones,
-                                 root, extent, enough))
+                                 root, extent, enough, feet.legs, feet.moves_with_ankle, feet.params.max_reach,
+                                 feet.slack))

@@ -38,9 +38,9 @@ def test_every_contact_is_within_2_cm_and_on_its_hit_frame(runs):
 
 
 def test_no_joint_pops(runs):
-    # Regression bounds, not the aim (zero pop frames): on this run one frame of one player,
-    # at 1.51x its fastest in the clips; over seeds 3, 7 and 11, 0-2 per run (the previous
-    # main: 0-18).
+    # Regression bounds, not the aim (zero pop frames): none on this run (worst 1.43x its
+    # fastest in the clips); over seeds 3, 5, 7, 11, 13 and 17, 2 frames in all (7 before a
+    # foot being lifted to the ball stopped being locked down at the same time).
     _, qa = runs
     for p in qa["players"]:
         assert p["pop_frames"] <= 2, p["name"]
@@ -57,11 +57,11 @@ def test_footvolley_is_played_in_the_air(runs):
 
 
 def test_planted_feet_stay_planted(runs):
-    # The issue's aims, per player: stance drift median at most 3 cm (met: under 4 mm, most
-    # stances do not move) and p95 at most 10 cm (met by three players of four here, 10.3 cm
-    # for the fourth; by 11 of 12 over seeds 3, 7 and 11), so 12 cm bounds it. The source
-    # clips: median 1.8 cm, max 14 cm. The steering used to drag planted feet by a median
-    # 40 cm per stance, p95 71-76 cm; the previous main, p95 23-63 cm.
+    # The issue's aims, per player: stance drift median at most 3 cm (met: under 1 cm, most
+    # stances do not move) and p95 at most 10 cm (met by three players of four here, 11.1 cm
+    # for the fourth; by 20 of 24 over seeds 3, 5, 7, 11, 13 and 17), so 12 cm bounds it. The
+    # source clips: median 1.8 cm, max 14 cm. The steering used to drag planted feet by a
+    # median 40 cm per stance, p95 71-76 cm; before the planted-feet work, p95 23-63 cm.
     _, qa = runs
     for p in qa["players"]:
         assert p["stance_drift"]["count"] >= 20, p["name"]
@@ -70,9 +70,10 @@ def test_planted_feet_stay_planted(runs):
 
 
 def test_the_ball_seldom_passes_through_a_body(runs):
-    # A regression bound, not the aim (no event): the planner now measures each flight against
-    # the bodies and retries another flight time or hit, which took events over seeds 3, 7 and
-    # 11 from 25 to 17 per 18,000 ticks; on this run 9 (7 before: receivers' arms and the
-    # passer's own follow-through, which the planner's model of the coming poses misses).
+    # A regression bound, not the aim (no event): the planner measures each flight against the
+    # bodies as it foresees them and retries another flight time or hit; over seeds 3, 5, 7,
+    # 11, 13 and 17, 23 events in 36,000 ticks (36 before the foresight followed what players
+    # play now and hits could be entered early); on this run 2, both the user's player, whose
+    # kick the planner keeps (its finger on receiving, its kicking leg following through).
     _, qa = runs
-    assert len(qa["ball_body_events"]) <= 10
+    assert len(qa["ball_body_events"]) <= 5

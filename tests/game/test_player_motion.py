@@ -10,7 +10,7 @@ from engine.motion.foot_ik import FootTables
 from engine.motion.motion_tables import MotionTables
 from game.config import load_motions
 from game.players import player_components
-from systems.player_motion import player_motion
+from systems.player_motion import entry_frame, player_motion
 
 SPOTS = [(-4.0, -2.0), (-4.0, 2.0), (4.0, -2.0), (4.0, 2.0), (-8.0, 0.0), (8.0, 0.0)]
 
@@ -128,3 +128,80 @@ def test_the_shown_skeleton_keeps_its_bone_lengths():
                 worst_played = max(worst_played, miss)
     assert worst_played > 0.002          # what the blends do to the played pose
     assert worst_shown < 1e-9
+
+
+def _lead_in_plan(tables, world, player, hit, k, offset):
+    """HitPlan keyword fields for `hit` placed so its lead-in's frame k before the run-up
+    start has the player's root (moved by `offset`, m) and facing now, starting k ticks
+    after the next one."""
+    db = tables.db
+    clip = int(db.hits.clip[hit])
+    first = max(int(db.clip_start[clip]), int(db.hits.first[hit]) - tables.playback.hit_pre_roll_frames)
+    frame = int(world.get(player, PoseState.frame))
+    facing_now = float(world.get(player, PoseState.yaw)) + float(np.rad2deg(np.arctan2(*db.facing[frame])))
+    entry = first - k
+    yaw = facing_now - float(np.rad2deg(np.arctan2(*db.facing[entry])))
+    here = world.get(player, DrawnPose.played)[tables.root] * np.array([1.0, 0.0, 1.0]) + offset
+    return dict(start_tick=world.tick + k, first=first, last=int(db.hits.last[hit]), contact=int(db.hits.F_S[hit]),
+                yaw=yaw, facing=yaw + float(np.rad2deg(np.arctan2(*db.facing[first]))),
+                pivot=db.positions[entry, tables.root] * np.array([1.0, 0.0, 1.0]), anchor=here), entry
+
+
+def test_a_player_where_a_queued_hits_lead_in_is_enters_it_early(tables):
+    db = tables.db
+    hit = int(np.flatnonzero(db.hits.clip == db.clip_names.index("10_03"))[0])
+    for offset, early in ((np.zeros(3), True), (np.array([2.0, 0.0, 0.0]), False)):   # (2 m: too far to spread)
+        world, ids, bound = six_players(tables)
+        for _ in range(50):
+            bound.run_tick()
+        plan, entry = _lead_in_plan(tables, world, ids[0], hit, 20, offset)
+        world.insert(ids[0], HitPlan, **plan)
+        bound.run_tick()
+        assert (world.get(ids[0], PoseState.mode) == HIT) == early
+        if early:   # on the frame that keeps the contact on its tick, with next to nothing to correct
+            assert world.get(ids[0], PoseState.frame) == entry
+            left = plan["contact"] - entry
+            assert np.hypot(*world.get(ids[0], PoseState.correction)[[0, 2]]) < tables.playback.entry_rate * left
+
+
+def test_entry_frame_is_the_lead_in_frame_that_keeps_the_contact_on_its_tick():
+    positions = np.zeros((100, 1, 3))
+    positions[:, 0, 0] = np.arange(100) * 0.01      # a root walking 1 cm a frame along x
+    clip_first = np.repeat([0, 40], [40, 60])       # two clips: frames 0-39 and 40-99
+    no_turn = (0.0, np.zeros(3), np.zeros(3))
+    def entry(lead, max_early=35, radius=10.0):
+        return entry_frame(positions, clip_first, 70, lead, max_early, *no_turn, 0.7, 0.0, radius, 0)
+    assert entry(10) == (60, True)                  # 10 ticks early: frame 60 keeps frame 70 on its tick
+    assert entry(45) == (40, False)                 # max_early 35 would allow 35 ... but the clip starts at 40
+    assert entry(45, max_early=20) == (50, False)   # at most 20 frames early: wait at frame 50
+    # a spot 8.5 cm around x = 0.7: frame 62 (8 cm from it) is the earliest root inside
+    assert entry(5, radius=0.085) == (65, True)
+    assert entry(10, radius=0.085) == (62, False)
+
+
+def test_a_player_far_from_where_its_hit_is_entered_turns_to_walk_there(tables):
+    db = tables.db
+    hit = int(np.flatnonzero(db.hits.clip == db.clip_names.index("10_03"))[0])
+    gaps = []
+    for queued in (True, False):   # the same world with and without the hit queued
+        world, ids, bound = six_players(tables)
+        for _ in range(50):
+            bound.run_tick()
+        # its lead-in placed 1.2 m to the player's side (inside its spot), the hit 3 s off
+        plan, _ = _lead_in_plan(tables, world, ids[0], hit, 360, np.array([0.0, 0.0, 1.2]))
+        if queued:
+            world.insert(ids[0], HitPlan, **plan)
+        for _ in range(150):
+            bound.run_tick()
+        waits_at, _ = entry_frame(tables.positions, tables.clip_first, plan["first"], plan["start_tick"] - world.tick,
+                                  tables.playback.early_entry_frames, plan["yaw"], plan["pivot"], plan["anchor"],
+                                  SPOTS[0][0], SPOTS[0][1], tables.playback.spot_radius, tables.root)
+        c, s = np.cos(np.deg2rad(plan["yaw"])), np.sin(np.deg2rad(plan["yaw"]))
+        d = tables.positions[waits_at, tables.root] - plan["pivot"]
+        target = np.array([c * d[0] + s * d[2], -s * d[0] + c * d[2]]) + plan["anchor"][[0, 2]]
+        here = world.get(ids[0], DrawnPose.played)[tables.root][[0, 2]]
+        frame = int(world.get(ids[0], PoseState.frame))
+        facing = float(world.get(ids[0], PoseState.yaw)) + float(np.rad2deg(np.arctan2(*db.facing[frame])))
+        way = float(np.rad2deg(np.arctan2(*(target - here))))
+        gaps.append(abs((facing - way + 180.0) % 360.0 - 180.0))
+    assert gaps[0] < 25.0 < gaps[1], gaps      # it faces its way there; left alone, it does not
