@@ -49,7 +49,7 @@ from engine.motion.foot_ik import FootTables, move_ankle
 from engine.motion.inertialization import inertialize_transition, inertialize_update
 from engine.motion.kinematics import keep_bone_lengths
 from engine.motion.motion_tables import MotionTables
-from engine.motion.placement import heading_of, place, root_at, wrap_degrees
+from engine.motion.placement import heading_of, place, root_at, turn_xz, wrap_degrees
 from engine.motion.transitions import choose_jump, nearest_link_frame
 
 
@@ -327,11 +327,11 @@ def entry_frame(positions, clip_first, first, lead, max_early, yaw, pivot, ancho
     its root inside `radius` of the spot as the plan places it) may be played from the frame
     that keeps the contact on its tick, first - lead (open); when that is earlier than the
     lead-in goes, the lead-in's first frame, to wait at (not open)."""
-    c, s = np.cos(np.deg2rad(yaw)), np.sin(np.deg2rad(yaw))   # root_at's placement, turned once
+    c, s = np.cos(np.deg2rad(yaw)), np.sin(np.deg2rad(yaw))   # root_at's placement, its angle taken once
     earliest = first
     while earliest - 1 >= max(clip_first[first], first - max_early, first - lead):
-        x, z = positions[earliest - 1, root, 0] - pivot[0], positions[earliest - 1, root, 2] - pivot[2]
-        if (c * x + s * z + anchor[0] - sx) ** 2 + (-s * x + c * z + anchor[2] - sz) ** 2 > radius * radius:
+        x, z = turn_xz(positions[earliest - 1, root, 0] - pivot[0], positions[earliest - 1, root, 2] - pivot[2], c, s)
+        if (x + anchor[0] - sx) ** 2 + (z + anchor[2] - sz) ** 2 > radius * radius:
             return earliest, False   # the lead-in leaves the spot here
         earliest -= 1
     return earliest, earliest == first - lead

@@ -37,11 +37,18 @@ def heading_of(facings, frame):
     return np.rad2deg(np.arctan2(facings[frame, 0], facings[frame, 1]))
 
 
+@kernel
+def turn_xz(x, z, c, s):
+    """(x, z) on the ground plane turned by R(yaw) about the vertical, c and s its cosine and
+    sine: R(yaw) takes +Z towards +X. The one rotation every placement uses."""
+    return c * x + s * z, -s * x + c * z
+
+
 def turn_about_y(d: np.ndarray, yaw: float) -> np.ndarray:
     """Vectors (n, 3) turned by R(yaw) about the vertical; heights kept."""
     a = np.deg2rad(yaw)
-    c, s = np.cos(a), np.sin(a)
-    return np.column_stack([c * d[:, 0] + s * d[:, 2], d[:, 1], -s * d[:, 0] + c * d[:, 2]])
+    x, z = turn_xz(np.ascontiguousarray(d[:, 0]), np.ascontiguousarray(d[:, 2]), np.cos(a), np.sin(a))
+    return np.column_stack([x, d[:, 1], z])
 
 
 def turn_on_ground(d: np.ndarray, yaw: float) -> np.ndarray:
@@ -56,20 +63,18 @@ def place(positions, frame, yaw, pivot, anchor, out):
     """out[j] = R(yaw) (positions[frame, j] - pivot) + anchor, for every joint."""
     c, s = np.cos(np.deg2rad(yaw)), np.sin(np.deg2rad(yaw))
     for j in range(positions.shape[1]):
-        x = positions[frame, j, 0] - pivot[0]
-        z = positions[frame, j, 2] - pivot[2]
-        out[j, 0] = c * x + s * z + anchor[0]
+        x, z = turn_xz(positions[frame, j, 0] - pivot[0], positions[frame, j, 2] - pivot[2], c, s)
+        out[j, 0] = x + anchor[0]
         out[j, 1] = positions[frame, j, 1] - pivot[1] + anchor[1]
-        out[j, 2] = -s * x + c * z + anchor[2]
+        out[j, 2] = z + anchor[2]
 
 
 @kernel
 def root_at(positions, frame, yaw, pivot, anchor, root):
     """Where a frame's root is drawn under a placement: (x, z)."""
     c, s = np.cos(np.deg2rad(yaw)), np.sin(np.deg2rad(yaw))
-    x = positions[frame, root, 0] - pivot[0]
-    z = positions[frame, root, 2] - pivot[2]
-    return c * x + s * z + anchor[0], -s * x + c * z + anchor[2]
+    x, z = turn_xz(positions[frame, root, 0] - pivot[0], positions[frame, root, 2] - pivot[2], c, s)
+    return x + anchor[0], z + anchor[2]
 
 
 @dataclass(frozen=True)

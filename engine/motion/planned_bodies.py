@@ -19,6 +19,7 @@ import numpy as np
 from engine.ecs.jit import kernel
 from engine.motion.foot_ik import FootTables
 from engine.motion.motion_warp import lift_leg, warp_weight
+from engine.motion.placement import turn_xz
 from engine.motion.quality import segment_distance
 
 PLAYING, QUEUED = 0, 1   # the segment columns' second index
@@ -48,11 +49,10 @@ class PlannedBodies:
 def planned_joint(positions, frame, c, s, pivot, anchor, joint, out):
     """One joint of database `frame` into out (3,), turned (c, s: the cosine and sine of the
     yaw) about `pivot` and put on `anchor`."""
-    x = positions[frame, joint, 0] - pivot[0]
-    z = positions[frame, joint, 2] - pivot[2]
-    out[0] = c * x + s * z + anchor[0]
+    x, z = turn_xz(positions[frame, joint, 0] - pivot[0], positions[frame, joint, 2] - pivot[2], c, s)
+    out[0] = x + anchor[0]
     out[1] = positions[frame, joint, 1] - pivot[1] + anchor[1]
-    out[2] = -s * x + c * z + anchor[2]
+    out[2] = z + anchor[2]
 
 
 @kernel
