@@ -436,12 +436,12 @@ def _clearest(ctx, m: _Match, sides, launch: int, found, solve_at):
 def _body_clearance(ctx, m: _Match, sides, travel: int, trajectory, launch: int) -> float:
     """The least clearance (m, ball surface to bone) of a planned flight leaving on tick
     `launch` from the players' bodies, capsules along the bones (engine.motion.planned_bodies),
-    each as it will be: the receiver playing its hit into the contact, a player with a hit
-    queued playing it, the rest as they stand now. Left out: the passer's and receiver's
-    kicking legs own_contact_frames from their contacts. A flight that clears every body by
-    body_margin reports body_margin (how much more does not matter). sides: (passer, its
-    hit, receiver (-1: nobody plays it), _receiver_side's hit side, the receiver's contact
-    row of its S_B, its Lift)."""
+    each as it will be (_bodies_as_queued): playing on what it plays now, then the hit
+    queued for it; the receiver playing its new hit into the contact. Left out: the passer's
+    and receiver's kicking legs own_contact_frames from their contacts. A flight that clears
+    every body by body_margin reports body_margin (how much more does not matter). sides:
+    (passer, its hit, receiver (-1: nobody plays it), _receiver_side's hit side, the
+    receiver's contact row of its S_B, its Lift)."""
     t, feet, phys = ctx.resource(MotionTables), ctx.resource(FootTables), ctx.resource(BallPhysics)
     db, pb = t.db, t.playback
     ball, _ = sample_path(trajectory.p0, trajectory.v0, phys, ctx.dt, travel)
