@@ -88,7 +88,10 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, dr
             entry, entry_open = entry_frame(positions, clip_first, hp_first[hp], hp_start_tick[hp] - tick,
                                             early_entry_frames, hp_yaw[hp], hp_pivot[hp], hp_anchor[hp],
                                             spot[pl, 0], spot[pl, 1], spot_radius, root)
+        ex, ez = 0.0, 0.0   # where the queued hit's entry has the root (the way to go)
+        if hp_start_tick[hp] >= 0:
             ex, ez = root_at(positions, entry, hp_yaw[hp], hp_pivot[hp], hp_anchor[hp], root)
+        if mode[ps] == LINK and hp_start_tick[hp] > tick:
             turn = wrap_degrees(yaw[ps] + heading_of(facings, frame[ps]) - hp_yaw[hp] - heading_of(facings, entry))
             run_up = entry_rate * (hp_contact[hp] - entry)   # the correction that run-up spreads thin enough
             if entry_open and (played[dp, root, 0] - ex) ** 2 + (played[dp, root, 2] - ez) ** 2 <= run_up ** 2 \
@@ -130,8 +133,7 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, dr
                     switched = True
         if mode[ps] == LINK and (switched or frame[ps] == link_first[link[ps]] or jump_from[ps] < frame[ps]):
             if hp_start_tick[hp] >= 0:  # towards where the queued hit is entered, else home
-                gx, gz = root_at(positions, entry, hp_yaw[hp], hp_pivot[hp], hp_anchor[hp], root)
-                goal = (gx, gz, 0.0, goal_weight)
+                goal = (ex, ez, 0.0, goal_weight)
             else:
                 goal = (spot[pl, 0], spot[pl, 1], home_distance, goal_weight)
             jump_from[ps], jump_to[ps], jump_link[ps] = choose_jump(
@@ -154,15 +156,14 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, dr
             # the hit is entered, turn to walk there, and near it face as the lead-in does
             # there from face_hit_ticks before it can be entered
             opens_in = 0 if entry_open else hp_start_tick[hp] - tick - (hp_first[hp] - entry)
-            tx, tz = root_at(positions, entry, hp_yaw[hp], hp_pivot[hp], hp_anchor[hp], root)
             x, z = root_at(positions, f, yaw[ps], pivot[ps], anchor[ps], root)
             rate, walking = turn_rate, False
             if hp_start_tick[hp] - tick <= face_hit_ticks:
                 facing = hp_facing[hp]
             elif hp_start_tick[hp] - tick <= 2 * face_hit_ticks:
                 facing = hp_watch[hp]
-            elif (tx - x) ** 2 + (tz - z) ** 2 > home_distance ** 2:
-                facing = np.rad2deg(np.arctan2(tx - x, tz - z))
+            elif (ex - x) ** 2 + (ez - z) ** 2 > home_distance ** 2:
+                facing = np.rad2deg(np.arctan2(ex - x, ez - z))
                 rate = walk_turn_rate   # a walk or run there is turned gently and not pushed as
                 walking = True          # a flight phase may be (its fastest frames would pop)
             elif opens_in <= face_hit_ticks:
@@ -171,7 +172,7 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, inertialization, dr
                 facing = hp_watch[hp]
             turn_on_feet(yaw, anchor, ps, positions, facings, f, pivot[ps], facing, rate * dt,
                          planted_turn_rate * dt, grounded[f], toes, root)
-            approach(anchor, ps, positions, f, yaw[ps], pivot[ps], tx, tz,
+            approach(anchor, ps, positions, f, yaw[ps], pivot[ps], ex, ez,
                      steer_step(positions, f, feet_down if walking else down, approach_speed * dt, adjust_ratio,
                                 root), root, held_feet)
         elif mode[ps] == LINK:

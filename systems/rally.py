@@ -420,24 +420,28 @@ def _clearest(ctx, m: _Match, sides, launch: int, found, solve_at):
     body_retry_ticks away (solve_at(preferred ticks)) that does, or the clearest of them:
     (least clearance, flight)."""
     pb = ctx.resource(MotionTables).playback
-    best, best_gap = found, _body_clearance(ctx, m, sides, found[0], found[1], launch)
+    numbers = sorted(m.entity)
+    bodies = _bodies_as_queued(ctx, m, numbers)   # the same for every flight tried
+    best, best_gap = found, _body_clearance(ctx, numbers, bodies, sides, found[0], found[1], launch)
     for shift in pb.body_retry_ticks:
         if best_gap >= pb.body_margin:
             break
         other = solve_at(found[0] + shift)
         if isinstance(other, SolveFailure):
             continue
-        gap = _body_clearance(ctx, m, sides, other[0], other[1], launch)
+        gap = _body_clearance(ctx, numbers, bodies, sides, other[0], other[1], launch)
         if gap > best_gap:
             best, best_gap = other, gap
     return best_gap, best
 
 
-def _body_clearance(ctx, m: _Match, sides, travel: int, trajectory, launch: int) -> float:
+def _body_clearance(ctx, numbers: list[int], bodies: PlannedBodies, sides, travel: int, trajectory,
+                    launch: int) -> float:
     """The least clearance (m, ball surface to bone) of a planned flight leaving on tick
     `launch` from the players' bodies, capsules along the bones (engine.motion.planned_bodies),
-    each as it will be (_bodies_as_queued): playing on what it plays now, then the hit
-    queued for it; the receiver playing its new hit into the contact. Left out: the passer's
+    each as it will be (`bodies`, _bodies_as_queued's, players in `numbers`' order): playing
+    on what it plays now, then the hit queued for it; the receiver playing its new hit into
+    the contact (its row replaced here, as this flight times it). Left out: the passer's
     and receiver's kicking legs own_contact_frames from their contacts. A flight that clears
     every body by body_margin reports body_margin (how much more does not matter). sides:
     (passer, its hit, receiver (-1: nobody plays it), _receiver_side's hit side, the
@@ -447,8 +451,6 @@ def _body_clearance(ctx, m: _Match, sides, travel: int, trajectory, launch: int)
     ball, _ = sample_path(trajectory.p0, trajectory.v0, phys, ctx.dt, travel)
     passer, passer_hit, receiver, (hit, _, facing, stand, _), receiver_row, lift = sides
     own = min(pb.own_contact_frames, travel)
-    numbers = sorted(m.entity)
-    bodies = _bodies_as_queued(ctx, m, numbers)
     for k, number in enumerate(numbers):
         if number == receiver:  # its hit as _queue_hit will queue it, the contact on the arrival
             _replace_row(bodies, k, _hit_planned(t, hit, facing, stand, launch + travel,
