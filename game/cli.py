@@ -26,6 +26,13 @@ def _nonnegative(text: str) -> int:
     return value
 
 
+def _positive(text: str) -> int:
+    value = _nonnegative(text)
+    if value == 0:
+        raise argparse.ArgumentTypeError("expected a number >= 1, got 0")
+    return value
+
+
 def _frame_range(text: str) -> tuple[int, int]:
     try:
         first, last = (int(x) for x in text.split(","))
@@ -122,6 +129,25 @@ def build_parser() -> argparse.ArgumentParser:
                                                     "joint-speed limits (default data/sports/footvolley.toml)")
     qa.add_argument("--json", action="store_true", help="print one JSON object (keys: README, `footvolley qa`)")
     qa.add_argument("--plot", metavar="OUT.png", help="draw the distributions")
+
+    gen = sub.add_parser("generate", help="make many scenes unattended, on every core or on a Ray cluster")
+    gen.add_argument("--scenes", type=_positive, required=True, metavar="N", help="how many scenes")
+    gen.add_argument("--out", required=True, metavar="DIR", help="the library: a folder per scene, manifest.jsonl, "
+                                                                 "summary.json (a rerun finishes what is missing)")
+    gen.add_argument("--seed", type=_nonnegative, default=0, help="the run's seed: each scene's comes from it (default 0)")
+    gen.add_argument("--ticks", type=_positive, default=6000, help="ticks per scene (default 6000, 50 s)")
+    gen.add_argument("--sport", action="append", default=[], metavar="FILE",
+                     help="a sport file; repeat for several (default data/sports/footvolley.toml)")
+    gen.add_argument("--teams", action="append", default=[], metavar="FILE", help="a teams file; repeat for several")
+    gen.add_argument("--user-motion", action="append", default=[], metavar="FILE|DIR",
+                     help="the user's kicks: a BVH or input recording, or a folder of them; repeat for several "
+                          "(default: the shipped recording)")
+    gen.add_argument("--workers", type=_positive, default=os.cpu_count() or 1, metavar="K",
+                     help="worker processes (default: every core); with a local --ray, its CPUs")
+    gen.add_argument("--ray", nargs="?", const="local", metavar="ADDRESS",
+                     help="run the scenes as Ray tasks: on a Ray started here, or on the cluster at ADDRESS")
+    gen.add_argument("--json", action="store_true", help="no progress bar: one JSON line per scene as it "
+                                                         "finishes, then the summary")
 
     rec = sub.add_parser("record", help="capture a sensor's raw input to a file, for replay:FILE and for tests")
     rec.add_argument("--sensor", metavar="SPEC", required=True, help=SENSOR_HELP)
@@ -259,6 +285,31 @@ def cmd_qa(args) -> int:
     return 0
 
 
+def cmd_generate(args) -> int:
+    from pathlib import Path
+
+    from game.generate import GenerateRequest, generate
+
+    request = GenerateRequest(scenes=args.scenes, out=Path(args.out), seed=args.seed, ticks=args.ticks,
+                              sports=tuple(args.sport), teams=tuple(args.teams), user_motions=tuple(args.user_motion),
+                              workers=args.workers, ray=args.ray)
+    say = (lambda line: print(json.dumps(line), flush=True)) if args.json else None
+    try:
+        report = generate(request, quiet=args.json, report_line=say)
+    except KeyboardInterrupt:
+        print(f"footvolley: generate stopped; the finished scenes are in {args.out}: the same command makes the rest",
+              file=sys.stderr)
+        return 130
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(f"{args.out}: {report['done']} of {report['scenes']} scenes ({report['skipped']} there before), "
+              f"{report['failed']} failed, {report['met']} meeting every qa aim")
+        for name, d in report["qa"].items():
+            print(f"  {name}: min {d['min']:.4g}, median {d['median']:.4g}, p95 {d['p95']:.4g}, max {d['max']:.4g}")
+    return 1 if report["failed"] else 0   # some scenes failed (the manifest says why); a rerun tries them again
+
+
 def cmd_play(args) -> int:
     from game.play import play
 
@@ -389,7 +440,7 @@ def cmd_credits(args) -> int:
 
 COMMANDS = {"credits": cmd_credits, "simulate": cmd_simulate, "play": cmd_play, "schedule": cmd_schedule, "analyze": cmd_analyze,
             "db": cmd_db, "pass": cmd_pass, "record": cmd_record, "qa": cmd_qa, "sensors": cmd_sensors,
-            "check": cmd_check}
+            "check": cmd_check, "generate": cmd_generate}
 
 
 _POINT_OPTIONS = ("--from", "--to")

@@ -106,14 +106,16 @@ def write_scene(folder: str | os.PathLike, poses: np.ndarray, ball_rows: list[tu
     return written + [str(csv_path), str(json_path), str(scene_path)]
 
 
-def export_scene(folder: str | os.PathLike, ticks: int, seed: int, sport_file: str | None = None) -> list[str]:
-    """`simulate --ticks T --seed S [--sport F] --export DIR` (the shipped user recording
-    drives the user's player), for `footvolley qa` on a fresh scene."""
+def simulate_scene(ticks: int, seed: int, sport_file: str | None = None, teams_file: str | None = None,
+                   user_motion: str | None = None):
+    """`simulate --ticks T --seed S [--sport F] [--teams F] [--user-motion F] --export DIR`
+    up to writing: the match as the run left it and its recorded scene. The user's player
+    is driven by `user_motion` (default: the shipped recording)."""
     from game.match import Match
     from game.user_input import UserInput
 
-    match = Match(seed=seed, sport_file=sport_file)
-    user = UserInput(match, None, None)
+    match = Match(seed=seed, sport_file=sport_file, teams_file=teams_file)
+    user = UserInput(match, None, user_motion)
     scene = SceneRecorder(match)
     try:
         for _ in range(ticks):
@@ -123,7 +125,12 @@ def export_scene(folder: str | os.PathLike, ticks: int, seed: int, sport_file: s
     finally:
         match.inputs.close()
         user.close()
-    return scene.write(folder)
+    return match, scene
+
+
+def export_scene(folder: str | os.PathLike, ticks: int, seed: int, sport_file: str | None = None) -> list[str]:
+    """A fresh scene for `footvolley qa`: simulate_scene written into `folder`."""
+    return simulate_scene(ticks, seed, sport_file)[1].write(folder)
 
 
 SCENE_FILE = "scene.json"

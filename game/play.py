@@ -15,6 +15,7 @@ the controlled player) or stays outside it (camera, pause, overlays, restart).
 
 from __future__ import annotations
 
+import functools
 import os
 import time
 from dataclasses import dataclass, field
@@ -163,6 +164,14 @@ def body_geometry(state: dict, parents: np.ndarray, colours: list, head: int) ->
     cols = np.repeat(team_colour, child.shape[0], axis=0)
     heads = r3d.spheres(joints[:, head] + [0.0, 0.06, 0.0], 0.11, rgba((235, 200, 170)))
     return np.concatenate([r3d.boxes(a, b, width, cols), heads])
+
+
+def scene_geometry(match: Match, state: dict, court: np.ndarray) -> np.ndarray:
+    """What the 3D view draws of `state` (snapshot_of): the court, the players and the ball."""
+    colours = [t.colour for t in match.teams.teams]
+    head = match.db.joint_names.index("Head")
+    return np.concatenate([court, body_geometry(state, match.db.skeleton_parents, colours, head),
+                           ball_geometry(match, state["ball"])])
 
 
 def ball_geometry(match: Match, ball: np.ndarray) -> np.ndarray:
@@ -396,8 +405,6 @@ class Game:
         self.broadcast = broadcast_camera(self.match)
         self.trail: list[np.ndarray] = []
         self.court = court_geometry(self.match)
-        self.colours = [t.colour for t in self.match.teams.teams]
-        self.head = self.match.db.joint_names.index("Head")
         self.controlled = self.match.user_player
         self.clock = FixedStepClock(self.match.engine.clock.tick_hz, self.match.engine.clock.max_frame_seconds,
                                     self.match.engine.clock.max_steps_per_frame)
@@ -439,8 +446,7 @@ class Game:
         gl.glClear(gl.GL_COLOR_BUFFER_BIT | gl.GL_DEPTH_BUFFER_BIT)
         state = blend(self.before, self.after, fraction)
         view = self.camera.matrix(WIDTH / HEIGHT)
-        scene = np.concatenate([self.court, body_geometry(state, self.match.db.skeleton_parents, self.colours, self.head),
-                                ball_geometry(self.match, state["ball"])])
+        scene = scene_geometry(self.match, state, self.court)
         trail = r3d.polyline(np.array(self.trail), np.array([1.0, 1.0, 1.0, 0.55])) if len(self.trail) > 1 else None
         lap("geometry")
         self.renderer.draw(scene, view)
@@ -590,3 +596,33 @@ def _headless(pyglet, window, game: Game, args) -> int:
         window.close()
         game.user.close()
     return 0
+
+
+@functools.cache
+def _still_view():
+    """A headless window and its renderer, opened once per process for still frames."""
+    pyglet, window = _open_window(True)
+    return pyglet, window, r3d.Renderer()
+
+
+def still_frame(match: Match, path: str | Path, shrink: int = 4) -> None:
+    """The match as it stands, seen by the broadcast camera framed on it at once, without the
+    HUD, as a PNG `shrink` times smaller than the window (each pixel the mean of shrink x
+    shrink, which smooths the edges): `generate`'s thumbnail."""
+    from matplotlib.image import imsave
+
+    pyglet, window, renderer = _still_view()
+    window.switch_to()
+    gl = pyglet.gl
+    gl.glClearColor(*SKY, 1.0)
+    gl.glClear(gl.GL_COLOR_BUFFER_BIT | gl.GL_DEPTH_BUFFER_BIT)
+    renderer.draw(scene_geometry(match, snapshot_of(match), court_geometry(match)),
+                  broadcast_camera(match).matrix(WIDTH / HEIGHT))
+    gl.glFinish()
+    data = pyglet.image.get_buffer_manager().get_color_buffer().get_image_data().get_data("RGBA", WIDTH * 4)
+    h, w = HEIGHT // shrink, WIDTH // shrink     # a ragged edge is cut off
+    pixels = np.frombuffer(data, np.uint8).reshape(HEIGHT, WIDTH, 4)[::-1][:h * shrink, :w * shrink, :3]
+    small = pixels.astype(np.float64).reshape(h, shrink, w, shrink, 3).mean(axis=(1, 3))
+    # no Software entry: the file's bytes depend on the pixels alone
+    no_software: dict = {"Software": None}
+    imsave(path, np.rint(small).astype(np.uint8), format="png", metadata=no_software)

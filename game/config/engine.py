@@ -1,4 +1,4 @@
-"""data/engine.toml: the clock and the broadcast camera."""
+"""data/engine.toml: the clock, the broadcast camera and how `generate` makes scenes."""
 
 from __future__ import annotations
 
@@ -30,9 +30,18 @@ class CameraConfig:
 
 
 @dataclass(frozen=True)
+class GenerateConfig:
+    """`footvolley generate` (game/generate.py)."""
+    thumbnail_shrink: int       # a scene's thumbnail is the window's frame this many times smaller
+    ray_retries: int            # how often Ray runs a scene again whose worker or node was lost
+    ray_connect_seconds: float  # how long --ray ADDRESS waits for a Ray to answer
+
+
+@dataclass(frozen=True)
 class EngineConfig:
     clock: ClockConfig
     camera: CameraConfig
+    generate: GenerateConfig
 
 
 def load_engine(path: str | Path = ENGINE_FILE) -> EngineConfig:
@@ -52,5 +61,9 @@ def load_engine(path: str | Path = ENGINE_FILE) -> EngineConfig:
     if camera.min_distance > camera.max_distance:
         raise t.error("max_distance", f"expected at least min_distance ({camera.min_distance:g}), got {camera.max_distance:g}")
     t.done()
+    t = root.table("generate")
+    generate = GenerateConfig(thumbnail_shrink=t.integer("thumbnail_shrink", 1, 16), ray_retries=t.integer("ray_retries", 0, 100),
+                              ray_connect_seconds=t.number("ray_connect_seconds", 0, 600, low_open=True))
+    t.done()
     root.done()
-    return EngineConfig(clock=clock, camera=camera)
+    return EngineConfig(clock=clock, camera=camera, generate=generate)

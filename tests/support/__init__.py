@@ -13,14 +13,23 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 
 
+def cli_command(*args) -> list[str]:
+    """`python -m game ...` as an argument list, and the environment it runs in (this checkout first)."""
+    return [sys.executable, "-m", "game", *map(str, args)]
+
+
+def cli_env() -> dict[str, str]:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    return env
+
+
 def run_cli(*args, cwd=None, timeout=300):
     """Run `python -m game ...` in a fresh process; returns the CompletedProcess."""
     import subprocess
 
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
-    return subprocess.run([sys.executable, "-m", "game", *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd or ROOT, env=env, timeout=timeout)
+    return subprocess.run(cli_command(*args), capture_output=True, text=True, cwd=cwd or ROOT, env=cli_env(),
+                          timeout=timeout)
 
 
 def motions_variant(tmp_path, old, new):
