@@ -1,8 +1,9 @@
 """Rendering benchmark; prints numbers. Run: .venv/bin/python -m benches.bench_render (or ./run bench)
 
 Frames per second of `play` at 1280x720 on this machine's software renderer (llvmpipe,
-headless EGL) with 12 players (two six-player matches in one world), simulation included
-(two 120 Hz ticks per frame); and the time from `footvolley play` to its first frame with
+headless EGL) with 12 players (two six-player matches in one world) drawn as capsules,
+through the broadcast camera, simulation included (two 120 Hz ticks per frame), with the
+split of a frame (simulation, geometry building, GL draw, plot, HUD text); and the time from `footvolley play` to its first frame with
 a cold numba cache and a warm one (the motion database's own cache warm in both).
 """
 

@@ -3,7 +3,7 @@
 The loop is the fixed-step pattern: each frame measures its duration (the only wall
 clock in the program), the clock turns it into whole ticks, and the frame is drawn
 between the last two states by the clock's fraction. The scene (engine/render/renderer.py)
-is the court, the net, the players' limbs as boxes in team colours, the ball with its
+is the court, the net, the players' limbs as shaded capsules in team colours, the ball with its
 shadow and trail and, on request, the planned flight, seen by the broadcast camera (it
 follows the play tick by tick, so a headless run frames what a window would) or the orbit
 camera; the HUD is pyglet text in words over it, with a live plot of the user's hit bone
@@ -120,66 +120,97 @@ def framed_points(match: Match) -> np.ndarray:
 TRAIL_TICKS = 36   # the ball's last 0.3 s, drawn as a line: its height reads against its shadow
 
 
-def court_geometry(match: Match) -> np.ndarray:
-    """The static scene: surround, court, lines, net and posts."""
+@dataclass(frozen=True)
+class CourtGeometry:
+    """The static scene, by how it is drawn: `ground` flat and opaque (painted in order, under
+    everything), `solids` opaque and depth-tested (posts, the net's tape), `net` see-through."""
+    ground: np.ndarray
+    solids: np.ndarray
+    net: np.ndarray
+
+
+def court_geometry(match: Match) -> CourtGeometry:
+    """The surround, the court and its lines, the posts and the net."""
     sport = match.sport
     c, nx = sport.court, sport.physics.net_x
     half_l, half_w = c.length / 2, c.width / 2
+    x0, x1, z0, z1 = nx - half_l, nx + half_l, -half_w, half_w
 
-    def rect(x0, x1, z0, z1, y=0.0):
-        return np.array([[[x0, y, z0], [x1, y, z0], [x1, y, z1], [x0, y, z1]]])
+    def rect(xa, xb, za, zb, y=0.0):
+        return np.array([[[xa, y, za], [xb, y, za], [xb, y, zb], [xa, y, zb]]])
 
-    rows = [r3d.quads(rect(nx - half_l - 6, nx + half_l + 6, -half_w - 6, half_w + 6, -0.002),
-                      rgba(c.surface) * [0.8, 0.8, 0.8, 1.0]),
-            r3d.quads(rect(nx - half_l, nx + half_l, -half_w, half_w), rgba(c.surface))]
+    # the surround is a frame round the court, not a sheet under it: each pixel is filled once
+    margin = 6.0
+    surround = np.concatenate([rect(x0 - margin, x1 + margin, z0 - margin, z0), rect(x0 - margin, x1 + margin, z1, z1 + margin),
+                               rect(x0 - margin, x0, z0, z1), rect(x1, x1 + margin, z0, z1)])
     line = 0.05
-    edges = [rect(nx - half_l, nx + half_l, -half_w, -half_w + line, 0.001),
-             rect(nx - half_l, nx + half_l, half_w - line, half_w, 0.001),
-             rect(nx - half_l, nx - half_l + line, -half_w, half_w, 0.001),
-             rect(nx + half_l - line, nx + half_l, -half_w, half_w, 0.001)]
+    edges = [rect(x0, x1, z0, z0 + line), rect(x0, x1, z1 - line, z1), rect(x0, x0 + line, z0, z1),
+             rect(x1 - line, x1, z0, z1)]
     h = sport.physics.net_height
     if h > 0:  # the centre line under the net
-        edges.append(rect(nx - line / 2, nx + line / 2, -half_w, half_w, 0.001))
-    rows.append(r3d.quads(np.concatenate(edges), rgba(c.lines)))
-    if h > 0:
-        posts = np.array([[nx, 0.0, -half_w - 0.3], [nx, 0.0, half_w + 0.3]])
-        rows.append(r3d.boxes(posts, posts + [0.0, h + 0.05, 0.0], 0.08, rgba((60, 60, 60))))
-        mesh = np.array([[[nx, h - 0.9 if h > 1.2 else 0.05, -half_w - 0.3], [nx, h, -half_w - 0.3],
-                          [nx, h, half_w + 0.3], [nx, h - 0.9 if h > 1.2 else 0.05, half_w + 0.3]]])
-        rows.append(r3d.quads(mesh, rgba((230, 230, 230), 0.35)))
-        rows.append(r3d.boxes(mesh[0, 1:2], mesh[0, 2:3], 0.06, rgba((245, 245, 245))))
-    return np.concatenate(rows)
+        edges.append(rect(nx - line / 2, nx + line / 2, z0, z1))
+    ground = np.concatenate([r3d.quads(surround, rgba(c.surface) * [0.8, 0.8, 0.8, 1.0]),
+                             r3d.quads(rect(x0, x1, z0, z1), rgba(c.surface)),
+                             r3d.quads(np.concatenate(edges), rgba(c.lines))])
+    empty = np.zeros((0, r3d.STRIDE), np.float32)
+    if h <= 0:
+        return CourtGeometry(ground=ground, solids=empty, net=empty)
+    posts = np.array([[nx, 0.0, z0 - 0.3], [nx, 0.0, z1 + 0.3]])
+    mesh = np.array([[[nx, h - 0.9 if h > 1.2 else 0.05, z0 - 0.3], [nx, h, z0 - 0.3],
+                      [nx, h, z1 + 0.3], [nx, h - 0.9 if h > 1.2 else 0.05, z1 + 0.3]]])
+    solids = np.concatenate([r3d.boxes(posts, posts + [0.0, h + 0.05, 0.0], 0.08, rgba((60, 60, 60))),
+                             r3d.boxes(mesh[0, 1:2], mesh[0, 2:3], 0.06, rgba((245, 245, 245)))])
+    return CourtGeometry(ground=ground, solids=solids, net=r3d.quads(mesh, rgba((230, 230, 230), 0.35)))
 
 
-def body_geometry(state: dict, parents: np.ndarray, colours: list, head: int) -> np.ndarray:
-    """Limbs as boxes along every bone, a sphere for each head, in team colours."""
+def body_capsules(state: dict, parents: np.ndarray, colours: list, head: int) -> np.ndarray:
+    """Limbs as capsules along every bone (thicker for longer bones), a sphere for each head,
+    in team colours: capsule rows for Renderer.draw_capsules."""
     joints = state["joints"]
-    n_players, n_joints = joints.shape[:2]
     child = np.flatnonzero(parents >= 0)
     a = joints[:, parents[child]].reshape(-1, 3)
     b = joints[:, child].reshape(-1, 3)
-    length = np.linalg.norm(b - a, axis=1)
-    width = np.clip(0.45 * length, 0.025, 0.11)
+    radius = np.clip(0.225 * np.linalg.norm(b - a, axis=1), 0.0125, 0.055)
     team_colour = np.array([rgba(colours[int(t) % len(colours)]) for t in state["teams"]])
-    cols = np.repeat(team_colour, child.shape[0], axis=0)
-    heads = r3d.spheres(joints[:, head] + [0.0, 0.06, 0.0], 0.11, rgba((235, 200, 170)))
-    return np.concatenate([r3d.boxes(a, b, width, cols), heads])
+    heads = joints[:, head] + [0.0, 0.06, 0.0]
+    return np.concatenate([r3d.capsules(a, b, radius, np.repeat(team_colour, child.shape[0], axis=0)),
+                           r3d.capsules(heads, heads, 0.11, rgba((235, 200, 170)))])
 
 
-def scene_geometry(match: Match, state: dict, court: np.ndarray) -> np.ndarray:
-    """What the 3D view draws of `state` (snapshot_of): the court, the players and the ball."""
+@dataclass(frozen=True)
+class SceneGeometry:
+    """What the 3D view draws of a state, in the passes that fill each pixel as few times as
+    they can (the software renderer's cost is mostly filling): the ground and the ball's
+    shadow painted in order without a depth test, then the opaque solids and the players'
+    capsules depth-tested without blending, then the see-through net."""
+    court: CourtGeometry
+    shadow: np.ndarray
+    solids: np.ndarray      # the court's and the ball
+    capsules: np.ndarray
+
+    def draw(self, renderer: r3d.Renderer, view: np.ndarray) -> None:
+        renderer.draw(self.court.ground, view, depth=False, blend=False)
+        renderer.draw(self.shadow, view, depth=False)
+        renderer.draw(self.solids, view, blend=False)
+        renderer.draw_capsules(self.capsules, view)
+        renderer.draw(self.court.net, view)
+
+
+def scene_geometry(match: Match, state: dict, court: CourtGeometry) -> SceneGeometry:
+    """The court (`court_geometry`, built once), the ball and the players of `state` (snapshot_of)."""
     colours = [t.colour for t in match.teams.teams]
     head = match.db.joint_names.index("Head")
-    return np.concatenate([court, body_geometry(state, match.db.skeleton_parents, colours, head),
-                           ball_geometry(match, state["ball"])])
+    shadow, ball = ball_geometry(match, state["ball"])
+    return SceneGeometry(court=court, shadow=shadow, solids=np.concatenate([court.solids, ball]),
+                         capsules=body_capsules(state, match.db.skeleton_parents, colours, head))
 
 
-def ball_geometry(match: Match, ball: np.ndarray) -> np.ndarray:
+def ball_geometry(match: Match, ball: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(its shadow on the ground, fainter the higher it is; the ball)."""
     r = match.sport.physics.radius
     ground = ball * [1.0, 0.0, 1.0] + [0.0, 0.003, 0.0]
     shade = min(0.6, 0.6 / (1.0 + 0.5 * max(ball[1] - r, 0.0)))
-    return np.concatenate([r3d.discs(ground, r * 1.1, np.array([0.0, 0.0, 0.0, shade])),
-                           r3d.spheres(ball, r, rgba(BALL_COLOUR))])
+    return r3d.discs(ground, r * 1.1, np.array([0.0, 0.0, 0.0, shade])), r3d.spheres(ball, r, rgba(BALL_COLOUR))
 
 
 def planned_flight(match: Match) -> np.ndarray:
@@ -449,7 +480,7 @@ class Game:
         scene = scene_geometry(self.match, state, self.court)
         trail = r3d.polyline(np.array(self.trail), np.array([1.0, 1.0, 1.0, 0.55])) if len(self.trail) > 1 else None
         lap("geometry")
-        self.renderer.draw(scene, view)
+        scene.draw(self.renderer, view)
         if trail is not None:
             self.renderer.draw(trail, view, lines=True, lit=False)
         if self.show_flight:
@@ -616,8 +647,7 @@ def still_frame(match: Match, path: str | Path, shrink: int = 4) -> None:
     gl = pyglet.gl
     gl.glClearColor(*SKY, 1.0)
     gl.glClear(gl.GL_COLOR_BUFFER_BIT | gl.GL_DEPTH_BUFFER_BIT)
-    renderer.draw(scene_geometry(match, snapshot_of(match), court_geometry(match)),
-                  broadcast_camera(match).matrix(WIDTH / HEIGHT))
+    scene_geometry(match, snapshot_of(match), court_geometry(match)).draw(renderer, broadcast_camera(match).matrix(WIDTH / HEIGHT))
     gl.glFinish()
     data = pyglet.image.get_buffer_manager().get_color_buffer().get_image_data().get_data("RGBA", WIDTH * 4)
     h, w = HEIGHT // shrink, WIDTH // shrink     # a ragged edge is cut off

@@ -1,10 +1,12 @@
-"""A small 3D renderer over pyglet's OpenGL 3.3 bindings: flat-shaded triangles and lines
-from numpy arrays, an orbit camera, and the geometry a ball game needs (boxes along
-bones, spheres, discs, ground quads). Knows nothing of any sport.
+"""A small 3D renderer over pyglet's OpenGL 3.3 bindings: shaded triangles and lines from
+numpy arrays, shaded capsules drawn by instancing, an orbit camera, and the geometry a ball
+game needs (capsules along bones, spheres, discs, ground quads). Knows nothing of any sport.
 
-Every frame's geometry is built with numpy (vectorised over all limbs at once) into one
-interleaved float32 array and uploaded in one buffer call, so the number of draw calls
-does not grow with the number of players.
+Every frame's triangles are built with numpy (vectorised over all of them at once) into one
+interleaved float32 array and uploaded in one buffer call; capsules are one row per capsule
+(its two ends, radius and colour) and the vertex shader places one shared unit capsule on
+each, so a limb costs the CPU 11 floats. The number of draw calls does not grow with the
+number of players.
 """
 
 from __future__ import annotations
@@ -14,18 +16,49 @@ import math
 
 import numpy as np
 
+_SHADE = """
+uniform mat4 view_proj;
+uniform float lit;
+out vec4 v_colour;
+// one light from above and in front; lit = 0 draws the colour as it is (lines, the HUD's plot)
+vec4 shaded(vec4 colour, vec3 normal) {
+    vec3 light = normalize(vec3(0.35, 0.85, 0.4));
+    float shade = mix(1.0, 0.45 + 0.55 * max(dot(normalize(normal), light), 0.0), lit);
+    return vec4(colour.rgb * shade, colour.a);
+}
+"""
+
 VERTEX_SHADER = """#version 330 core
 in vec3 position;
 in vec3 normal;
 in vec4 colour;
-uniform mat4 view_proj;
-uniform float lit;
-out vec4 v_colour;
+""" + _SHADE + """
 void main() {
     gl_Position = view_proj * vec4(position, 1.0);
-    vec3 light = normalize(vec3(0.35, 0.85, 0.4));
-    float shade = mix(1.0, 0.45 + 0.55 * max(dot(normalize(normal), light), 0.0), lit);
-    v_colour = vec4(colour.rgb * shade, colour.a);
+    v_colour = shaded(colour, normal);
+}
+"""
+
+# A capsule is every point within `radius` of the segment from end_a to end_b. `corner` is a
+# vertex of the unit capsule (capsule_mesh): a unit vector in the bone's frame (z along the
+# bone) and the end it hangs from (w: 0 end_a, 1 end_b); that unit vector is also its normal.
+CAPSULE_VERTEX_SHADER = """#version 330 core
+in vec4 corner;
+in vec3 end_a;
+in vec3 end_b;
+in float radius;
+in vec4 colour;
+""" + _SHADE + """
+void main() {
+    vec3 axis = end_b - end_a;
+    float len = length(axis);
+    vec3 z = len > 1e-9 ? axis / len : vec3(0.0, 1.0, 0.0);
+    vec3 helper = abs(z.y) < 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0);
+    vec3 x = normalize(cross(helper, z));
+    vec3 y = cross(z, x);
+    vec3 normal = corner.x * x + corner.y * y + corner.z * z;
+    gl_Position = view_proj * vec4(mix(end_a, end_b, corner.w) + radius * normal, 1.0);
+    v_colour = shaded(colour, normal);
 }
 """
 
@@ -36,6 +69,7 @@ void main() { out_colour = v_colour; }
 """
 
 STRIDE = 10  # floats per vertex: position 3, normal 3, colour 4
+CAPSULE_STRIDE = 11  # floats per capsule: end_a 3, end_b 3, radius 1, colour 4
 
 
 def perspective(fov_y_degrees: float, aspect: float, near: float, far: float) -> np.ndarray:
@@ -170,6 +204,36 @@ def boxes(a: np.ndarray, b: np.ndarray, width, colours) -> np.ndarray:
     return _rows(pos.reshape(-1, 3), nrm.reshape(-1, 3), cols.reshape(-1, 4))
 
 
+def capsule_mesh(segments: int = 10, cap_rings: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """The unit capsule: (corners (V, 4), triangle indices (T, 3)). A corner is a unit vector
+    in the bone's frame (z along the bone) and the end it hangs from (0 or 1): rings from
+    end a's pole to the equator hang from a (z <= 0), from the equator to b's pole from b
+    (z >= 0), and the band between the two equators is the side. Every corner is therefore
+    exactly the radius from the bone, and its unit vector is the surface's normal."""
+    phi = np.linspace(-np.pi / 2, 0.0, cap_rings + 1)
+    rows = [(np.sin(p), np.cos(p), 0.0) for p in phi] + [(-np.sin(p), np.cos(p), 1.0) for p in phi[::-1]]
+    theta = np.linspace(0.0, 2 * np.pi, segments + 1)
+    corners = np.array([[ring * np.cos(t), ring * np.sin(t), z, end] for z, ring, end in rows for t in theta])
+    width = segments + 1
+    quads = [(r * width + k, (r + 1) * width + k, (r + 1) * width + k + 1, r * width + k + 1)
+             for r in range(len(rows) - 1) for k in range(segments)]
+    # counter-clockwise seen from outside (rows run towards +z, columns round it counter-clockwise)
+    tris = np.array([(q[0], q[2], q[1]) for q in quads] + [(q[0], q[3], q[2]) for q in quads], np.uint32)
+    return corners, tris
+
+
+def capsules(a: np.ndarray, b: np.ndarray, radius, colours) -> np.ndarray:
+    """Capsule rows (N, CAPSULE_STRIDE) from points a (N, 3) to b (N, 3), `radius` (scalar or
+    (N,)), colours (4,) or (N, 4), for `Renderer.draw_capsules`. a == b is a sphere."""
+    a = np.asarray(a, np.float64).reshape(-1, 3)
+    n = a.shape[0]
+    out = np.empty((n, CAPSULE_STRIDE), np.float32)
+    out[:, 0:3], out[:, 3:6] = a, np.asarray(b, np.float64).reshape(-1, 3)
+    out[:, 6] = np.broadcast_to(np.asarray(radius, np.float64), (n,))
+    out[:, 7:11] = np.broadcast_to(np.asarray(colours, np.float64), (n, 4))
+    return out
+
+
 def _icosphere(levels: int) -> np.ndarray:
     t = (1 + 5 ** 0.5) / 2
     v = [(-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t), (0, -1, -t), (0, 1, -t),
@@ -221,8 +285,9 @@ def polyline(points: np.ndarray, colour) -> np.ndarray:
 
 
 class Renderer:
-    """One shader, one dynamic buffer. `draw(rows, matrix)` draws a frame's triangles (or
-    lines) with a view-projection matrix; depth-tested and lit unless asked otherwise."""
+    """Two shaders over dynamic buffers. `draw(rows, matrix)` draws a frame's triangles (or
+    lines) with a view-projection matrix, `draw_capsules(rows, matrix)` its capsules; both
+    depth-tested, and lit unless asked otherwise."""
 
     def __init__(self):
         from pyglet import gl
@@ -235,35 +300,94 @@ class Renderer:
         gl.glGenBuffers(1, self.vbo)
         gl.glBindVertexArray(self.vao)
         gl.glBindBuffer(gl.GL_ARRAY_BUFFER, self.vbo)
-        for name, size, offset in (("position", 3, 0), ("normal", 3, 3), ("colour", 4, 6)):
-            loc = gl.glGetAttribLocation(self.program.id, name.encode())
-            gl.glEnableVertexAttribArray(loc)
-            gl.glVertexAttribPointer(loc, size, gl.GL_FLOAT, gl.GL_FALSE, STRIDE * 4, ctypes.c_void_p(offset * 4))
+        self._attributes(self.program, (("position", 3, 0), ("normal", 3, 3), ("colour", 4, 6)), STRIDE, 0)
         gl.glBindVertexArray(0)
         self._capacity = 0
+        self._capsule_setup(ShaderProgram(Shader(CAPSULE_VERTEX_SHADER, "vertex"), Shader(FRAGMENT_SHADER, "fragment")))
+
+    def _attributes(self, program, layout, stride: int, divisor: int) -> None:
+        """Point the bound buffer's float attributes (name, size, offset in floats) at `program`'s
+        inputs; divisor 1: one value per instance."""
+        gl = self.gl
+        for name, size, offset in layout:
+            loc = gl.glGetAttribLocation(program.id, name.encode())
+            gl.glEnableVertexAttribArray(loc)
+            gl.glVertexAttribPointer(loc, size, gl.GL_FLOAT, gl.GL_FALSE, stride * 4, ctypes.c_void_p(offset * 4))
+            gl.glVertexAttribDivisor(loc, divisor)
+
+    def _capsule_setup(self, program) -> None:
+        """The unit capsule's corners and triangles, uploaded once; a buffer of capsule rows."""
+        gl = self.gl
+        self.capsule_program = program
+        corners, tris = capsule_mesh()
+        self.capsule_indices = int(tris.size)
+        self.capsule_vao = gl.GLuint()
+        mesh, index, self.capsule_vbo = gl.GLuint(), gl.GLuint(), gl.GLuint()
+        gl.glGenVertexArrays(1, self.capsule_vao)
+        for buffer in (mesh, index, self.capsule_vbo):
+            gl.glGenBuffers(1, buffer)
+        gl.glBindVertexArray(self.capsule_vao)
+        data = np.ascontiguousarray(corners, np.float32)
+        gl.glBindBuffer(gl.GL_ARRAY_BUFFER, mesh)
+        gl.glBufferData(gl.GL_ARRAY_BUFFER, data.nbytes, data.ctypes.data_as(ctypes.c_void_p), gl.GL_STATIC_DRAW)
+        self._attributes(program, (("corner", 4, 0),), 4, 0)
+        gl.glBindBuffer(gl.GL_ARRAY_BUFFER, self.capsule_vbo)
+        self._attributes(program, (("end_a", 3, 0), ("end_b", 3, 3), ("radius", 1, 6), ("colour", 4, 7)),
+                         CAPSULE_STRIDE, 1)
+        order = np.ascontiguousarray(tris, np.uint32)
+        gl.glBindBuffer(gl.GL_ELEMENT_ARRAY_BUFFER, index)   # recorded in the VAO
+        gl.glBufferData(gl.GL_ELEMENT_ARRAY_BUFFER, order.nbytes, order.ctypes.data_as(ctypes.c_void_p), gl.GL_STATIC_DRAW)
+        gl.glBindVertexArray(0)
+        self._capsule_capacity = 0
+
+    def _upload(self, vbo, data: np.ndarray, capacity: int) -> int:
+        """`data` into `vbo`, grown (to twice what is needed) when it does not fit; the capacity."""
+        gl = self.gl
+        gl.glBindBuffer(gl.GL_ARRAY_BUFFER, vbo)
+        if data.nbytes > capacity:
+            capacity = data.nbytes * 2
+            gl.glBufferData(gl.GL_ARRAY_BUFFER, capacity, None, gl.GL_DYNAMIC_DRAW)
+        gl.glBufferSubData(gl.GL_ARRAY_BUFFER, 0, data.nbytes, data.ctypes.data_as(ctypes.c_void_p))
+        return capacity
+
+    def _begin(self, program, matrix: np.ndarray, lit: bool, depth: bool, blend: bool) -> None:
+        gl = self.gl
+        for flag, on in ((gl.GL_DEPTH_TEST, depth), (gl.GL_BLEND, blend)):
+            (gl.glEnable if on else gl.glDisable)(flag)
+        gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
+        program.use()
+        program["view_proj"] = tuple(np.asarray(matrix, np.float64).T.ravel())  # column-major
+        program["lit"] = 1.0 if lit else 0.0
+
+    def _end(self, program) -> None:
+        self.gl.glBindVertexArray(0)
+        program.stop()
+        self.gl.glDisable(self.gl.GL_DEPTH_TEST)
 
     def draw(self, rows: np.ndarray, matrix: np.ndarray, lines: bool = False, lit: bool = True,
-             depth: bool = True) -> None:
+             depth: bool = True, blend: bool = True) -> None:
+        """Triangles (or lines); blend=False for opaque ones (filling without blending is cheaper)."""
         gl = self.gl
         if rows.shape[0] == 0:
             return
         data = np.ascontiguousarray(rows, np.float32)
-        gl.glBindBuffer(gl.GL_ARRAY_BUFFER, self.vbo)
-        if data.nbytes > self._capacity:
-            self._capacity = data.nbytes * 2
-            gl.glBufferData(gl.GL_ARRAY_BUFFER, self._capacity, None, gl.GL_DYNAMIC_DRAW)
-        gl.glBufferSubData(gl.GL_ARRAY_BUFFER, 0, data.nbytes, data.ctypes.data_as(ctypes.c_void_p))
-        if depth:
-            gl.glEnable(gl.GL_DEPTH_TEST)
-        else:
-            gl.glDisable(gl.GL_DEPTH_TEST)
-        gl.glEnable(gl.GL_BLEND)
-        gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
-        self.program.use()
-        self.program["view_proj"] = tuple(np.asarray(matrix, np.float64).T.ravel())  # column-major
-        self.program["lit"] = 1.0 if lit else 0.0
+        self._capacity = self._upload(self.vbo, data, self._capacity)
+        self._begin(self.program, matrix, lit, depth, blend)
         gl.glBindVertexArray(self.vao)
         gl.glDrawArrays(gl.GL_LINES if lines else gl.GL_TRIANGLES, 0, data.shape[0])
-        gl.glBindVertexArray(0)
-        self.program.stop()
-        gl.glDisable(gl.GL_DEPTH_TEST)
+        self._end(self.program)
+
+    def draw_capsules(self, rows: np.ndarray, matrix: np.ndarray) -> None:
+        """Capsule rows (`capsules`), opaque, lit and depth-tested: one instanced draw; their
+        back faces are culled (the unit capsule's triangles turn counter-clockwise outside)."""
+        gl = self.gl
+        if rows.shape[0] == 0:
+            return
+        data = np.ascontiguousarray(rows, np.float32)
+        self._capsule_capacity = self._upload(self.capsule_vbo, data, self._capsule_capacity)
+        self._begin(self.capsule_program, matrix, True, True, False)
+        gl.glEnable(gl.GL_CULL_FACE)
+        gl.glBindVertexArray(self.capsule_vao)
+        gl.glDrawElementsInstanced(gl.GL_TRIANGLES, self.capsule_indices, gl.GL_UNSIGNED_INT, None, data.shape[0])
+        gl.glDisable(gl.GL_CULL_FACE)
+        self._end(self.capsule_program)

@@ -17,6 +17,11 @@ margin = 1.0
 min_distance = 4.5
 max_distance = 5.8
 follow_seconds = 0.35
+
+[generate]
+thumbnail_shrink = 4
+ray_retries = 3
+ray_connect_seconds = 5.0
 """
 
 
@@ -30,6 +35,7 @@ def test_shipped_engine_file_loads(tmp_path):
     config = load_engine()
     assert config.clock.tick_hz == 120 and config.camera.min_distance <= config.camera.max_distance
     assert load_engine(write(tmp_path, GOOD)).camera.max_distance == 5.8
+    assert load_engine(write(tmp_path, GOOD)).generate.thumbnail_shrink == 4
 
 
 @pytest.mark.parametrize("change, message", [
@@ -43,6 +49,9 @@ def test_shipped_engine_file_loads(tmp_path):
     (("min_distance = 4.5", "min_distance = 8.0"), "camera.max_distance: expected at least min_distance (8)"),
     (("pitch = 16.0", "pitch = 95.0"), "camera.pitch: expected a number in [1"),
     (("follow_seconds = 0.35\n", ""), "camera.follow_seconds: missing"),
+    (("thumbnail_shrink = 4", "thumbnail_shrink = 0"), "generate.thumbnail_shrink: expected an integer in [1"),
+    (("ray_retries = 3", "ray_retries = -1"), "generate.ray_retries: expected an integer in [0"),
+    (("ray_connect_seconds = 5.0", "ray_connect_seconds = 0"), "generate.ray_connect_seconds: expected a number in (0"),
 ])
 def test_bad_values_name_file_and_key(tmp_path, change, message):
     path = write(tmp_path, GOOD.replace(*change))

@@ -206,3 +206,44 @@ def test_the_live_plot_names_its_axes_units_and_threshold():
     assert {"1.0 m", "threshold 0.20 m", "14 m/s", "0 m/s", "-2 s", "now"} == set(labels)
     assert labels["14 m/s"][1] < labels["threshold 0.20 m"][1] < labels["1.0 m"][1]   # the threshold over the speed
     assert labels["0 m/s"][1] < labels["14 m/s"][1]
+
+
+def test_a_capsule_is_every_point_within_its_radius_of_its_bone_and_shaded_from_above():
+    from engine.render import renderer as r3d
+    from game.play import HEIGHT, WIDTH, _open_window
+
+    pyglet, window = _open_window(True)
+    try:
+        renderer = r3d.Renderer()
+        gl = pyglet.gl
+        gl.glClearColor(0.0, 0.0, 0.0, 1.0)
+        gl.glClear(gl.GL_COLOR_BUFFER_BIT | gl.GL_DEPTH_BUFFER_BIT)
+        view = r3d.orthographic(WIDTH, HEIGHT)          # pixels, seen along -z
+        view[2, 2] = -1.0 / 500.0                        # room for the capsules' depth
+        a = np.array([[340.0, 360.0, 0.0], [1100.0, 200.0, 0.0]])
+        b = np.array([[940.0, 360.0, 0.0], [1100.0, 200.0, 0.0]])   # the second: a == b, a sphere
+        radius = np.array([80.0, 60.0])
+        renderer.draw_capsules(r3d.capsules(a, b, radius, np.array([1.0, 1.0, 1.0, 1.0])), view)
+        gl.glFinish()
+        data = pyglet.image.get_buffer_manager().get_color_buffer().get_image_data().get_data("RGBA", WIDTH * 4)
+    finally:
+        window.close()
+    grey = np.frombuffer(data, np.uint8).reshape(HEIGHT, WIDTH, 4)[..., :3].mean(axis=2)   # row 0 = bottom
+    y, x = np.mgrid[0:HEIGHT, 0:WIDTH] + 0.5
+    pixels = np.stack([x, y], axis=-1)
+    outside = np.full((HEIGHT, WIDTH), np.inf)
+    for k in range(2):                                   # each pixel's distance from the capsule's surface
+        p, q = a[k, :2], b[k, :2]
+        along = np.clip(((pixels - p) @ (q - p)) / max(float((q - p) @ (q - p)), 1e-9), 0.0, 1.0)
+        gap = np.linalg.norm(pixels - (p + along[..., None] * (q - p)), axis=-1) - radius[k]
+        outside = np.minimum(outside, gap)
+    lit = grey > 20
+    # the tessellation (10 segments round, 3 rings a cap) cuts at most r (1 - cos 18 deg cos 15 deg)
+    # = 0.082 r inside the true surface: 6.5 px of a radius of 80
+    assert lit[outside < -7].all() and not lit[outside > 1.5].any()
+    assert lit[outside < 0].mean() > 0.9                  # and most of it is covered (the rest: the facets)
+    top, bottom = grey[360 + 70, 640], grey[360 - 70, 640]
+    assert top > bottom + 40                               # lit from above
+    # its front is drawn, not its inside: facing the viewer (+z) it is shaded 0.45 + 0.55 (light . z)
+    light = np.array([0.35, 0.85, 0.4]) / np.linalg.norm([0.35, 0.85, 0.4])
+    assert grey[360, 640] == pytest.approx(255 * (0.45 + 0.55 * light[2]), abs=6)
