@@ -1,7 +1,7 @@
 """Sensor ingest benchmark; prints numbers. Run: .venv/bin/python -m benches.bench_sensors (or ./run bench)
 
-Per frame: decoding (bytes to samples) and ingesting (samples into the input queue) for
-each source kind; per IMU sample: the kick estimator. Then the latency from the frame that
+Per frame: tracking a camera's picture (MediaPipe Pose), decoding (bytes to samples) and
+ingesting (samples into the input queue) for each source kind; per IMU sample: the kick estimator. Then the latency from the frame that
 completes a user's kick to the matched clip, in ticks, on the real clips played as a
 30 Hz Kinect.
 """
@@ -155,7 +155,28 @@ def kick_ready_ticks(rate: float) -> list[int]:
     return out
 
 
+def tracking_ms() -> tuple[float, float] | None:
+    """(median, best) ms MediaPipe Pose takes on one frame (matplotlib's 600x512 photograph of
+    Grace Hopper, tracked from frame to frame as a camera's are); None without the camera extra."""
+    try:
+        import cv2
+    except ImportError:
+        return None
+    from matplotlib import cbook
+
+    from engine.sensors.camera import PoseTracker
+
+    frame = cv2.imread(str(cbook.get_sample_data("grace_hopper.jpg", asfileobj=False)))
+    tracker = PoseTracker()
+    best, median = per_call(lambda: tracker.track(frame), inner=5, repeats=7)
+    return median * 1e3, best * 1e3
+
+
 def main():
+    tracked = tracking_ms()
+    figure("sensors: a camera frame (600x512) through MediaPipe Pose, on the tracker's thread",
+           "no camera extra" if tracked is None else f"{tracked[0]:.1f} ms median, {tracked[1]:.1f} best",
+           "33 ms (a 30 fps camera)")
     decode, udp_decode, push = skeleton_cost()
     figure("sensors: SKF1 Kinect v2 frame, serial (COBS + CRC + joints), decode", f"{decode:.1f} us", "20 us with ingest")
     figure("sensors: SKF1 Kinect v2 frame, UDP datagram, decode", f"{udp_decode:.1f} us", "20 us with ingest")

@@ -77,7 +77,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 SENSOR_HELP = ("the user's sensor: replay:PATH (a capture, BVH or input recording), skf1-serial:PORT[@BAUD], "
-               "skf1-udp:[HOST:]PORT, joycon[:L|R], dualshock, imu-serial:PORT[@BAUD]")
+               "skf1-udp:[HOST:]PORT, joycon[:L|R], dualshock, imu-serial:PORT[@BAUD], camera[:INDEX], video:FILE")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -156,7 +156,7 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--frames", type=_nonnegative, metavar="N", help="stop after N good frames")
     rec.add_argument("--json", action="store_true", help="print the summary as one JSON object")
 
-    sen = sub.add_parser("sensors", help="list connected serial ports and HID devices (opens nothing)")
+    sen = sub.add_parser("sensors", help="list connected serial ports, HID devices and cameras")
     sen.add_argument("--json", action="store_true", help="print one JSON object")
 
     chk = sub.add_parser("check", help="validate data files (sports, teams, motions, engine, sensors, BVH clips)")
@@ -415,6 +415,9 @@ def cmd_sensors(args) -> int:
     for d in found["hid"]:
         known = f"  -> --sensor {d['sensor']}" if d["sensor"] else ""
         print(f"  {d['vid']:04x}:{d['pid']:04x}  {d['product']}  ({d['backend']}){known}")
+    print("cameras:" if found["cameras"] else "cameras: none (or no camera extra)")
+    for c in found["cameras"]:
+        print(f"  {c['index']}  {c['width']}x{c['height']}  -> --sensor {c['sensor']}")
     return 0
 
 

@@ -332,6 +332,8 @@ def sensor_line(user: UserInput) -> str:
     if st.connected and st.stalled:
         state = "stalled"
     text = f"sensor {st.name}: {state}, {st.fps:.0f} frames/s, {st.dropped} dropped, {st.clipped} clipped"
+    if st.tracking_ms is not None:
+        text += f", tracking {st.tracking_ms:.0f} ms a frame"
     return text if st.connected else f"{text} ({st.message})"
 
 

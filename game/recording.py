@@ -7,6 +7,7 @@ import os
 import time
 
 from engine.sensors import dualshock, joycon
+from engine.sensors.camera import list_cameras
 from engine.sensors.capture import is_capture
 from engine.sensors.spec import open_source
 from engine.sensors.transports import enumerate_hid
@@ -20,7 +21,7 @@ POLL_SECONDS = 0.001       # between polls of a live source while recording
 def record(sensor: str, out: str, seconds: float | None, frames: int | None, clock=time.monotonic,
            sleep=time.sleep) -> dict:
     """Capture `sensor` into `out` until `seconds` pass, `frames` good frames arrive, a
-    replayed capture ends, or Ctrl-C. Written to OUT.part and renamed when it stops, so no
+    replayed capture or a video ends, or Ctrl-C. Written to OUT.part and renamed when it stops, so no
     .part is ever left behind: after an unexpected error too, what was recorded is kept
     as a valid capture (it is written record by record) and the error goes on; a capture
     that recorded nothing is removed."""
@@ -35,8 +36,8 @@ def record(sensor: str, out: str, seconds: float | None, frames: int | None, clo
     source = open_source(spec, config.source, record_to=part)
     recorder = source.recorder
     assert recorder is not None  # asked for with record_to
-    replay = spec.kind == "replay"
-    replay_step = 1.0 / load_engine().clock.tick_hz  # a capture re-recorded is stepped tick by tick
+    replay = spec.kind in ("replay", "video")
+    replay_step = 1.0 / load_engine().clock.tick_hz  # a capture re-recorded (or a video) is stepped tick by tick
     start, now = clock(), 0.0
     failed = True
     try:
@@ -76,12 +77,14 @@ def _known(vid: int, pid: int) -> str:
 
 
 def list_sensors() -> dict:
-    """Serial ports with their USB ids and HID devices by id and product; nothing is opened."""
+    """Serial ports with their USB ids and HID devices by id and product (nothing is opened);
+    the cameras OpenCV can open (each is opened and closed)."""
     from serial.tools import list_ports
+
 
     serial = [{"device": p.device, "vid": p.vid, "pid": p.pid, "description": p.description or ""}
               for p in sorted(list_ports.comports(), key=lambda p: p.device)]
     hid = [{"vid": d.get("vendor_id", 0), "pid": d.get("product_id", 0), "product": d.get("product_string") or "",
             "backend": d["backend"], "sensor": _known(d.get("vendor_id", 0), d.get("product_id", 0))}
            for d in enumerate_hid()]
-    return {"serial": serial, "hid": sorted(hid, key=lambda d: (d["vid"], d["pid"], d["backend"]))}
+    return {"serial": serial, "hid": sorted(hid, key=lambda d: (d["vid"], d["pid"], d["backend"])), "cameras": list_cameras()}

@@ -12,6 +12,7 @@ from pathlib import Path
 from components.user import UserJoints
 from engine.motion.kick_matching import KickMatcher
 from engine.sensors.body import BodyStream
+from engine.sensors.camera import video_problem
 from engine.sensors.capture import is_capture
 from engine.sensors.spec import SensorSpec, open_source, parse_spec
 from game.config import SensorConfig, load_sensors
@@ -23,8 +24,11 @@ from game.user_motion import load_user_motion
 def sensor_spec(text: str, config: SensorConfig) -> SensorSpec:
     """A --sensor value, with the data file's defaults; a replayed file must exist."""
     spec = parse_spec(text, {"skf1-serial": config.skf1_baud, "imu-serial": config.imu_baud}, config.skf1_udp_port)
-    if spec.kind == "replay" and not Path(spec.path).is_file():
+    if spec.kind in ("replay", "video") and not Path(spec.path).is_file():
         raise UsageError(f"--sensor {text}: no such file {spec.path}")
+    problem = video_problem(spec.path) if spec.kind == "video" else None
+    if problem is not None:
+        raise UsageError(f"--sensor {text}: {problem}")
     return spec
 
 
@@ -55,7 +59,7 @@ class UserInput:
         foot = source.recorded_spec.foot or config.strapped_foot
         matcher = match.world.resource(KickMatcher)
         self.feed = BodyStream(source, config.body, foot, matcher.leg_length, match.spec.matching.calibration_seconds)
-        self.live = spec.kind != "replay"
+        self.live = spec.kind not in ("replay", "video")   # a capture and a video play on the simulation's clock
         self.description = sensor
 
     def pump(self, now: float | None = None) -> None:

@@ -84,7 +84,7 @@ def read_capture(path) -> tuple[dict, list[Chunk]]:
     return header, chunks
 
 
-TRANSPORTS = ("serial", "udp", "hid")
+TRANSPORTS = ("serial", "udp", "hid", "camera")
 
 
 def _check_header(where: str, header: dict) -> None:

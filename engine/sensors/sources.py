@@ -48,6 +48,7 @@ class SourceSettings:
     joycon_gyro_range_dps: int
     setup_timeout_ms: int      # a set-up reply later than this: the subcommand is sent again ...
     setup_attempts: int        # ... this many times, then the device counts as lost
+    min_visibility: float      # a camera's landmark MediaPipe sees less surely than this is untrusted
 
 
 @dataclass
@@ -60,6 +61,7 @@ class SourceStatus:
     reconnects: int = 0
     clipped: int = 0            # IMU samples at a sensor's full scale
     lost: int = 0               # frames that never arrived: gaps in the frames' sequence numbers
+    tracking_ms: float | None = None   # a camera's: how long its last frame took in the tracker
     message: str = "not opened yet"
     _times: deque = field(default_factory=lambda: deque(maxlen=64))
 
@@ -75,7 +77,8 @@ class SourceStatus:
     def as_dict(self) -> dict:
         return {"name": self.name, "connected": self.connected, "stalled": self.stalled, "frames": self.frames,
                 "dropped": self.dropped, "drops": dict(sorted(self.drops.items())), "fps": round(self.fps, 1),
-                "reconnects": self.reconnects, "clipped": self.clipped, "lost": self.lost, "message": self.message}
+                "reconnects": self.reconnects, "clipped": self.clipped, "lost": self.lost, "message": self.message,
+                **({} if self.tracking_ms is None else {"tracking_ms": round(self.tracking_ms, 1)})}
 
 
 class SequenceGaps:
@@ -269,16 +272,19 @@ class SkeletonSource(Source):
         self._gaps = SequenceGaps()
 
     def decode(self, chunk: bytes) -> list:
-        if self.transport.kind == "udp":
-            frames = []
-            try:
-                frames.append(skeleton.decode(chunk))
-            except FrameError as exc:
-                self.drop(str(exc))
-            except Exception as exc:  # noqa: BLE001 - one bad datagram, not the stream
-                self.undecodable(exc)
-        else:
-            frames = self._modes.feed(chunk, self)
+        return self._samples(self._datagram(chunk) if self.transport.kind == "udp" else self._modes.feed(chunk, self))
+
+    def _datagram(self, chunk: bytes) -> list:
+        """The one SKF1 frame a chunk is (none when it is bad: dropped and counted)."""
+        try:
+            return [skeleton.decode(chunk)]
+        except FrameError as exc:
+            self.drop(str(exc))
+        except Exception as exc:  # noqa: BLE001 - one bad datagram, not the stream
+            self.undecodable(exc)
+        return []
+
+    def _samples(self, frames: list) -> list:
         out = []
         for f in frames:
             try:
@@ -298,6 +304,18 @@ class SkeletonSource(Source):
             self.accepted()
             out.append(SkeletonSample(t, joints, f.frame == skeleton.RUNTIME))
         return out
+
+
+class CameraSource(SkeletonSource):
+    """A camera or a video through the pose tracker (engine.sensors.camera): one SKF1 frame a
+    chunk, an empty chunk for a frame with nobody in it (counted as "no person")."""
+
+    def decode(self, chunk: bytes) -> list:
+        self.status.tracking_ms = getattr(self.transport, "tracking_seconds", 0.0) * 1e3
+        if not chunk:
+            self.drop("no person")
+            return []
+        return self._samples(self._datagram(chunk))
 
 
 class ImuSerialSource(Source):
@@ -506,4 +524,4 @@ class ReplayTransport:
 
 
 SOURCE_CLASSES = {"skf1-serial": SkeletonSource, "skf1-udp": SkeletonSource, "imu-serial": ImuSerialSource,
-                  "joycon": JoyConSource, "dualshock": DualShockSource}
+                  "joycon": JoyConSource, "dualshock": DualShockSource, "camera": CameraSource, "video": CameraSource}

@@ -6,6 +6,8 @@
     joycon[:L|R]               a Joy-Con over HID (default: whichever is connected)
     dualshock                  a DualShock 4 or DualSense over HID, USB or Bluetooth
     imu-serial:PORT[@BAUD]     an Arduino IMU: IMF1 frames or MPU6050 'a/g:' lines
+    camera[:INDEX]             a webcam through OpenCV and MediaPipe Pose (default index 0)
+    video:FILE                 a recorded video, tracked the same way, on the simulation's clock
 """
 
 from __future__ import annotations
@@ -14,11 +16,12 @@ from dataclasses import dataclass
 
 from engine.ecs.errors import EngineError, RecordingError
 from engine.sensors import dualshock, joycon
+from engine.sensors.camera import CameraTransport
 from engine.sensors.capture import CaptureWriter, read_capture
 from engine.sensors.sources import SOURCE_CLASSES, ReplayTransport, Source, SourceSettings
 from engine.sensors.transports import HidTransport, SerialTransport, UdpTransport
 
-KINDS = ("replay", "skf1-serial", "skf1-udp", "joycon", "dualshock", "imu-serial")
+KINDS = ("replay", "skf1-serial", "skf1-udp", "joycon", "dualshock", "imu-serial", "camera", "video")
 
 
 class SensorSpecError(EngineError):
@@ -34,7 +37,8 @@ class SensorSpec:
     host: str = ""
     udp_port: int = 0
     side: str = ""            # Joy-Con L or R ("" either)
-    path: str = ""            # replay
+    path: str = ""            # replay, video
+    camera: int = 0           # a camera's index (OpenCV's)
 
     @property
     def foot(self) -> str | None:
@@ -70,6 +74,14 @@ def parse_spec(text: str, default_baud: dict, default_udp_port: int) -> SensorSp
         if not 0 <= number <= 65535:
             raise SensorSpecError(f"--sensor {text!r}: UDP port {port!r} is not 0 to 65535")
         return SensorSpec(text, kind, host=host or "0.0.0.0", udp_port=number)
+    if kind == "camera":
+        if rest and not rest.isdigit():
+            raise SensorSpecError(f"--sensor {text!r}: expected camera[:INDEX], INDEX a whole number")
+        return SensorSpec(text, kind, camera=int(rest or 0))
+    if kind == "video":
+        if not rest:
+            raise SensorSpecError(f"--sensor {text!r}: video needs a file, video:FILE")
+        return SensorSpec(text, kind, path=rest)
     if kind == "joycon":
         if rest not in ("", "L", "R"):
             raise SensorSpecError(f"--sensor {text!r}: a Joy-Con is joycon, joycon:L or joycon:R")
@@ -79,7 +91,10 @@ def parse_spec(text: str, default_baud: dict, default_udp_port: int) -> SensorSp
     return SensorSpec(text, kind)
 
 
-def transport_for(spec: SensorSpec, hid_opener=None, enumerate_fn=None):
+def transport_for(spec: SensorSpec, settings: SourceSettings, hid_opener=None, enumerate_fn=None):
+    if spec.kind in ("camera", "video"):
+        return CameraTransport(spec.camera if spec.kind == "camera" else spec.path, spec.kind == "video",
+                               settings.min_visibility)
     if spec.kind in ("skf1-serial", "imu-serial"):
         return SerialTransport(spec.port, spec.baud)
     if spec.kind == "skf1-udp":
@@ -106,7 +121,7 @@ def open_source(spec: SensorSpec, settings: SourceSettings, record_to=None, hid_
         source = SOURCE_CLASSES[recorded.kind](spec.text, ReplayTransport(header, chunks), settings)
         source.recorded_spec = recorded
     else:
-        source = SOURCE_CLASSES[spec.kind](spec.text, transport_for(spec, hid_opener, enumerate_fn), settings)
+        source = SOURCE_CLASSES[spec.kind](spec.text, transport_for(spec, settings, hid_opener, enumerate_fn), settings)
         source.recorded_spec = spec
     if record_to is not None:
         source.recorder = CaptureWriter(record_to, lambda: capture_header(source))

@@ -26,7 +26,8 @@ class SensorConfig:
 def load_sensors(path: str | Path = SENSORS_FILE) -> SensorConfig:
     root = read_toml(path)
     conn, serial, udp = root.table("connection"), root.table("serial"), root.table("udp")
-    sk, imu, jc, est, body = (root.table(k) for k in ("skeleton", "imu", "joycon", "estimator", "virtual_body"))
+    sk, imu, jc, est, body, cam = (root.table(k) for k in ("skeleton", "imu", "joycon", "estimator", "virtual_body",
+                                                          "camera"))
     axis = imu.numbers("forward_axis", 3)
     if sum(a * a for a in axis) < 1e-6:
         raise imu.error("forward_axis", "expected a non-zero axis")
@@ -48,6 +49,7 @@ def load_sensors(path: str | Path = SENSORS_FILE) -> SensorConfig:
         joycon_acc_range_g=acc_range, joycon_gyro_range_dps=gyro_range,
         setup_timeout_ms=jc.integer("setup_timeout_ms", 1, 10_000),
         setup_attempts=jc.integer("setup_attempts", 1, 100),
+        min_visibility=cam.number("min_visibility", 0, 1),
     )
     estimator = ImuKickParams(
         rest_gyro_dps=est.number("rest_gyro_dps", 0, 1000, low_open=True),
@@ -76,6 +78,6 @@ def load_sensors(path: str | Path = SENSORS_FILE) -> SensorConfig:
     )
     if config.strapped_foot not in ("left", "right"):
         raise imu.error("strapped_foot", f"expected \"left\" or \"right\", got {config.strapped_foot!r}")
-    for t in (conn, serial, udp, sk, imu, jc, est, body, root):
+    for t in (conn, serial, udp, sk, imu, jc, est, body, cam, root):
         t.done()
     return config

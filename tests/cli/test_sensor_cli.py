@@ -157,11 +157,11 @@ def test_sensors_lists_without_opening(tmp_path):
     out = run_cli("sensors", "--json")
     assert out.returncode == 0, out.stderr
     found = json.loads(out.stdout)
-    assert set(found) == {"serial", "hid"}
-    assert found["hid"] == []                          # no HID device on this machine
+    assert set(found) == {"serial", "hid", "cameras"}
+    assert found["hid"] == [] and found["cameras"] == []   # no HID device or camera on this machine
     assert all(set(p) == {"device", "vid", "pid", "description"} for p in found["serial"])
     text = run_cli("sensors")
-    assert "HID devices: none" in text.stdout
+    assert "HID devices: none" in text.stdout and "cameras: none" in text.stdout
 
 
 @pytest.mark.parametrize("args, message", [
