@@ -12,6 +12,7 @@ import sys
 from typing import NoReturn
 
 from engine.ecs import EngineError
+from engine.ecs.rollback import DesyncError
 from game.config.sport import MAX_FLIGHT_SECONDS
 from game.errors import DataError, UsageError
 
@@ -99,6 +100,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--sensor", metavar="SPEC", help=SENSOR_HELP + " (instead of --user-motion)")
     sim.add_argument("--json", action="store_true", help="print one JSON object")
     sim.add_argument("--trace", action="store_true", help="include the state hash after every tick")
+    sim.add_argument("--sync-test", type=_positive, metavar="D",
+                     help="roll back D ticks on every tick and simulate them again: each must give the same state")
     sim.add_argument("--export", metavar="DIR", help="write the scene: a BVH per player, the ball's track (CSV, JSON)")
     sim.add_argument("--record", metavar="FILE", help="write every input record to FILE")
     sim.add_argument("--replay", metavar="FILE", help="feed the input records of FILE (instead of --user-motion)")
@@ -220,6 +223,7 @@ def cmd_simulate(args) -> int:
         raise UsageError(f"--snapshot-at {snap_at}: outside the run's ticks {start}..{end}")
     trace: list[str] | None = [] if args.trace else None
     pace = RealTime(match.world.dt) if user is not None and user.live else None
+    sync = match.sync_test(args.sync_test) if args.sync_test else None
     scene = SceneRecorder(match) if args.export else None
     try:
         while match.world.tick < end:
@@ -244,6 +248,8 @@ def cmd_simulate(args) -> int:
               "passes": match.passes, "user_kicks": match.user_kicks}
     if sensor is not None:
         report["sensor"] = sensor
+    if sync is not None:
+        report["sync_test"] = {"depth": sync.depth, "rollbacks": sync.rollbacks, "resimulated": sync.resimulated}
     if scene is not None:
         report["exported"] = scene.write(args.export)
     if trace is not None:
@@ -468,6 +474,9 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING, format="footvolley: %(message)s")  # sensor losses and stalls
     try:
         return COMMANDS[args.command](args)
+    except DesyncError as exc:   # not bad input: the simulation broke its own determinism
+        print(f"footvolley: sync test failed: {exc}", file=sys.stderr)
+        return 1
     except (DataError, EngineError, UsageError) as exc:
         print(f"footvolley: error: {exc}", file=sys.stderr)
         return 2

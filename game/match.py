@@ -4,6 +4,7 @@ the user's stream, and a record of what happened (for `simulate --json`)."""
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -14,6 +15,7 @@ from components.body import Position, Velocity
 from components.rally import SERVE, PassPlanned, PlayerNumber, Rally
 from components.user import KickChoice, UserKickDetected, UserStream
 from engine.ecs import NULL, InputQueue, World
+from engine.ecs.rollback import SyncTest
 from engine.motion import motion_db
 from engine.motion.foot_ik import FootTables
 from engine.motion.motion_db import side_of
@@ -59,6 +61,7 @@ class Match:
         schedule = match_schedule()
         schedule.check_plugins(plugins)
         self._bound = schedule.bind(w)
+        self._run_tick: Callable[..., None] = self._bound.run_tick   # SyncTest.advance under a sync test
         self.passes: list[dict] = []
         self.user_kicks: list[dict] = []
         self._by_pass: dict[int, dict[str, Any]] = {}
@@ -87,9 +90,16 @@ class Match:
 
     def step(self, timings: dict | None = None) -> None:
         w = self.world
-        self._bound.run_tick(self.inputs.drain(w.tick), timings)
+        self._run_tick(self.inputs.drain(w.tick), timings)
         self.inputs.next_tick = w.tick
         self._note_events()
+
+    def sync_test(self, depth: int) -> SyncTest:
+        """From now on every tick is checked by rolling back `depth` ticks and simulating them
+        again (engine.ecs.rollback); a tick that comes out differently raises DesyncError."""
+        test = SyncTest(self.world, self._bound.run_tick, depth)
+        self._run_tick = test.advance
+        return test
 
     def run(self, ticks: int, trace: list | None = None) -> None:
         for _ in range(ticks):

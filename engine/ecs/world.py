@@ -7,11 +7,13 @@ it, `snapshot()` saves all of it, and nothing else may influence a tick.
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import json
 import os
 import zipfile
 from collections.abc import Iterator
+from dataclasses import dataclass
 from typing import Any, TypeVar
 
 import numpy as np
@@ -47,6 +49,14 @@ class Query:
 
     def __len__(self) -> int:
         return int(self.entities.shape[0])
+
+
+@dataclass(frozen=True)
+class WorldState:
+    """A world's whole state in memory (World.save_state): a snapshot without the file."""
+    arrays: dict[str, np.ndarray]   # named as in a snapshot: "tick", "alloc/...", "component/...", "event/..."
+    rng: dict[str, Any]             # the generator's bit_generator.state
+    seed: int
 
 
 class World:
@@ -255,9 +265,23 @@ class World:
         _check_meta(where, meta, self.dt, fingerprint)
         grouped = _check_arrays(where, arrays, meta)
         # From here on nothing can fail: every array has the shape and dtype its store expects.
+        self._replace_state(arrays, grouped, meta["rng"], int(meta["seed"]))
+
+    def save_state(self) -> WorldState:
+        """The whole state, copied, in memory: what a snapshot holds, for a rollback."""
+        return WorldState(arrays={name: np.array(arr, copy=True) for name, arr in self._state_items()},
+                          rng=copy.deepcopy(dict(self.rng.bit_generator.state)), seed=self.seed)
+
+    def load_state(self, state: WorldState) -> None:
+        """Go back to a state save_state gave (of this world: not checked as a file is)."""
+        grouped, _ = _grouped(state.arrays)
+        self._replace_state(state.arrays, grouped, copy.deepcopy(state.rng), state.seed)
+
+    def _replace_state(self, arrays: dict[str, np.ndarray], grouped: dict[str, dict[str, dict[str, np.ndarray]]],
+                       rng: dict[str, Any], seed: int) -> None:
         self.tick = int(arrays["tick"][0])
-        self.seed = int(meta["seed"])
-        self.rng.bit_generator.state = meta["rng"]
+        self.seed = seed
+        self.rng.bit_generator.state = rng
         self.entities = EntityAllocator.from_state(
             {k: arrays["alloc/" + k] for k in ("generations", "alive", "free")}
         )
@@ -360,16 +384,11 @@ def _check_arrays(where: str, arrays: dict[str, np.ndarray], meta: dict[str, Any
     free = _expect(where, arrays, "alloc/free", np.dtype(np.int64), (free.shape[0],))
     if np.any((free < 0) | (free >= slots)) or np.any(alive[free]) or np.any(generations < 0):
         raise SnapshotError(f"{where}: the entity allocator's arrays do not agree")
-    grouped: dict[str, dict[str, dict[str, np.ndarray]]] = {"component": {}, "event": {}}
-    known = {"tick", "alloc/generations", "alloc/alive", "alloc/free"}
-    for name in arrays:
-        kind, _, rest = name.partition("/")
-        owner, _, part = rest.partition("/")
-        if name in known:
-            continue
-        if kind not in grouped or f"{kind}:{owner}" not in meta["schemas"]:
-            raise SnapshotError(f"{where}: array {name} is not part of the state it declares")
-        grouped[kind].setdefault(owner, {})[part] = arrays[name]
+    grouped, strays = _grouped(arrays)
+    undeclared = strays + [f"{kind}/{owner}/{part}" for kind, owners in grouped.items() for owner, parts in owners.items()
+                           if f"{kind}:{owner}" not in meta["schemas"] for part in parts]
+    if undeclared:
+        raise SnapshotError(f"{where}: array {undeclared[0]} is not part of the state it declares")
     for owner, parts in grouped["component"].items():
         cls = _declared_as(Component, "component:" + owner)
         rows = parts.get("entities", np.zeros(0)).shape[0]
@@ -396,6 +415,27 @@ def _check_arrays(where: str, arrays: dict[str, np.ndarray], meta: dict[str, Any
             for f in event.fields:
                 _expect(where, parts, f"{tag}.{f.name}", f.dtype, (count,) + f.shape, f"event/{owner}/")
     return grouped
+
+
+_ALLOCATOR = {"tick", "alloc/generations", "alloc/alive", "alloc/free"}
+
+
+def _grouped(arrays: dict[str, np.ndarray]) -> tuple[dict[str, dict[str, dict[str, np.ndarray]]], list[str]]:
+    """The component and event arrays of a state by kind and owner ("component/Ball/f.radius"
+    under grouped["component"]["Ball"]["f.radius"]), and the names that are neither those nor
+    the tick's and the allocator's."""
+    grouped: dict[str, dict[str, dict[str, np.ndarray]]] = {"component": {}, "event": {}}
+    strays = []
+    for name in arrays:
+        kind, _, rest = name.partition("/")
+        owner, _, part = rest.partition("/")
+        if name in _ALLOCATOR:
+            continue
+        if kind not in grouped:
+            strays.append(name)
+            continue
+        grouped[kind].setdefault(owner, {})[part] = arrays[name]
+    return grouped, strays
 
 
 def _declared_as(base: type[R], key: str) -> type[R]:

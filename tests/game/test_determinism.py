@@ -181,3 +181,16 @@ def test_a_freshly_compiled_run_gives_the_same_hash_as_a_cached_one(tmp_path):
         return json.loads(out.stdout)["state_hash"]
 
     assert run(tmp_path / "cold-numba-cache") == run(None)
+
+
+def test_the_match_passes_the_sync_test_over_a_rally_and_ends_where_it_would_have():
+    """`simulate --sync-test 8`: every tick of a rally with the user's kicks (passes planned,
+    kicks matched, balls launched and met) rolled back 8 ticks and simulated again, each tick
+    the same the second time; and the run ends in the state it reaches without the test."""
+    tested = run_cli("simulate", "--ticks", 1500, "--seed", 3, "--sync-test", 8, "--json")
+    assert tested.returncode == 0, tested.stderr
+    plain = run_cli("simulate", "--ticks", 1500, "--seed", 3, "--json")
+    a, b = json.loads(tested.stdout), json.loads(plain.stdout)
+    assert a["state_hash"] == b["state_hash"] and a["passes"] == b["passes"] and len(a["passes"]) >= 5
+    assert a["sync_test"] == {"depth": 8, "rollbacks": 1500 - 7, "resimulated": (1500 - 7) * 8}
+    assert any(p["D_m"] is not None for p in a["passes"])             # a user's kick among them
