@@ -161,9 +161,13 @@ def test_atomic_path_leaves_the_old_file_on_error(tmp_path):
     assert target.read_bytes() == b"old" and [p.name for p in tmp_path.iterdir()] == ["data.bin"]
 
 
-def test_a_freshly_compiled_run_gives_the_same_hash_as_a_cached_one(tmp_path):
+def test_a_freshly_compiled_run_for_another_cpu_gives_the_same_hash_as_a_cached_one(tmp_path):
     """Kernels compiled afresh and kernels loaded from the cache lay memory out differently:
-    a kernel that read past an array's end would give different results between the two."""
+    a kernel that read past an array's end would give different results between the two.
+    The fresh ones are compiled for numba's generic x86-64 CPU, the cached ones for this
+    host's (numba compiles for the host by default): two peers on different processors get
+    the same hash, since no kernel is compiled with fastmath (no fused or reordered
+    arithmetic). Checked by hand on an AMD EPYC: generic, skylake-avx512 and the host agree."""
     import json
     import os
     import subprocess
@@ -174,7 +178,7 @@ def test_a_freshly_compiled_run_gives_the_same_hash_as_a_cached_one(tmp_path):
     def run(cache):
         env = dict(os.environ, PYTHONPATH=str(ROOT))
         if cache:
-            env["NUMBA_CACHE_DIR"] = str(cache)
+            env["NUMBA_CACHE_DIR"], env["NUMBA_CPU_NAME"] = str(cache), "generic"
         out = subprocess.run([sys.executable, "-m", "game", "simulate", "--ticks", "600", "--seed", "3", "--json"],
                              capture_output=True, text=True, cwd=ROOT, env=env, timeout=600)
         assert out.returncode == 0, out.stderr
