@@ -104,6 +104,8 @@ class CameraTransport:
         if not capture.isOpened():
             capture.release()
             raise TransportError(f"cannot open {self._what()}")
+        if not self.video and hasattr(capture, "set"):
+            capture.set(38, 1)   # cv2.CAP_PROP_BUFFERSIZE: a slow tracker gets the newest frame, not a queue of old ones
         fps = float(capture.get(5)) if self.video else 0.0   # 5: cv2.CAP_PROP_FPS
         if self.video and not (math.isfinite(fps) and fps > 0):
             capture.release()
