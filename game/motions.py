@@ -16,11 +16,7 @@ from engine.motion.motion_edit import crop
 from game.config import load_motions
 from game.errors import UsageError
 from game.figures import pyplot, save_figure
-
-
-def _listed_clip(spec, path: Path):
-    resolved = path.resolve()
-    return next((c for c in spec.clips if c.derived_from is None and Path(c.path) == resolved), None)
+from game.user_motion import conformed, listed_clip
 
 
 def analyze_file(path: str, bone: str | None, frames: tuple[int, int] | None, motions: str | None) -> dict:
@@ -31,8 +27,8 @@ def analyze_file(path: str, bone: str | None, frames: tuple[int, int] | None, mo
     frame 0 is a reference pose, not motion); any other file uses all of its frames.
     """
     spec = load_motions(motions) if motions else load_motions()
-    motion = read_bvh(path)
-    listed = _listed_clip(spec, Path(path))
+    listed = listed_clip(spec, path)
+    motion = conformed(read_bvh(path), spec, path, listed is not None)   # any tool's joint names and units
     first, last = frames or ((listed.first, listed.last) if listed else (0, motion.frames - 1))
     if not 0 <= first <= last < motion.frames:
         raise UsageError(f"--frames {first},{last}: {path} has frames 0..{motion.frames - 1}")

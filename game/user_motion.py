@@ -16,7 +16,8 @@ from components.user import UserJoints
 from engine.ecs import InputQueue
 from engine.motion.bvh import read_bvh
 from engine.motion.kinematics import motion_positions
-from engine.motion.motion_edit import crop
+from engine.motion.motion_edit import crop, renamed, rescale
+from game.config.skeletons import load_units, skeleton_maps
 from game.errors import DataError
 
 DEFAULT_SEQUENCE = ("10_01", "10_02_mirror", "10_05", "10_01_mirror")  # right, left, right, left
@@ -33,12 +34,44 @@ def bvh_stream(path, spec) -> tuple[np.ndarray, np.ndarray]:
     """(times, joints (n, 5, 3)) of a BVH at its own rate; a clip listed in the motion
     data file plays its listed frames (CMU's frame 0 is a reference pose)."""
     motion = read_bvh(path)
-    listed = next((c for c in spec.clips if c.derived_from is None and Path(c.path) == Path(path).resolve()), None)
+    listed = listed_clip(spec, path)
     if listed:
         motion = crop(motion, listed.first, listed.last)
+    motion = conformed(motion, spec, path, listed is not None)
     cols = user_joint_rows(motion.skeleton, spec, path)
     pos, _ = motion_positions(motion, spec.metres_per_unit)
     return np.arange(motion.frames) * motion.frame_time, pos[:, cols]
+
+
+def listed_clip(spec, path):
+    """The motion data file's clip read from `path` (not a derived one), or None."""
+    return next((c for c in spec.clips if c.derived_from is None and Path(c.path) == Path(path).resolve()), None)
+
+
+def conformed(motion, spec, where, listed: bool):
+    """A BVH from any tool as the motion data file's clips are: the joints a user's motion
+    needs renamed from the convention whose names it has (data/skeletons), and (unless it is
+    a listed clip, whose unit the motion data file gives) rescaled into the clips' unit from
+    the one unit in which its leg is a person's. A DataError naming the file when no
+    convention or no unit fits."""
+    names = set(motion.skeleton.names)
+    if not set(spec.user_joints) <= names:
+        fits = [m for m in skeleton_maps(spec.user_joints) if set(m.joints.values()) <= names]
+        if not fits:
+            return motion   # user_joint_rows names what is missing
+        motion = renamed(motion, {theirs: ours for ours, theirs in fits[0].joints.items()})
+    if listed:
+        return motion
+    units = load_units()
+    legs = motion_positions(crop(motion, 0, 0), 1.0)[0][0]
+    hips = legs[motion.skeleton.index(spec.user_joints[0])]
+    leg = max(float(np.linalg.norm(legs[motion.skeleton.index(j)] - hips)) for j in spec.user_joints[3:])
+    low, high = units.leg_range
+    fitting = [(name, size) for name, size in units.metres_per_unit.items() if low <= leg * size <= high]
+    if len(fitting) != 1:
+        raise DataError(f"{where}: its leg is {leg:.4g} units long, which is a person's leg ({low:g}-{high:g} m) in "
+                        f"{'no unit' if not fitting else 'more than one unit'} of data/skeletons/units.toml")
+    return rescale(motion, fitting[0][1] / spec.metres_per_unit)
 
 
 def user_joint_rows(skeleton, spec, where) -> list[int]:

@@ -23,6 +23,22 @@ def crop(motion: Motion, first: int, last: int) -> Motion:
     return replace(motion, values=motion.values[first:last + 1].copy())
 
 
+def rescale(motion: Motion, factor: float) -> Motion:
+    """The same motion in a unit `factor` times smaller: every offset and position channel
+    times `factor` (rotations are unitless)."""
+    pos = ChannelMap.of(motion.skeleton).pos_cols
+    values = motion.values.copy()
+    cols = pos[pos >= 0]
+    values[:, cols] *= factor
+    skeleton = replace(motion.skeleton, offsets=motion.skeleton.offsets * factor)
+    return replace(motion, skeleton=skeleton, values=values)
+
+
+def renamed(motion: Motion, names: dict[str, str]) -> Motion:
+    """The same motion with joints renamed (old name -> new; the others keep theirs)."""
+    return replace(motion, skeleton=replace(motion.skeleton, names=[names.get(n, n) for n in motion.skeleton.names]))
+
+
 def mirror_pairs(names: list[str], prefixes: list[tuple[str, str]]) -> list[tuple[int, int]]:
     """Index pairs of left/right joints: names that differ only by one of the prefix pairs."""
     index = {n: i for i, n in enumerate(names)}

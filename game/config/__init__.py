@@ -6,6 +6,7 @@
     sport    data/sports/*.toml         a sport
     sensors  data/sensors.toml          sensor ingest
     teams    data/teams/*.toml          teams and the user's player
+    skeletons data/skeletons/*.toml     BVH conventions' joint names, and the units a BVH may be in
     qa       data/qa.toml               how `footvolley qa` measures a scene
 
 A bad file raises one DataError naming the file, the key and what was expected. Each
@@ -21,6 +22,7 @@ from game.config.engine import EngineConfig, load_engine
 from game.config.motions import load_motions
 from game.config.qa import QaConfig, load_qa
 from game.config.sensors import SensorConfig, load_sensors
+from game.config.skeletons import load_skeleton_map, load_units
 from game.config.sport import SportConfig, load_sport
 from game.config.table import DATA_DIR
 from game.config.teams import TEAMS_FILE, TeamsConfig, load_teams
@@ -35,9 +37,10 @@ def check_file(path: str | Path) -> str:
     p = Path(path)
     if p.suffix == ".bvh":
         from engine.motion.bvh import read_bvh
-        from game.user_motion import user_joint_rows
+        from game.user_motion import conformed, listed_clip, user_joint_rows
 
-        user_joint_rows(read_bvh(p).skeleton, load_motions(), p)  # what --user-motion and replay: need of it
+        spec = load_motions()   # what --user-motion and replay: need of it, in any tool's names and units
+        user_joint_rows(conformed(read_bvh(p), spec, p, listed_clip(spec, p) is not None).skeleton, spec, p)
         return "BVH clip"
     if p.parent.name == "sports":
         sport = load_sport(p)
@@ -46,6 +49,11 @@ def check_file(path: str | Path) -> str:
     if p.parent.name == "teams":
         load_teams(p)
         return "teams"
+    if p.parent.name == "skeletons":
+        if p.name == "units.toml":
+            load_units(p)
+            return "units"
+        return f"skeleton names of {load_skeleton_map(p, load_motions().user_joints).name}"
     if p.parent.name == "motions":
         load_motions(p)
         return "motion data"
@@ -58,5 +66,5 @@ def check_file(path: str | Path) -> str:
     if p.name == "engine.toml":
         load_engine(p)
         return "engine"
-    raise DataError(f"{p}: not a data file this game knows (sports/, teams/, motions/, engine.toml, "
+    raise DataError(f"{p}: not a data file this game knows (sports/, teams/, motions/, skeletons/, engine.toml, "
                     f"sensors.toml, qa.toml or a .bvh)")

@@ -1,0 +1,58 @@
+"""data/skeletons/*.toml: how BVH conventions name the joints a user's motion and `analyze`
+need, and (units.toml) the units a BVH from another tool may be in."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from game.config.table import DATA_DIR, read_toml
+
+SKELETONS_DIR = DATA_DIR / "skeletons"
+UNITS_FILE = SKELETONS_DIR / "units.toml"
+
+
+@dataclass(frozen=True)
+class SkeletonMap:
+    path: Path
+    name: str
+    joints: dict[str, str]      # the motion data file's joint name -> this convention's
+
+
+@dataclass(frozen=True)
+class UnitsConfig:
+    metres_per_unit: dict[str, float]   # a unit's name -> its size in metres
+    leg_range: tuple[float, float]      # m: hips to toe tip, the leg a unit must give to be the file's
+
+
+def load_skeleton_map(path: str | Path, wanted: Sequence[str]) -> SkeletonMap:
+    """One convention's file; it must name every joint in `wanted` (the motion data file's user_joints)."""
+    root = read_toml(path)
+    name = root.string("name")
+    t = root.table("joints")
+    joints = {j: t.string(j) for j in wanted}
+    if len(set(joints.values())) != len(joints):
+        raise t.error(wanted[0], "expected a different joint for each name")
+    t.done()
+    root.done()
+    return SkeletonMap(path=Path(path), name=name, joints=joints)
+
+
+def skeleton_maps(wanted: Sequence[str]) -> list[SkeletonMap]:
+    """Every shipped convention, in file-name order."""
+    return [load_skeleton_map(p, wanted) for p in sorted(SKELETONS_DIR.glob("*.toml")) if p != UNITS_FILE]
+
+
+def load_units(path: str | Path = UNITS_FILE) -> UnitsConfig:
+    root = read_toml(path)
+    low, high = root.numbers("leg_range", 2)
+    if not 0 < low < high:
+        raise root.error("leg_range", f"expected 0 < low < high, got [{low:g}, {high:g}]")
+    t = root.table("metres_per_unit")
+    units = {name: t.number(name, 0, 1e3, low_open=True) for name in sorted(t.values)}
+    if not units:
+        raise root.error("metres_per_unit", "expected at least one unit")
+    t.done()
+    root.done()
+    return UnitsConfig(metres_per_unit=units, leg_range=(low, high))
