@@ -333,7 +333,7 @@ def sensor_line(user: UserInput) -> str:
         state = "stalled"
     text = f"sensor {st.name}: {state}, {st.fps:.0f} frames/s, {st.dropped} dropped, {st.clipped} clipped"
     if st.tracking_ms is not None:
-        text += f", tracking {st.tracking_ms:.0f} ms a frame"
+        text += f", tracking {st.tracking_ms:.0f} ms a frame, {st.tracking_fps or 0.0:.0f} frames/s"
     return text if st.connected else f"{text} ({st.message})"
 
 

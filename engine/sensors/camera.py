@@ -23,6 +23,7 @@ import math
 import queue
 import threading
 import time
+from collections import deque
 from pathlib import Path
 
 import numpy as np
@@ -87,6 +88,7 @@ class CameraTransport:
         self._ended = False
         self._failure: str | None = None
         self.tracking_seconds = 0.0                  # the last frame's time in the tracker
+        self._tracked_at: deque[float] = deque(maxlen=32)   # when the last frames were tracked (wall clock)
 
     def _what(self) -> str:
         return f"video {self.source}" if self.video else f"camera {self.source}"
@@ -130,6 +132,7 @@ class CameraTransport:
                 t0 = time.perf_counter()
                 tracked = tracker.track(frame)
                 self.tracking_seconds = time.perf_counter() - t0
+                self._tracked_at.append(time.perf_counter())
                 self._queue.put((t, skf1_chunk(seq, t, tracked, self.min_visibility)))
                 seq += 1
         except Exception as exc:  # noqa: BLE001 - whatever the tracker raises, the game goes on without it
@@ -160,6 +163,12 @@ class CameraTransport:
             failure, self._failure = self._failure, None
             raise TransportError(failure)
         return out
+
+    @property
+    def tracking_fps(self) -> float:
+        """Frames the tracker has been getting through per second (wall clock), lately."""
+        done = list(self._tracked_at)
+        return (len(done) - 1) / (done[-1] - done[0]) if len(done) > 1 and done[-1] > done[0] else 0.0
 
     @property
     def finished(self) -> bool:

@@ -61,7 +61,8 @@ class SourceStatus:
     reconnects: int = 0
     clipped: int = 0            # IMU samples at a sensor's full scale
     lost: int = 0               # frames that never arrived: gaps in the frames' sequence numbers
-    tracking_ms: float | None = None   # a camera's: how long its last frame took in the tracker
+    tracking_ms: float | None = None   # a camera's: how long its last frame took in the tracker ...
+    tracking_fps: float | None = None  # ... and how many frames a second it gets through
     message: str = "not opened yet"
     _times: deque = field(default_factory=lambda: deque(maxlen=64))
 
@@ -78,7 +79,8 @@ class SourceStatus:
         return {"name": self.name, "connected": self.connected, "stalled": self.stalled, "frames": self.frames,
                 "dropped": self.dropped, "drops": dict(sorted(self.drops.items())), "fps": round(self.fps, 1),
                 "reconnects": self.reconnects, "clipped": self.clipped, "lost": self.lost, "message": self.message,
-                **({} if self.tracking_ms is None else {"tracking_ms": round(self.tracking_ms, 1)})}
+                **({} if self.tracking_ms is None else {"tracking_ms": round(self.tracking_ms, 1)}),
+                **({} if self.tracking_fps is None else {"tracking_fps": round(self.tracking_fps, 1)})}
 
 
 class SequenceGaps:
@@ -311,7 +313,8 @@ class CameraSource(SkeletonSource):
     chunk, an empty chunk for a frame with nobody in it (counted as "no person")."""
 
     def decode(self, chunk: bytes) -> list:
-        self.status.tracking_ms = getattr(self.transport, "tracking_seconds", 0.0) * 1e3
+        self.status.tracking_ms = getattr(self.transport, "tracking_seconds", 0.0) * 1e3   # a replay has none
+        self.status.tracking_fps = getattr(self.transport, "tracking_fps", 0.0)
         if not chunk:
             self.drop("no person")
             return []

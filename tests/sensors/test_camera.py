@@ -66,7 +66,7 @@ def test_a_video_plays_on_the_simulations_clock(video):
     reports = [json.loads(r.stdout) for r in runs]
     assert reports[0]["state_hash"] == reports[1]["state_hash"]
     sensor = reports[0]["sensor"]
-    assert sensor["drops"]["no person"] == EMPTY_FRAMES and sensor["tracking_ms"] > 0
+    assert sensor["drops"]["no person"] == EMPTY_FRAMES and sensor["tracking_ms"] > 0 and sensor["tracking_fps"] > 0
 
 
 class ScriptedCapture:
