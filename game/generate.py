@@ -339,10 +339,9 @@ def finished(out: Path, job: SceneJob) -> bool:
     return True
 
 
-def done_line(out: Path, job: SceneJob) -> dict:
-    """The manifest line of a finished scene, from its folder."""
-    report = json.loads((out / job.folder / QA_REPORT).read_text())
-    aims = report["aims"]
+def done_line(job: SceneJob, qa_report: bytes) -> dict:
+    """The manifest line of a finished scene, from its qa report's bytes."""
+    aims = json.loads(qa_report)["aims"]
     return {**job.describe(), "status": "done", "aims": {name: a["value"] for name, a in aims.items()},
             "met": all(a["met"] for a in aims.values())}
 
@@ -390,7 +389,7 @@ def _make(request: GenerateRequest, jobs: list[SceneJob], quiet: bool, report_li
     out.mkdir(parents=True, exist_ok=True)
     for stale in out.glob(PARTIAL + "*"):     # left by a run that was killed
         shutil.rmtree(stale, ignore_errors=True)
-    lines = {job.index: done_line(out, job) for job in jobs if finished(out, job)}
+    lines = {job.index: done_line(job, (out / job.folder / QA_REPORT).read_bytes()) for job in jobs if finished(out, job)}
     skipped = len(lines)
     todo = [job for job in jobs if job.index not in lines]
     by_index = {job.index: job for job in jobs}
@@ -402,7 +401,7 @@ def _make(request: GenerateRequest, jobs: list[SceneJob], quiet: bool, report_li
                 job = by_index[result.index]
                 if result.files is not None:
                     write_scene_folder(out, job, result.files)
-                    line = done_line(out, job)
+                    line = done_line(job, result.files[QA_REPORT])   # what was just written: not read back
                 else:
                     line = {**job.describe(), "status": "failed", "error": result.error}
                 lines[job.index] = line

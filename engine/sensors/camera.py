@@ -36,6 +36,19 @@ MODEL_COMPLEXITY = 1            # pose_landmark_full: the one pose model mediapi
 _END = None                     # the worker's last item: the video has ended
 
 
+NO_CAMERA_EXTRA = ("cameras and videos need the camera extra (OpenCV and MediaPipe): "
+                   "pip install --no-deps -r requirements-camera.txt")
+
+
+def opencv_capture():
+    """OpenCV's VideoCapture, or None without the camera extra."""
+    try:
+        import cv2
+    except ImportError:
+        return None
+    return cv2.VideoCapture
+
+
 class PoseTracker:
     """MediaPipe Pose on BGR frames: (landmarks (33, 3) in metres, visibility (33,)) or None
     when it finds nobody. Tracks from frame to frame (not single images), as a camera needs."""
@@ -94,15 +107,10 @@ class CameraTransport:
         return f"video {self.source}" if self.video else f"camera {self.source}"
 
     def open(self) -> None:
-        if self._make_capture is None:
-            try:
-                import cv2
-            except ImportError:
-                raise TransportError("cameras and videos need the camera extra (OpenCV and MediaPipe): "
-                                     "pip install --no-deps -r requirements-camera.txt") from None
-            capture = cv2.VideoCapture(self.source)
-        else:
-            capture = self._make_capture(self.source)
+        make = self._make_capture or opencv_capture()
+        if make is None:
+            raise TransportError(NO_CAMERA_EXTRA)
+        capture = make(self.source)
         if not capture.isOpened():
             capture.release()
             raise TransportError(f"cannot open {self._what()}")
@@ -188,12 +196,9 @@ class CameraTransport:
 def video_problem(path: str, capture=None) -> str | None:
     """Why `path` cannot be played as a video (None: it can): checked before a run starts, so
     a bad file is an error rather than a device that never connects."""
+    capture = capture or opencv_capture()
     if capture is None:
-        try:
-            import cv2
-        except ImportError:
-            return "videos need the camera extra (OpenCV and MediaPipe): pip install --no-deps -r requirements-camera.txt"
-        capture = cv2.VideoCapture
+        return NO_CAMERA_EXTRA
     video = capture(path)
     try:
         if not video.isOpened() or not video.read()[0]:
@@ -207,12 +212,9 @@ def video_problem(path: str, capture=None) -> str | None:
 def list_cameras(indices=None, capture=None) -> list[dict]:
     """The cameras OpenCV can open (`--sensor camera:INDEX`), with their frame size: of
     `indices`, by default the /dev/videoN there are; empty without the camera extra."""
+    capture = capture or opencv_capture()
     if capture is None:
-        try:
-            import cv2
-        except ImportError:
-            return []
-        capture = cv2.VideoCapture
+        return []
     if indices is None:   # probing an index with no device makes OpenCV print warnings
         indices = sorted(int(p.name[5:]) for p in Path("/dev").glob("video*") if p.name[5:].isdigit())
     found = []
