@@ -128,7 +128,8 @@ STANCE_KICKS = ("10_01", "10_02", "10_05", "10_06")   # the shipped kicks that s
 
 def kick_ready_ticks(rate: float) -> list[int]:
     """Ticks from each shipped kick's own end (its S_H's last frame in the database: the foot
-    back down) to the tick its match is ready, the clip streamed at `rate` Hz (both feet)."""
+    back down, cut offline from the whole clip) to the tick at which the sample that makes its
+    match ready arrives, the clip streamed at `rate` Hz (both feet)."""
     from components.user import USER_WINDOW_FRAMES
     from engine.motion import motion_db
     from engine.motion.kick_matching import match_kick
@@ -146,12 +147,12 @@ def kick_ready_ticks(rate: float) -> list[int]:
         own_end = int(db.hits.last[int(np.flatnonzero(db.hits.clip == clip)[0])]) - int(db.clip_start[clip])
         keep = np.arange(0, frames.stop - frames.start, 120.0 / rate).astype(int)
         detector = OnlineHitDetector(spec.hit, 120.0, spec.motion_samples, leg, spec.matching.calibration_seconds,
-                                     spec.matching.facing_seconds, DetectorState(USER_WINDOW_FRAMES))
+                                     spec.facing_seconds, DetectorState(USER_WINDOW_FRAMES))
         for t, joints in zip(keep / 120.0, db.positions[frames][keep][:, cols]):
             for kick in detector.push(t, joints):
                 if match_kick(db, kick.features, spec.matching, spec.mirror_prefixes) is not None and \
                         kick.foot == ("left" if name.endswith("_mirror") else "right"):
-                    out.append(kick.final_frame - own_end)
+                    out.append(round(t * 120.0) - own_end)
     return out
 
 

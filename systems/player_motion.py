@@ -72,7 +72,7 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, kick_lift, inertial
     shown_joints, played, played_velocity = drawn_pose
     lock_target, _, locked, _ = foot_lock   # last tick's locks (foot_lock runs after this system)
     (positions, facings, link_first, link_last, link_of_frame, t_from, t_to, t_cost, feat_pos, feat_vel, w_p, w_v,
-     fallback_to, fallback_link, end_to, end_link, parents, bone_lengths, root, ahead, clip_first) = tables
+     fallback_to, fallback_link, end_to, end_link, parents, bone_lengths, root, ahead, clip_first, link_room) = tables
     grounded, planted, legs, moves_with_ankle, slack = feet
     toes = legs[:, 3]
     (half_link, half_hit, return_speed, min_frames, turn_rate, approach_speed, spot_radius, face_hit_ticks,
@@ -129,8 +129,8 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, kick_lift, inertial
                 else:  # a hit at its clip's end: on to the nearest link frame, by D_p
                     to, k = end_to[frame[ps] - 1], end_link[frame[ps] - 1]
                     if to < 0:  # a segment that ends on no hit's last frame: search now
-                        to, k = nearest_link_frame(frame[ps] - 1, -1, link_first, link_last, feat_pos, feat_vel,
-                                                   w_p, w_v)
+                        to, k = nearest_link_frame(frame[ps] - 1, -1, link_room, link_first, link_last, feat_pos,
+                                                   feat_vel, w_p, w_v)
                     frame[ps] -= 1
                     mode[ps] = LINK
                     jump(ps, to, k, frame, link, segment_last, yaw, pivot, anchor, positions, facings,

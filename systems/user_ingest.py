@@ -23,7 +23,7 @@ def user_ingest(ctx):
         return  # nobody is driven by the user: the samples are recorded and ignored
     k = ctx.resource(KickMatcher)
     detector = OnlineHitDetector(k.spec.hit, 1.0 / ctx.dt, k.spec.motion_samples, k.leg_length,
-                                 k.spec.matching.calibration_seconds, k.spec.matching.facing_seconds,
+                                 k.spec.matching.calibration_seconds, k.spec.facing_seconds,
                                  ctx.row_view(UserStream, user))
     for t, joints in zip(samples["t"].tolist(), samples["joints"]):
         for kick in detector.push(t, joints):

@@ -1,8 +1,8 @@
 """Hit sections of a hit bone's height and speed curves (Choi et al. 2019, section 3).
 
     F_H  height peaks: frames higher than both neighbours and above a threshold height
-    F_S  speed peaks: local maxima of speed, at least a minimum speed; of two peaks
-         closer than a merge distance only the faster is kept
+    F_S  speed peaks: local maxima of speed, at least a minimum speed; of two peaks in one
+         flight of the foot closer than a merge distance only the faster is kept
     S_B  the hittable section, between an F_H and its neighbouring F_S
     S_H  the hit motion section: from the lowest frame before its F_H to the lowest after
     S_L  link sections: what lies between hit sections and at the ends
@@ -14,8 +14,13 @@ and whose S_B is the swing from the F_H before the F_S to the F_S (or, when the 
 still rising at the speed peak, from the F_S to the F_H after it). S_H is widened where
 needed to contain its S_B. Frames are indices into the curves; sections are [first, last].
 
+"Lowest" is where the foot is back down: at most `landed_height` high and no longer
+falling. Peaks are grouped only within one flight of the foot (no landed frame between
+them), so a foot's flat-topped swing or a follow-through's second bump stays one kick,
+and nothing after the landing can change it.
+
 The same functions run offline on clips and online on the user's stream (causally: a
-hit is final once its last frame and the frames the smoothing needs have arrived).
+hit is final once the foot is back down and the frames the smoothing needs have arrived).
 """
 
 from __future__ import annotations
@@ -36,7 +41,9 @@ class HitParams:
     min_peak_speed: float         # m/s
     merge_peaks_frames: int       # two F_S closer than this: keep the faster
     max_hit_gap_frames: int       # an F_H farther than this from every F_S forms no hit
-    descent_epsilon: float        # metres per frame: a slower fall ends the descent to S_H's ends
+    descent_epsilon: float        # metres per frame: a slower fall ends the descent to S_H's ends ...
+    landed_height: float          # metres: ... once the foot is no higher than this
+    landed_speed: float           # m/s: a foot this low and no faster is down (between two flights)
 
 
 @dataclass(frozen=True)
@@ -72,14 +79,15 @@ def local_maxima(x, floor):
 
 
 @kernel
-def merge_close_peaks(peaks, values, distance):
-    """Of two neighbouring peaks closer than `distance`, keep only the higher, repeatedly."""
+def merge_close_peaks(peaks, values, distance, landings):
+    """Of two neighbouring peaks closer than `distance` with no landing between them, keep
+    only the higher, repeatedly. landings: the running count of landed frames (landing_counts)."""
     kept = list(peaks)
     changed = True
     while changed:
         changed = False
         for k in range(len(kept) - 1):
-            if kept[k + 1] - kept[k] < distance:
+            if kept[k + 1] - kept[k] < distance and landings[kept[k + 1] + 1] == landings[kept[k]]:
                 if values[kept[k]] >= values[kept[k + 1]]:
                     kept.pop(k + 1)
                 else:
@@ -90,15 +98,30 @@ def merge_close_peaks(peaks, values, distance):
 
 
 @kernel
-def descend(height, start, step, stop, epsilon):
-    """Walk from `start` in direction `step` while the curve falls by more than `epsilon`
-    per frame: the frame where the foot has (nearly) stopped coming down. The tolerance
-    makes the end independent of the sampling rate (a 30 Hz stream resampled to 120 Hz
-    has none of the millimetre wiggles that stop a strict descent)."""
+def descend(height, down, start, step, stop, epsilon):
+    """Walk from a height peak `start` in direction `step` to where the foot is back down:
+    on past every frame at which it is not `down` (a peak's flat top and a follow-through's
+    second bump are still the kick), then on while the curve falls by more than `epsilon`
+    per frame. The tolerance makes the end independent of the sampling rate and of a
+    sensor's jitter (a 30 Hz stream resampled to 120 Hz has none of the millimetre
+    wiggles that stop a strict descent)."""
     f = start
-    while f + step != stop and height[f + step] < height[f] - epsilon:
+    while f + step != stop and (not down[f] or height[f + step] < height[f] - epsilon):
         f += step
     return f
+
+
+def foot_down(height: np.ndarray, speed: np.ndarray, p: HitParams) -> np.ndarray:
+    """Frames at which the foot is down: low and slow (a ground kick's swing passes low but
+    fast). Curves smoothed as find_hits smooths them."""
+    return (smooth(height, p.height_smoothing_frames) <= p.landed_height) & \
+        (smooth(speed, p.speed_smoothing_frames) <= p.landed_speed)
+
+
+def landing_counts(down: np.ndarray) -> np.ndarray:
+    """(frames + 1,) how many frames before each one the foot is down: frames a <= b have no
+    landing between them when counts[b + 1] == counts[a]."""
+    return np.concatenate([[0], np.cumsum(down)]).astype(np.int64)
 
 
 def height_peaks(height: np.ndarray, p: HitParams) -> np.ndarray:
@@ -106,23 +129,30 @@ def height_peaks(height: np.ndarray, p: HitParams) -> np.ndarray:
     return local_maxima(smooth(height, p.height_smoothing_frames), p.height_threshold)
 
 
-def speed_peaks(speed: np.ndarray, p: HitParams) -> np.ndarray:
+def speed_peaks(speed: np.ndarray, landings: np.ndarray, p: HitParams) -> np.ndarray:
     """F_S."""
     s = smooth(speed, p.speed_smoothing_frames)
-    return merge_close_peaks(local_maxima(s, p.min_peak_speed), s, p.merge_peaks_frames)
+    return merge_close_peaks(local_maxima(s, p.min_peak_speed), s, p.merge_peaks_frames, landings)
 
 
 def find_hits(height: np.ndarray, speed: np.ndarray, p: HitParams) -> tuple[np.ndarray, np.ndarray, list[Hit]]:
     """(F_H, F_S, hits) of one curve pair."""
     h = smooth(height, p.height_smoothing_frames)
+    down = foot_down(height, speed, p)
+    landings = landing_counts(down)
     fh = height_peaks(height, p)
-    fs = speed_peaks(speed, p)
+    fs = speed_peaks(speed, landings, p)
     if fh.shape[0] == 0 or fs.shape[0] == 0:
         return fh, fs, []
-    # Each F_H neighbours its nearest F_S, if that is close enough.
+    # Each F_H neighbours its nearest F_S in the same flight of the foot, if that is close
+    # enough: what comes after the foot is back down is another strike, so a hit is settled
+    # once its foot lands.
     owner: dict[int, list[int]] = {}
     for peak in fh.tolist():
-        nearest = int(fs[np.argmin(np.abs(fs - peak))])
+        airborne = [f for f in fs.tolist() if landings[max(f, peak) + 1] == landings[min(f, peak)]]
+        if not airborne:
+            continue
+        nearest = min(airborne, key=lambda f: (abs(f - peak), f))
         if abs(nearest - peak) <= p.max_hit_gap_frames:
             owner.setdefault(nearest, []).append(peak)
     hits = []
@@ -131,8 +161,8 @@ def find_hits(height: np.ndarray, speed: np.ndarray, p: HitParams) -> tuple[np.n
         peaks = sorted(owner[f_s])
         before = [q for q in peaks if q <= f_s]
         s_b = (before[-1], f_s) if before else (f_s, peaks[0])
-        lo = descend(h, peaks[0], -1, -1, p.descent_epsilon)
-        hi = descend(h, peaks[-1], 1, n, p.descent_epsilon)
+        lo = descend(h, down, peaks[0], -1, -1, p.descent_epsilon)
+        hi = descend(h, down, peaks[-1], 1, n, p.descent_epsilon)
         s_h = (min(lo, s_b[0]), max(hi, s_b[1]))
         hits.append(Hit(s_h, s_b, tuple(peaks), f_s))
     return fh, fs, _drop_overlaps(hits)
@@ -171,10 +201,10 @@ def resample(curve: np.ndarray, samples: int) -> np.ndarray:
 
 
 def motion_vector(foot: np.ndarray, root: np.ndarray, facing: np.ndarray, samples: int) -> np.ndarray:
-    """The hit bone's displacement over a section, relative to the moving root, in the facing
-    frame of the section's first frame: (samples, 3), the first row zero.
+    """The hit bone's displacement over a section, relative to the moving root, in the kick's
+    facing frame: (samples, 3), the first row zero.
 
-    foot, root: (frames, 3) positions; facing: unit (x, z) forward of the first frame.
+    foot, root: (frames, 3) positions; facing: unit (x, z), the kick's (pose_features.held_facing).
     """
     rel = foot - np.column_stack([root[:, 0], np.zeros(root.shape[0]), root[:, 2]])
     return resample(align_to_facing(rel - rel[0], facing), samples)

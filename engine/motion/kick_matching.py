@@ -3,7 +3,7 @@
     D_m = w_v |v_max - v'_max| + w_m sum_i |m_i - m'_i| + w_t sum_i |t_i - t'_i|
 
 v_max is the hit bone's peak speed over S_H, m_i the motion-vector samples (hit-bone
-displacement relative to the root, in the facing frame of the section's first frame) and
+displacement relative to the root, in the hips' facing held over the run-up to S_H) and
 t_i the arc-length timing samples. The user's kick is first scaled to the database's body
 size (leg length). Only sections of the same foot are candidates; the directional variant
 is the one whose direction is nearest the user's facing relative to the calibrated forward,
@@ -43,7 +43,7 @@ class KickMatch:
 def kick_features(foot: str, foot_pos: np.ndarray, root_pos: np.ndarray, facing: np.ndarray, fps: float,
                   samples: int, scale: float, forward_yaw: float) -> KickFeatures:
     """Features of one S_H of a stream at `fps`: positions (frames, 3) in metres; facing the
-    unit (x, z) forward at the section's first frame; scale = database leg / user leg."""
+    unit (x, z) forward of the kick (held_facing); scale = database leg / user leg."""
     # Contiguous, so the kernel is the one the detector already uses (no new signature to
     # compile, or load, at the user's first kick).
     v_max = float(np.linalg.norm(central_velocity(np.ascontiguousarray(foot_pos), fps), axis=1).max())

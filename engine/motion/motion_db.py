@@ -41,10 +41,10 @@ from engine.motion.hit_analysis import Hit, HitParams, arc_timing, find_hits, li
 from engine.motion.kinematics import central_velocity, motion_positions
 from engine.motion.motion_edit import crop, mirror, time_scale, turn
 from engine.motion.placement import HitWindow, turn_about_y, wrap_degrees, yaw_degrees
-from engine.motion.pose_features import pose_features
+from engine.motion.pose_features import held_facing, pose_features
 from engine.motion.transitions import best_transitions
 
-FORMAT = "footvolley-motiondb/3"
+FORMAT = "footvolley-motiondb/4"   # bump when the analysis changes what a database holds
 
 
 @dataclass(frozen=True)
@@ -72,7 +72,6 @@ class MatchWeights:
     motion_weight: float         # w_m
     timing_weight: float         # w_t
     calibration_seconds: float   # the user's stance at the start of a stream
-    facing_seconds: float        # the user's facing at a kick: the hips' mean over this long up to its S_H
 
 
 @dataclass(frozen=True)
@@ -119,6 +118,7 @@ class MotionSpec:
     clips: tuple[ClipSpec, ...]
     hit: HitParams
     motion_samples: int
+    facing_seconds: float                     # a kick's facing: the hips' mean over this long up to its S_H
     min_link_frames: int
     classes: tuple[tuple[str, float], ...]    # (name, highest v_max of the class), ascending
     directions: tuple[float, ...]             # degrees from +Z towards +X
@@ -451,7 +451,8 @@ def _hit_row(ci, start, h, pos, vel, facing, hit_bone, root, fps, forward, spec:
     peak = a + int(np.argmax(speed))
     v_max = float(speed.max())
     foot = pos[a:b + 1, hit_bone]
-    mvec = motion_vector(foot, pos[a:b + 1, root], facing[a], spec.motion_samples)
+    kick_facing = held_facing(facing, a, int(round(spec.facing_seconds * fps)))  # as a user's is held
+    mvec = motion_vector(foot, pos[a:b + 1, root], kick_facing, spec.motion_samples)
     timing = arc_timing(foot, fps, spec.motion_samples)
     kick_yaw = wrap_degrees(float(yaw_degrees(vel[peak, hit_bone, [0, 2]])) - forward)
     return (ci, start + a, start + b, start + h.S_B[0], start + h.S_B[1], start + h.F_S, start + peak,

@@ -17,7 +17,7 @@ class MotionTables:
 
     KERNEL_TABLES = ("positions", "facings", "link_first", "link_last", "link_of_frame", "t_from", "t_to", "t_cost",
                      "feat_pos", "feat_vel", "w_p", "w_v", "fallback_to", "fallback_link", "end_to", "end_link",
-                     "parents", "bone_lengths", "root", "ahead", "clip_first")
+                     "parents", "bone_lengths", "root", "ahead", "clip_first", "link_room")
 
     def __init__(self, db: MotionDatabase, playback: Playback, weights: TransitionParams, max_joints: int):
         if len(db.joint_names) > max_joints:
@@ -43,8 +43,10 @@ class MotionTables:
         # every link frame by D_p), done once: from each link section's last frame, and from
         # the last frame of each hit that ends its clip.
         w_p, w_v = weights.position_weight, weights.velocity_weight
-        searches = [nearest_link_frame(int(last), k, self.link_first, self.link_last, db.feat_pos, db.feat_vel,
-                                       w_p, w_v) for k, last in enumerate(self.link_last)]
+        # A frame landed on by such a search leaves a link's least play and one transition window.
+        self.link_room = playback.min_link_frames_played + weights.window_frames
+        searches = [nearest_link_frame(int(last), k, self.link_room, self.link_first, self.link_last, db.feat_pos,
+                                       db.feat_vel, w_p, w_v) for k, last in enumerate(self.link_last)]
         self.fallback_to = np.array([to for to, _ in searches], np.int64)
         self.fallback_link = np.array([j for _, j in searches], np.int64)
         frames = db.positions.shape[0]
@@ -53,7 +55,7 @@ class MotionTables:
         for last in np.unique(db.hits.last).tolist():
             if last + 1 >= frames or self.link_of_frame[last + 1] < 0:
                 self.end_to[last], self.end_link[last] = nearest_link_frame(
-                    int(last), -1, self.link_first, self.link_last, db.feat_pos, db.feat_vel, w_p, w_v)
+                    int(last), -1, self.link_room, self.link_first, self.link_last, db.feat_pos, db.feat_vel, w_p, w_v)
         # Where each frame's clip takes the root (x, z, in the clip) over the next
         # look_ahead_frames, or to its clip's end: the trajectory a transition is chosen by.
         ends = np.append(db.clip_start[1:], frames).astype(np.int64)

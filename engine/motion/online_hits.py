@@ -4,14 +4,14 @@ The stream (root, hips and feet positions at the sensor's rate, 30 to 120 Hz) is
 resampled onto the simulation's frame grid by linear interpolation, then the same F_H /
 F_S / S_H analysis as the offline clips runs on a sliding window, so a user's kick is cut
 exactly as a clip's would be. A hit section is final, and reported once, when nothing
-still to come can change it: its last frame has been followed by one that no longer
-falls (plus the height smoothing's look-ahead), and it is far enough past its F_S that no
-later height peak could join it (max_hit_gap_frames) and no faster speed peak could
-replace it (merge_peaks_frames). Usually the section's end comes last, so a kick is
-reported the tick after it ends; a kick with a short follow-through waits for the gap.
+still to come can change it: the foot is back down (the analysis groups peaks only
+within one flight of the foot) and its last frame has been followed by one that no
+longer falls (plus the height smoothing's look-ahead). So a kick is reported the frame
+after its foot lands.
 
 Both feet are watched; where sections of the two feet overlap, the faster one is the
-kick (the other foot's is the plant step).
+kick (the other foot's is the plant step), so a section is also held until the other
+foot has been down since it ended: a hop of the plant foot waits for the kick beside it.
 
 The first `calibration_seconds` are a stance: they give the user's leg length (root to
 foot) and, unless given, the forward direction (the user faces the sensor). Kicks are cut,
@@ -26,11 +26,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from engine.motion.hit_analysis import HitParams, find_hits
+from engine.motion.hit_analysis import HitParams, find_hits, foot_down
 from engine.motion.kick_matching import KickFeatures, kick_features
 from engine.motion.kinematics import central_velocity
 from engine.motion.placement import yaw_degrees
-from engine.motion.pose_features import facing_from_hips
+from engine.motion.pose_features import facing_from_hips, held_facing
 
 JOINTS = ("root", "left_hip", "right_hip", "left_foot", "right_foot")
 ROOT, LEFT_HIP, RIGHT_HIP, LEFT_FOOT, RIGHT_FOOT = range(5)
@@ -80,9 +80,6 @@ class OnlineHitDetector:
         if self.capacity < 2 * self.calibration_frames:
             raise ValueError("the stream window must hold at least two calibration periods")
         self._lookahead = params.height_smoothing_frames // 2 + 1
-        # Frames after F_S before its group is settled (see the module's text).
-        self._settle = max(params.max_hit_gap_frames + 1,
-                           params.merge_peaks_frames + params.speed_smoothing_frames // 2 + 1)
 
     def push(self, t: float, joints: np.ndarray) -> list[UserKick]:
         """One sample: joints (5, 3) in metres, Y up, in JOINTS order. Returns kicks now final."""
@@ -150,9 +147,11 @@ class OnlineHitDetector:
         newest = s.count - 1 - lo
         found = []  # (foot, joint, hit, v_max at the database's size) of both feet
         p = self.params
+        down = {}  # per foot joint: frames at which the foot is down
         for foot, joint in FEET:
             pos = np.ascontiguousarray(buf[:, joint])
             speed = np.linalg.norm(central_velocity(pos, self.fps), axis=1)
+            down[joint] = foot_down(pos[:, 1], speed, p)
             for h in find_hits(pos[:, 1], speed, p)[2]:
                 a, b = h.S_H
                 v_max = float(speed[a:b + 1].max())
@@ -162,7 +161,8 @@ class OnlineHitDetector:
         out = []
         for foot, joint, h, v_max in found:
             first, last = s.base + lo + h.S_H[0], s.base + lo + h.S_H[1]
-            settled = h.S_H[1] + self._lookahead <= newest and h.F_S + self._settle <= newest
+            other = RIGHT_FOOT if joint == LEFT_FOOT else LEFT_FOOT
+            settled = h.S_H[1] + self._lookahead <= newest and bool(down[other][h.S_H[1]:newest + 1].any())
             reported = f"reported_{foot}"
             if first <= getattr(s, reported) or not settled or h.S_H[0] == 0:
                 continue  # already told, not final yet, or cut by the window's start
@@ -171,9 +171,7 @@ class OnlineHitDetector:
                    for f, _, g, v in found):
                 continue  # the other foot's overlapping section is faster: this is the plant step
             a, b = h.S_H
-            held = slice(max(0, a - self.facing_frames), a + 1)   # the hips' mean facing up to S_H: a sensor's
-            facing = facing_from_hips(buf[held, LEFT_HIP], buf[held, RIGHT_HIP]).mean(axis=0)   # jitter averages out
-            facing /= max(float(np.linalg.norm(facing)), 1e-9)
+            facing = held_facing(facing_from_hips(buf[:a + 1, LEFT_HIP], buf[:a + 1, RIGHT_HIP]), a, self.facing_frames)
             features = kick_features(foot, buf[a:b + 1, joint], buf[a:b + 1, ROOT], facing, self.fps,
                                      self.samples, 1.0, s.forward_yaw)
             out.append(UserKick(foot=foot, first_frame=first, last_frame=last, final_frame=s.base + lo + newest,

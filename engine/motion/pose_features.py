@@ -19,6 +19,14 @@ def facing_from_hips(left_hip: np.ndarray, right_hip: np.ndarray) -> np.ndarray:
     return forward / np.linalg.norm(forward, axis=1, keepdims=True)
 
 
+def held_facing(facing: np.ndarray, last: int, frames: int) -> np.ndarray:
+    """The unit (x, z) mean of (frames, 2) facings over `frames` frames up to and including
+    `last`: a kick's facing, the same for a clip and a user's stream. A sensor's jitter
+    turns any one frame's facing by degrees; the mean over the run-up holds it."""
+    mean = facing[max(0, last - frames):last + 1].mean(axis=0)
+    return mean / max(float(np.linalg.norm(mean)), 1e-9)
+
+
 def align_to_facing(vectors: np.ndarray, facing: np.ndarray) -> np.ndarray:
     """Turn (..., 3) world vectors about Y so that `facing` becomes +Z.
 

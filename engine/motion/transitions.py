@@ -134,13 +134,15 @@ def off_goal(placement, frame, frm, to, goal):
 
 
 @kernel
-def nearest_link_frame(frame, exclude, link_first, link_last, feat_pos, feat_vel, w_p, w_v):
-    """(frame, link) of the link-section frame nearest in D_p to `frame`, outside link `exclude`."""
+def nearest_link_frame(frame, exclude, room, link_first, link_last, feat_pos, feat_vel, w_p, w_v):
+    """(frame, link) of the link-section frame nearest in D_p to `frame`, outside link `exclude`,
+    with at least `room` frames of its section from it: enough to play before a transition
+    out of it, so two section ends never hand a player back and forth."""
     best, best_f, best_j = np.inf, link_first[0], 0
     for j in range(link_first.shape[0]):
         if j == exclude:
             continue
-        for f in range(link_first[j], link_last[j] - 11):  # leave room to play before the next jump
+        for f in range(link_first[j], link_last[j] - room + 2):
             d = pose_distance(feat_pos, feat_vel, frame, f, w_p, w_v)
             if d < best:
                 best, best_f, best_j = d, f, j

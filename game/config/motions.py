@@ -68,8 +68,14 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
         merge_peaks_frames=a.integer("merge_peaks_frames", 0, 10_000),
         max_hit_gap_frames=a.integer("max_hit_gap_frames", 1, 10_000),
         descent_epsilon=a.number("descent_epsilon", 0, 1),
+        landed_height=a.number("landed_height", -10, 10),
+        landed_speed=a.number("landed_speed", 0, 100),
     )
+    if hit.landed_height >= hit.height_threshold:
+        raise a.error("landed_height", f"{hit.landed_height} must be below height_threshold {hit.height_threshold} "
+                                       "(a foot at a height peak is not yet back down)")
     samples = a.integer("motion_samples", 2, 1000)
+    facing_seconds = a.number("facing_seconds", 0, 1)
     min_link = a.integer("min_link_frames", 1, 100_000)
     a.done()
 
@@ -97,8 +103,7 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
     matching = MatchWeights(speed_weight=mt.number("speed_weight", 0, 1e6),
                             motion_weight=mt.number("motion_weight", 0, 1e6),
                             timing_weight=mt.number("timing_weight", 0, 1e6),
-                            calibration_seconds=mt.number("calibration_seconds", 0.1, 10),
-                            facing_seconds=mt.number("facing_seconds", 0, 1))
+                            calibration_seconds=mt.number("calibration_seconds", 0.1, 10))
     mt.done()
     pb = root.table("playback")
     playback = Playback(blend_half_life=pb.number("blend_half_life", 0, 10, low_open=True),
@@ -156,7 +161,8 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
                       left_hip=skeleton["left_hip"], right_hip=skeleton["right_hip"],
                       mirror_prefixes=tuple((p[0], p[1]) for p in pairs), feature_bones=bones,
                       default_hit_bone=default_bone, user_joints=user_joints, clips=tuple(clips), hit=hit,
-                      motion_samples=samples, min_link_frames=min_link, classes=tuple(classes), directions=directions,
+                      motion_samples=samples, facing_seconds=facing_seconds, min_link_frames=min_link,
+                      classes=tuple(classes), directions=directions,
                       transition=transition, matching=matching, playback=playback, foot_lock=foot_lock)
 
 

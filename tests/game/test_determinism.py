@@ -73,12 +73,12 @@ def test_hash_covers_every_column_the_generator_and_the_events():
 
 def test_snapshot_restored_in_a_new_process_continues_bit_for_bit(tmp_path):
     snap, rec = tmp_path / "k1200.snap", tmp_path / "in.rec"
-    full = run_cli("simulate", "--ticks", 2600, "--seed", 5, "--json", "--trace", "--snapshot", snap,
+    full = run_cli("simulate", "--ticks", 3000, "--seed", 5, "--json", "--trace", "--snapshot", snap,
                    "--snapshot-at", 1200, "--record", rec)
     assert full.returncode == 0, full.stderr
     out = json.loads(full.stdout)
     assert any(p["D_m"] is not None for p in out["passes"])  # the user's kicks are in the run
-    resumed = run_cli("simulate", "--restore", snap, "--replay", rec, "--ticks", 1400, "--json", "--trace")
+    resumed = run_cli("simulate", "--restore", snap, "--replay", rec, "--ticks", 1800, "--json", "--trace")
     assert resumed.returncode == 0, resumed.stderr
     again = json.loads(resumed.stdout)
     assert again["start_tick"] == 1200 and again["seed"] == 5

@@ -33,6 +33,21 @@ def six_players(tables, seed=0):
     return world, ids, Schedule(("motion",)).add("motion", player_motion).bind(world)
 
 
+
+def test_a_section_s_end_never_hands_a_player_to_another_section_s_end(tables):
+    """Each searched landing (from a link section's last frame, or a hit's at its clip's end)
+    leaves a link's least play plus one transition window, so a transition can follow it.
+    With 12 frames, two link tails just before two kicks (10_02_toss_mirror 39-51 and
+    10_01_mirror 542-554) handed an idle player back and forth for 2,000 ticks, both feet
+    off the sand."""
+    spec = load_motions()
+    room = tables.link_room
+    assert room == spec.playback.min_link_frames_played + spec.transition.window_frames
+    landings = list(zip(tables.fallback_to, tables.fallback_link))
+    landings += [(to, k) for to, k in zip(tables.end_to, tables.end_link) if to >= 0]
+    for to, k in landings:
+        assert tables.link_first[k] <= to and tables.link_last[k] - to + 1 >= room, (to, k)
+
 def test_ten_thousand_ticks_without_a_jump_a_nan_or_a_walk_off(tables):
     db = tables.db
     joints = len(db.joint_names)

@@ -1,16 +1,18 @@
 """Hit sections on synthetic curves and on the real CMU kicks."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
-from engine.motion.hit_analysis import HitParams, find_hits, link_sections, merge_close_peaks, motion_vector
+from engine.motion.hit_analysis import HitParams, find_hits, landing_counts, link_sections, merge_close_peaks, motion_vector
 from game.config import load_motions
 
 # Fastest toe-tip frame of each kick: facts from data/mocap/README.md (not computed here).
 FASTEST = {"10_01": 598, "10_02": 351, "10_03": 137, "10_05": 304, "10_06": 412}
 NEXT_TO = 8  # frames: "an S_B next to the fastest frame" means within this many frames (67 ms)
 
-PARAMS = HitParams(1, 1, 0.2, 5.0, 24, 60, 0.0)
+PARAMS = HitParams(1, 1, 0.2, 5.0, 24, 60, 0.0, 0.1, 2.0)  # a foot is down at most 0.1 m high and 2 m/s
 
 
 def bump(n, centre, width, height):
@@ -34,7 +36,7 @@ def test_sections_of_a_synthetic_kick():
 
 def test_height_threshold_min_speed_and_merge_rules():
     n = 300
-    height = 0.05 + bump(n, 60, 6, 0.1) + bump(n, 200, 6, 0.5)  # first peak below threshold
+    height = 0.05 + bump(n, 60, 6, 0.1) + bump(n, 200, 20, 0.5)  # first peak below threshold; one flight
     speed = bump(n, 70, 3, 4.0) + bump(n, 210, 3, 10.0) + bump(n, 225, 3, 8.0)
     fh, fs, hits = find_hits(height, speed, PARAMS)
     assert fh.tolist() == [200]  # 0.15 m peak is under the 0.2 m threshold
@@ -46,8 +48,66 @@ def test_merge_keeps_the_faster_of_neighbours_repeatedly():
     values = np.zeros(100)
     peaks = np.array([10, 20, 28, 70], np.int64)
     values[peaks] = [5.0, 7.0, 6.0, 1.0]
-    assert merge_close_peaks(peaks, values, 12).tolist() == [20, 70]
-    assert merge_close_peaks(peaks, values, 5).tolist() == [10, 20, 28, 70]
+    none = np.zeros(101, np.int64)  # landing_counts of a foot never down
+    assert merge_close_peaks(peaks, values, 12, none).tolist() == [20, 70]
+    assert merge_close_peaks(peaks, values, 5, none).tolist() == [10, 20, 28, 70]
+
+
+def test_merge_keeps_both_peaks_of_two_flights():
+    """Two fast peaks with the foot down between them are two strikes, however close."""
+    values = np.zeros(100)
+    peaks = np.array([20, 28], np.int64)
+    values[peaks] = [7.0, 6.0]
+    down = np.zeros(100, bool)
+    down[24] = True
+    assert merge_close_peaks(peaks, values, 12, landing_counts(down)).tolist() == [20, 28]
+
+
+def grounded(height):
+    """Frames of a synthetic curve at or under PARAMS.landed_height: where a foot touches down."""
+    return np.flatnonzero(height <= PARAMS.landed_height)
+
+
+def test_a_flat_topped_swing_is_cut_from_lift_off_to_landing():
+    """A swing that holds its top (as a 30 Hz stream resampled to 120 Hz does between two
+    samples) still runs down to the sand on both sides: the descent does not stop on the top."""
+    n = 240
+    height = 0.05 + np.minimum(bump(n, 120, 15, 0.6), 0.4)
+    speed = 1.0 + bump(n, 110, 4, 12.0)
+    p = dataclasses.replace(PARAMS, descent_epsilon=0.001)
+    fh, fs, (hit,) = find_hits(height, speed, p)
+    low = grounded(height)
+    lift_off, landing = low[low < 120].max(), low[low > 120].min()
+    assert hit.S_H[0] <= lift_off and hit.S_H[1] >= landing
+    assert height[hit.S_H[0]] <= p.landed_height and height[hit.S_H[1]] <= p.landed_height
+
+
+def test_a_follow_through_bump_under_the_threshold_stays_in_the_kick():
+    """The foot dips low but fast between the swing and a 0.12 m follow-through bump (10_06's
+    shape): not a landing, so S_H runs to where the foot is down after the bump."""
+    n = 260
+    height = 0.02 + bump(n, 100, 8, 0.45) + bump(n, 140, 7, 0.12)
+    speed = 1.0 + bump(n, 115, 12, 10.0)
+    p = dataclasses.replace(PARAMS, descent_epsilon=0.001)
+    fh, fs, (hit,) = find_hits(height, speed, p)
+    assert fh.tolist() == [100]  # the bump is no F_H
+    dip = 100 + int(np.argmin(height[100:140]))
+    assert height[dip] <= p.landed_height and speed[dip] > p.landed_speed  # low but fast
+    assert hit.S_H[1] >= grounded(height)[grounded(height) > 140].min()
+
+
+def test_a_landing_between_two_strikes_makes_two_hits():
+    """Two flights, each with its height and speed peak, nearer than the merge distance and
+    the peak gap: two hits, because the foot is down between them (before, the slower speed
+    peak was merged away and both height peaks joined the faster)."""
+    n = 220
+    height = 0.05 + bump(n, 80, 5, 0.4) + bump(n, 130, 5, 0.4)
+    speed = 1.0 + bump(n, 85, 3, 10.0) + bump(n, 125, 3, 9.0)
+    p = dataclasses.replace(PARAMS, merge_peaks_frames=60, descent_epsilon=0.001)
+    fh, fs, hits = find_hits(height, speed, p)
+    assert fh.tolist() == [80, 130] and fs.tolist() == [85, 125]
+    assert [h.F_S for h in hits] == [85, 125] and [h.F_H for h in hits] == [(80,), (130,)]
+    assert hits[0].S_H[1] < hits[1].S_H[0]
 
 
 def test_no_speed_peak_no_hit():

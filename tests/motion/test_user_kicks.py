@@ -37,7 +37,7 @@ CALIBRATION_SECONDS = 0.8  # the CMU kicks with a stance stand still for longer 
 def detect(spec, db, times, joints, forward_yaw=0.0):
     feet = (db.joint_names.index("LeftToeBase_End"), db.joint_names.index("RightToeBase_End"))
     det = OnlineHitDetector(spec.hit, 120.0, spec.motion_samples, db.leg_length(feet, int(CALIBRATION_SECONDS * 120)),
-                            CALIBRATION_SECONDS, spec.matching.facing_seconds, DetectorState(USER_WINDOW_FRAMES, forward_yaw))
+                            CALIBRATION_SECONDS, spec.facing_seconds, DetectorState(USER_WINDOW_FRAMES, forward_yaw))
     kicks = []
     for t, j in zip(times, joints):
         kicks += det.push(t, j)
@@ -63,10 +63,7 @@ def test_a_kick_played_as_the_user_matches_a_clip_of_its_foot(setup, clip, mirro
     m = match(spec, db, kicks[0])
     assert bool(db.clips.mirrored[m.clip]) == mirrored
     assert db.joint_names[db.hits.bone[m.hit]].startswith("Left" if mirrored else "Right")
-    # 10_06's follow-through peak sits on the F_H threshold: a percent of size estimate
-    # decides whether it joins the section, and the kick then reads closest to 10_05.
-    if clip != "10_06":
-        assert db.clip_names[m.clip] == name
+    assert db.clip_names[m.clip] == name   # 10_06 too, now its follow-through's bump is in S_H whatever the size
 
 
 @pytest.mark.parametrize("scale", [0.8, 1.3])
@@ -146,16 +143,40 @@ def test_no_person_in_the_stance_is_not_calibrated_on_and_the_real_stream_still_
     assert [k.foot for k in kicks] == ["right"]
 
 
-@pytest.mark.parametrize("clip", ["10_01", "10_01_mirror", "10_02", "10_02_mirror"])
-def test_a_jittery_30_hz_sensor_gives_the_120_hz_kick_its_foot_and_direction(setup, clip):
+ALL_STANCE_KICKS = [c + m for c in STANCE_KICKS for m in ("", "_mirror")]
+
+
+@pytest.mark.parametrize("clip", ALL_STANCE_KICKS)
+def test_a_jittery_30_hz_sensor_gives_the_120_hz_kick_its_foot_clip_and_direction(setup, clip):
     """1 cm of jitter on every joint at 30 Hz (five draws): one kick each time, of the same
-    foot and the same directional variant as the clean 120 Hz stream. The facing is the
-    hips' mean over facing_seconds up to S_H: from one frame, the variant flipped in 3 of 20."""
+    foot, matched to the same clip and played as the same directional variant as the clean
+    120 Hz stream. Before a section ended where the foot was back down (not on the flat top
+    of a swing, a follow-through's bump or a jitter wiggle), and before a kick's facing was
+    held over facing_seconds in the clips as in the stream, 26 of these 40 agreed."""
     spec, db = setup
     (clean,) = detect(spec, db, *stream_of(db, clip, rate=120.0))[1]
-    want = (clean.foot, db.variants.direction[match(spec, db, clean).variant])
+    m = match(spec, db, clean)
+    assert db.clip_names[m.clip] == clip
+    want = (clean.foot, m.clip, db.variants.direction[m.variant])
     for seed in range(5):
         times, joints = stream_of(db, clip, rate=30.0)
         joints = joints + np.random.default_rng(seed).normal(0.0, 0.01, joints.shape)
         (kick,) = detect(spec, db, times, joints)[1]
-        assert (kick.foot, db.variants.direction[match(spec, db, kick).variant]) == want, seed
+        m = match(spec, db, kick)
+        assert (kick.foot, m.clip, db.variants.direction[m.variant]) == want, seed
+
+
+@pytest.mark.parametrize("rate", [120.0, 30.0])
+def test_a_kick_is_matched_within_4_ticks_of_its_foot_coming_down(setup, rate):
+    """The stream's own end of each shipped kick is the database's S_H end of its clip (the
+    foot back down, cut offline from the whole clip); the sample whose arrival makes the
+    online section final comes at most 4 ticks (120 Hz frames) after it, and never before."""
+    spec, db = setup
+    for clip in ALL_STANCE_KICKS:
+        ci = db.clip_names.index(clip)
+        own_end = int(db.hits.last[np.flatnonzero(db.hits.clip == ci)[0]] - db.clip_start[ci])
+        det = detect(spec, db, [], [])[0]
+        ready = []
+        for t, j in zip(*stream_of(db, clip, rate=rate)):
+            ready += [round(t * 120.0) - own_end for _ in det.push(t, j)]
+        assert len(ready) == 1 and 0 <= ready[0] <= 4, (clip, ready)
