@@ -109,6 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--snapshot", metavar="FILE", help="save a snapshot to FILE (see --snapshot-at)")
     sim.add_argument("--snapshot-at", type=_nonnegative, metavar="K",
                      help="tick at which --snapshot is taken (default: the end)")
+    _clips_option(sim)
 
     play = sub.add_parser("play", help="open the game window")
     play.add_argument("--seed", type=_nonnegative, default=0)
@@ -120,6 +121,7 @@ def build_parser() -> argparse.ArgumentParser:
     play.add_argument("--sport", metavar="FILE", help="sport file (default data/sports/footvolley.toml)")
     play.add_argument("--teams", metavar="FILE", help="teams file (default data/teams/default.toml)")
     play.add_argument("--sensor", metavar="SPEC", help=SENSOR_HELP + " (default: the shipped recording)")
+    _clips_option(play)
     play.add_argument("--camera", choices=("broadcast", "orbit"), default="broadcast",
                       help="the camera it starts with (V switches): following the play, or the whole court")
 
@@ -194,11 +196,36 @@ def build_parser() -> argparse.ArgumentParser:
                        ("info", "print the database's counts, size and build time (building it if needed)")):
         p = db_sub.add_parser(name, help=text)
         p.add_argument("--motions", metavar="FILE", help="motion data file (default data/motions/footvolley.toml)")
+        _clips_option(p)
+        p.add_argument("--json", action="store_true", help="print one JSON object")
+
+    cl = sub.add_parser("clips", help="your own clips: add a BVH from any tool, list them, remove one")
+    cl_sub = cl.add_subparsers(dest="clips_command", required=True, metavar="ACTION")
+    add = cl_sub.add_parser("add", help="retarget a BVH (any shipped convention and unit) into the library")
+    add.add_argument("source", metavar="SOURCE.bvh")
+    add.add_argument("--name", required=True, help="the clip's name in the database")
+    add.add_argument("--foot", choices=("left", "right"), help="the kicking foot (default: the faster toe)")
+    add.add_argument("--class", dest="kick_class", metavar="CLASS",
+                     help="its kicks' class, toss, pass or attack (default: by their speed)")
+    add.add_argument("--skeleton", metavar="FILE", help="its convention, a data/skeletons file (default: by its names)")
+    for action, text in (("list", "the library's clips"), ("remove", "take a clip out of the library")):
+        p = cl_sub.add_parser(action, help=text)
+        if action == "remove":
+            p.add_argument("name")
+    for p in cl_sub.choices.values():
+        p.add_argument("--clips", metavar="DIR", help="the library (default $FOOTVOLLEY_CLIPS or ~/.local/share/footvolley/clips)")
         p.add_argument("--json", action="store_true", help="print one JSON object")
     return parser
 
 
+def _clips_option(parser) -> None:
+    parser.add_argument("--clips", nargs="?", const="", metavar="DIR",   # no folder: the user's library
+                        help="join a clip library to the database (no DIR: $FOOTVOLLEY_CLIPS or "
+                             "~/.local/share/footvolley/clips)")
+
+
 def cmd_simulate(args) -> int:
+    from game.clips import library_arg
     from game.export import SceneRecorder
     from game.match import Match
     from game.user_input import RealTime, UserInput
@@ -206,7 +233,7 @@ def cmd_simulate(args) -> int:
     if sum(x is not None for x in (args.replay, args.user_motion, args.sensor)) > 1 or (
             args.no_user and (args.user_motion or args.sensor)):
         raise UsageError("give at most one of --replay, --user-motion, --sensor, --no-user")
-    match = Match(seed=args.seed, sport_file=args.sport, teams_file=args.teams)
+    match = Match(seed=args.seed, sport_file=args.sport, teams_file=args.teams, clips=library_arg(args.clips))
     if args.restore:
         match.restore(args.restore)
     user = None
@@ -382,9 +409,10 @@ def cmd_pass(args) -> int:
 
 
 def cmd_db(args) -> int:
+    from game.clips import library_arg
     from game.motions import db_report
 
-    report = db_report(args.motions, force=args.db_command == "build")
+    report = db_report(args.motions, force=args.db_command == "build", clips=library_arg(args.clips))
     if args.json:
         print(json.dumps(report))
     else:
@@ -447,9 +475,48 @@ def cmd_credits(args) -> int:
     return 0
 
 
+def cmd_clips(args) -> int:
+    from game.clips import add_clip, library_dir, read_library, remove_clip
+    from game.config import load_motions
+    from game.motions import analyze_file
+
+    folder = library_dir(args.clips)
+    if args.clips_command == "add":
+        clip = add_clip(args.source, args.name, load_motions(), folder, args.foot, args.skeleton, args.kick_class)
+        kicks = analyze_file(str(clip.bvh), None, None, None)["kicks"]
+        for k in kicks:   # as the database will hold them
+            k["class"] = clip.kick_class or k["class"]
+        report = {"name": clip.name, "file": str(clip.bvh), "frames": clip.frames, "foot": clip.foot,
+                  "class": clip.kick_class, "kicks": kicks}
+        if args.json:
+            print(json.dumps(report))
+        else:
+            print(f"{clip.name}: {clip.bvh} ({clip.frames} frames, {clip.foot} foot, from {args.source})")
+            for k in report["kicks"] or [{"S_H": None}]:
+                print(f"  kick S_H {k['S_H']}: {k['class']}, {k['foot']} foot, v_max {k['v_max']:.2f} m/s"
+                      if k["S_H"] else "  no kick found: it joins the database as link motion only")
+        return 0
+    if args.clips_command == "remove":
+        remove_clip(args.name, folder)
+        if not args.json:
+            print(f"removed {args.name} from {folder}")
+        else:
+            print(json.dumps({"removed": args.name, "library": str(folder)}))
+        return 0
+    clips = [{"name": c.name, "file": str(c.bvh), "frames": c.frames, "foot": c.foot, "class": c.kick_class,
+              "source": c.source} for c in read_library(folder)]
+    if args.json:
+        print(json.dumps({"library": str(folder), "clips": clips}))
+    else:
+        print(f"{folder}: {len(clips)} clip{'s' if len(clips) != 1 else ''}")
+        for c in clips:
+            print(f"  {c['name']}: {c['frames']} frames, {c['foot']} foot, from {c['source']}")
+    return 0
+
+
 COMMANDS = {"credits": cmd_credits, "simulate": cmd_simulate, "play": cmd_play, "schedule": cmd_schedule, "analyze": cmd_analyze,
             "db": cmd_db, "pass": cmd_pass, "record": cmd_record, "qa": cmd_qa, "sensors": cmd_sensors,
-            "check": cmd_check, "generate": cmd_generate}
+            "check": cmd_check, "generate": cmd_generate, "clips": cmd_clips}
 
 
 _POINT_OPTIONS = ("--from", "--to")

@@ -35,7 +35,7 @@ MATCH_SPACING = 12.0  # m along the net between the courts when one world holds 
 
 class Match:
     def __init__(self, seed: int = 0, sport_file: str | Path | None = None, matches: int = 1,
-                 teams_file: str | Path | None = None):
+                 teams_file: str | Path | None = None, clips: Path | None = None):
         self.engine = load_engine()
         self.sport = load_sport(sport_file) if sport_file else load_sport()
         self.teams = load_teams(teams_file or TEAMS_FILE, self.sport)
@@ -48,6 +48,10 @@ class Match:
             raise DataError(f"{self.teams.path}: user: {self.teams.user} does not play in {self.sport.name} "
                             f"(its players: {', '.join(self.names)})")
         self.spec = load_motions(self.sport.motions)
+        if clips is not None:   # the user's clip library joins the shipped clips
+            from game.clips import with_library
+
+            self.spec = with_library(self.spec, clips)
         self.db, _, _ = motion_db.cached(self.spec)
         self.world = World(seed=seed, dt=1.0 / self.engine.clock.tick_hz)
         w = self.world

@@ -125,8 +125,12 @@ def _progress(stage: str, fraction: float) -> None:
     print(f"\r[db] {stage}: {fraction:4.0%}   ", end="" if fraction < 1 else "\n", file=sys.stderr, flush=True)
 
 
-def db_report(motions: str | None, force: bool) -> dict:
+def db_report(motions: str | None, force: bool, clips: Path | None = None) -> dict:
     spec = load_motions(motions) if motions else load_motions()
+    if clips is not None:
+        from game.clips import with_library
+
+        spec = with_library(spec, clips)
     t0 = time.perf_counter()
     db, path, built = motion_db.cached(spec, progress=_progress if sys.stderr.isatty() else None, rebuild=force)
     seconds = time.perf_counter() - t0

@@ -36,6 +36,7 @@ from engine.motion.kinematics import central_velocity
 from engine.motion.online_hits import FEET
 from engine.motion.placement import wrap_degrees
 from engine.render import renderer as r3d
+from game.clips import library_arg
 from game.credits import CREDITS
 from game.errors import UsageError
 from game.match import Match
@@ -432,7 +433,8 @@ class Game:
         args = self.args
         if hasattr(self, "user"):  # a restart: the last match's input goes first
             self.user.close()
-        self.match = Match(seed=args.seed, sport_file=args.sport, teams_file=args.teams, matches=self.matches)
+        self.match = Match(seed=args.seed, sport_file=args.sport, teams_file=args.teams, matches=self.matches,
+                           clips=library_arg(args.clips))
         self.user = UserInput(self.match, args.sensor)
         self.orbit_camera = getattr(self, "orbit_camera", None) or default_camera(self.match)
         self.broadcast = broadcast_camera(self.match)

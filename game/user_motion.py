@@ -17,7 +17,7 @@ from engine.ecs import InputQueue
 from engine.motion.bvh import read_bvh
 from engine.motion.kinematics import motion_positions
 from engine.motion.motion_edit import crop, renamed, rescale
-from game.config.skeletons import load_units, skeleton_maps
+from game.config.skeletons import SkeletonMap, load_units, skeleton_maps
 from game.errors import DataError
 
 DEFAULT_SEQUENCE = ("10_01", "10_02_mirror", "10_05", "10_01_mirror")  # right, left, right, left
@@ -48,18 +48,25 @@ def listed_clip(spec, path):
     return next((c for c in spec.clips if c.derived_from is None and Path(c.path) == Path(path).resolve()), None)
 
 
-def conformed(motion, spec, where, listed: bool):
-    """A BVH from any tool as the motion data file's clips are: the joints a user's motion
-    needs renamed from the convention whose names it has (data/skeletons), and (unless it is
-    a listed clip, whose unit the motion data file gives) rescaled into the clips' unit from
-    the one unit in which its leg is a person's. A DataError naming the file when no
-    convention or no unit fits."""
+def conformed(motion, spec, where, listed: bool, convention: SkeletonMap | None = None):
+    """A BVH from any tool as the motion data file's clips are: its joints renamed from the
+    convention whose names it has (data/skeletons; `convention` forces one), and (unless it
+    is a listed clip, whose unit the motion data file gives) rescaled into the clips' unit
+    from the one unit in which its leg is a person's. A DataError naming the file when a
+    forced convention's joints are missing or no unit fits."""
     names = set(motion.skeleton.names)
-    if not set(spec.user_joints) <= names:
+    if convention is not None:
+        missing = [theirs for theirs in convention.joints.values() if theirs not in names]
+        if missing:
+            raise DataError(f"{where}: not in {convention.name}'s names ({convention.path.name}): no joint "
+                            f"{', '.join(missing)}")
+        fits = [convention]
+    else:
         fits = [m for m in skeleton_maps(spec.user_joints) if set(m.joints.values()) <= names]
-        if not fits:
-            return motion   # user_joint_rows names what is missing
-        motion = renamed(motion, {theirs: ours for ours, theirs in fits[0].joints.items()})
+    if fits:
+        motion = renamed(motion, {theirs: ours for ours, theirs in fits[0].every_joint.items() if theirs in names})
+    elif not set(spec.user_joints) <= names:
+        return motion   # user_joint_rows names what is missing
     if listed:
         return motion
     units = load_units()

@@ -56,6 +56,7 @@ class ClipSpec:
     hit_bone: str | None    # None for link-only clips (a walk, a stance)
     speed: float = 1.0      # < 1: a slower variant derived by time-scaling
     derived_from: str | None = None
+    kick_class: str | None = None   # its kicks' class, where the user said (`clips add --class`); else by v_max
 
 
 @dataclass(frozen=True)
@@ -142,6 +143,10 @@ class MotionSpec:
         for clip in spec["clips"]:  # by content, not location: a moved checkout keeps its cache
             clip["path"] = digests[clip["path"]]
         return hashlib.sha256((FORMAT + json.dumps(spec, sort_keys=True)).encode()).hexdigest()
+
+    def class_of(self, clip: ClipSpec, v_max: float) -> int:
+        """A clip's kick's class: the one its clip names, else the one its speed falls in."""
+        return [name for name, _ in self.classes].index(clip.kick_class) if clip.kick_class else self.classify(v_max)
 
     def classify(self, v_max: float) -> int:
         for i, (_, top) in enumerate(self.classes):
@@ -401,7 +406,7 @@ def build(spec: MotionSpec, progress: Callable[[str, float], None] | None = None
         fh_rows += [(ci, start + int(f)) for f in a.F_H]
         fs_rows += [(ci, start + int(f)) for f in a.F_S]
         for h in a.hits:
-            hit_rows.append(_hit_row(ci, start, h, pos, vel, facing, hit_bone, root, motion.fps, forward, spec))
+            hit_rows.append(_hit_row(ci, start, h, pos, vel, facing, hit_bone, root, motion.fps, forward, spec, cs))
         for first, last in a.links:
             link_rows.append((ci, start + first, start + last))
         clip_rows.append((start, is_mirror, cs.derived_from is not None, cs.speed, forward, hit_bone,
@@ -445,7 +450,7 @@ def _mean_yaw(facing: np.ndarray) -> float:
     return float(yaw_degrees(facing.mean(axis=0)))
 
 
-def _hit_row(ci, start, h, pos, vel, facing, hit_bone, root, fps, forward, spec: MotionSpec):
+def _hit_row(ci, start, h, pos, vel, facing, hit_bone, root, fps, forward, spec: MotionSpec, clip: ClipSpec):
     a, b = h.S_H
     speed = np.linalg.norm(vel[a:b + 1, hit_bone], axis=1)
     peak = a + int(np.argmax(speed))
@@ -456,7 +461,7 @@ def _hit_row(ci, start, h, pos, vel, facing, hit_bone, root, fps, forward, spec:
     timing = arc_timing(foot, fps, spec.motion_samples)
     kick_yaw = wrap_degrees(float(yaw_degrees(vel[peak, hit_bone, [0, 2]])) - forward)
     return (ci, start + a, start + b, start + h.S_B[0], start + h.S_B[1], start + h.F_S, start + peak,
-            v_max, (b - a) / fps, spec.classify(v_max), hit_bone, kick_yaw, mvec, timing)
+            v_max, (b - a) / fps, spec.class_of(clip, v_max), hit_bone, kick_yaw, mvec, timing)
 
 
 _HIT_FIELDS = ("hit_clip", "hit_first", "hit_last", "hit_S_B_first", "hit_S_B_last", "hit_F_S", "hit_peak_frame",

@@ -1,5 +1,6 @@
 """data/skeletons/*.toml: how BVH conventions name the joints a user's motion and `analyze`
-need, and (units.toml) the units a BVH from another tool may be in."""
+need and the body joints a clip is retargeted by, and (units.toml) the units a BVH from
+another tool may be in."""
 
 from __future__ import annotations
 
@@ -18,6 +19,11 @@ class SkeletonMap:
     path: Path
     name: str
     joints: dict[str, str]      # the motion data file's joint name -> this convention's
+    body: dict[str, str]        # the same for the rest of the runtime skeleton's joints it names ([body])
+
+    @property
+    def every_joint(self) -> dict[str, str]:
+        return {**self.joints, **self.body}
 
 
 @dataclass(frozen=True)
@@ -35,8 +41,17 @@ def load_skeleton_map(path: str | Path, wanted: Sequence[str]) -> SkeletonMap:
     if len(set(joints.values())) != len(joints):
         raise t.error(wanted[0], "expected a different joint for each name")
     t.done()
+    body: dict[str, str] = {}
+    if "body" in root.values:
+        b = root.table("body")
+        body = {j: b.string(j) for j in sorted(b.values)}
+        named = list(joints.values()) + list(body.values())
+        again = [j for j, theirs in body.items() if j in joints or named.count(theirs) > 1]
+        if again:
+            raise b.error(again[0], "expected each joint named once in [joints] and [body]")
+        b.done()
     root.done()
-    return SkeletonMap(path=Path(path), name=name, joints=joints)
+    return SkeletonMap(path=Path(path), name=name, joints=joints, body=body)
 
 
 def skeleton_maps(wanted: Sequence[str]) -> list[SkeletonMap]:

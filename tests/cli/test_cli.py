@@ -2,7 +2,8 @@ import json
 
 from tests.support import ROOT, run_cli
 
-SUBCOMMANDS = ("simulate", "play", "record", "sensors", "check", "schedule", "analyze", "pass", "db", "qa", "generate", "credits")
+SUBCOMMANDS = ("simulate", "play", "record", "sensors", "check", "schedule", "analyze", "pass", "db", "qa", "generate", "clips",
+               "credits")
 
 
 def test_help_lists_the_subcommands():

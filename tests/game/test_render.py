@@ -103,7 +103,7 @@ def test_keys_drive_the_game_through_its_input_queue():
 
     pyglet_mod, window = _open_window(True)
     key = pyglet.window.key
-    args = argparse.Namespace(seed=0, sport=None, teams=None, sensor=None, camera="broadcast")
+    args = argparse.Namespace(seed=0, sport=None, teams=None, sensor=None, camera="broadcast", clips=None)
     try:
         game = Game(pyglet_mod, args)
         game.advance(5)
@@ -177,7 +177,7 @@ def test_the_broadcast_camera_shows_the_player_about_to_touch_the_ball_tall_enou
 
     pyglet_mod, window = _open_window(True)
     try:
-        game = Game(pyglet_mod, argparse.Namespace(seed=4, sport=None, teams=None, sensor=None, camera="broadcast"))
+        game = Game(pyglet_mod, argparse.Namespace(seed=4, sport=None, teams=None, sensor=None, camera="broadcast", clips=None))
         game.draw(1.0)
         w = game.match.world
         while not (game.match.passes and w.tick > game.match.passes[-1]["launch_tick"] + 30):

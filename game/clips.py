@@ -1,0 +1,191 @@
+"""The user's clip library: kicks recorded or exported by other tools, retargeted onto the
+runtime skeleton and joined to the motion database when asked (`--clips [DIR]`).
+
+A library is a folder of BVH files, each with a TOML beside it saying what it is (its
+name, the foot that kicks, the file it came from). `add` reads a BVH in any convention
+of data/skeletons and any unit of units.toml, moves it onto the shipped clips' skeleton
+(engine.motion.retarget: the bones turned along the source's, the root scaled by the
+legs' ratio) and writes both files through temporary names, so a library never holds half
+a clip. The database's cache key covers the files' bytes, so an added clip rebuilds it.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from engine.motion.bvh import BvhError, read_bvh, write_bvh
+from engine.motion.kinematics import motion_positions
+from engine.motion.motion_edit import crop
+from engine.motion.motion_fit import fit_motion
+from engine.motion.retarget import leg_length, rest_positions, retarget_positions
+from game.config.skeletons import load_skeleton_map
+from game.config.table import read_toml
+from game.errors import DataError, UsageError
+from game.user_motion import conformed, listed_clip
+
+FEET = ("left", "right")
+NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
+
+
+@dataclass(frozen=True)
+class LibraryClip:
+    name: str
+    bvh: Path
+    frames: int
+    foot: str          # the kicking foot: its toe tip is the clip's hit bone
+    source: str        # the file it was made from
+    kick_class: str | None = None   # as the user said (--class); else by its speed
+
+
+def library_dir(folder: str | os.PathLike | None = None) -> Path:
+    """`folder`, else $FOOTVOLLEY_CLIPS, else ~/.local/share/footvolley/clips."""
+    if folder is not None:
+        return Path(folder)
+    env = os.environ.get("FOOTVOLLEY_CLIPS")
+    base = Path(os.environ.get("XDG_DATA_HOME") or Path.home() / ".local" / "share")
+    return Path(env) if env else base / "footvolley" / "clips"
+
+
+def library_arg(value: str | None) -> Path | None:
+    """`--clips [DIR]` as Match takes it: None (the shipped clips only), or the library's folder."""
+    return None if value is None else library_dir(value or None)
+
+
+def read_library(folder: Path) -> list[LibraryClip]:
+    """The library's clips by name; a DataError naming the file for a bad entry."""
+    if not folder.is_dir():
+        return []
+    out = []
+    for path in sorted(folder.glob("*.toml")):
+        root = read_toml(path)
+        name, foot, source = root.string("name"), root.string("foot"), root.string("source")
+        frames = root.integer("frames", 1, 10_000_000)
+        kick_class = root.string("class") if "class" in root.values else None
+        root.done()
+        if foot not in FEET:
+            raise DataError(f"{path}: foot: expected left or right, got {foot!r}")
+        bvh = path.with_suffix(".bvh")
+        if not bvh.is_file():
+            raise DataError(f"{path}: its motion {bvh.name} is missing")
+        out.append(LibraryClip(name=name, bvh=bvh, frames=frames, foot=foot, source=source, kick_class=kick_class))
+    return out
+
+
+def with_library(spec, folder: Path):
+    """The motion spec with the library's clips after the shipped ones (each its whole file)."""
+    from dataclasses import replace
+
+    from engine.motion.motion_db import ClipSpec
+
+    shipped = {c.name for c in spec.clips}
+    classes = [name for name, _ in spec.classes]
+    added = []
+    for clip in read_library(folder):
+        entry = clip.bvh.with_suffix(".toml")
+        if clip.name in shipped:
+            raise DataError(f"{entry}: name: {clip.name} is a shipped clip's name")
+        if clip.kick_class is not None and clip.kick_class not in classes:
+            raise DataError(f"{entry}: class: expected one of {', '.join(classes)}, got {clip.kick_class!r}")
+        added.append(ClipSpec(name=clip.name, path=str(clip.bvh.resolve()), first=0, last=clip.frames - 1,
+                              hit_bone=hit_bone(spec, clip.foot), kick_class=clip.kick_class))
+    return replace(spec, clips=spec.clips + tuple(added))
+
+
+def hit_bone(spec, foot: str) -> str:
+    """The runtime skeleton's toe tip of `foot` (the shipped clips' hit bone, mirrored for the left)."""
+    from engine.motion.motion_db import mirrored_name, side_of
+
+    bone = spec.default_hit_bone
+    return bone if side_of(bone, spec.mirror_prefixes) == foot else mirrored_name(bone, spec.mirror_prefixes)
+
+
+def retargeted(source_path: str, spec, skeleton_file: str | None = None):
+    """The motion of `source_path` (a BVH of any shipped convention and unit) on the shipped
+    clips' skeleton, in their unit."""
+    try:
+        motion = read_bvh(source_path)
+    except BvhError as e:
+        raise DataError(str(e)) from None
+    except OSError as e:
+        raise DataError(f"{source_path}: {e.strerror or e}") from None
+    listed = listed_clip(spec, source_path)
+    if listed:   # a shipped file: its listed frames (CMU's frame 0 is a reference pose)
+        motion = crop(motion, listed.first, listed.last)
+    convention = load_skeleton_map(skeleton_file, spec.user_joints) if skeleton_file else None
+    motion = conformed(motion, spec, source_path, listed is not None, convention)
+    missing = [j for j in spec.user_joints if j not in motion.skeleton.names]
+    if missing:
+        raise DataError(f"{source_path}: its joints are in no convention of data/skeletons (no joint "
+                        f"{', '.join(missing)} under any of their names); name one with --skeleton FILE")
+    shipped = read_bvh(spec.clips[0].path)   # the runtime skeleton and frame rate: the shipped clips'
+    target, scale = shipped.skeleton, spec.metres_per_unit
+    source = on_frame_grid(motion_positions(motion, scale)[0], motion.frame_time, shipped.frame_time)
+    feet = [spec.user_joints[3], spec.user_joints[4]]
+    theirs = leg_length(rest_positions(motion.skeleton, scale), motion.skeleton.index(spec.user_joints[0]),
+                        [motion.skeleton.index(f) for f in feet])
+    ours = leg_length(rest_positions(target, scale), target.index(spec.user_joints[0]), [target.index(f) for f in feet])
+    positions = retarget_positions(source, motion.skeleton.names, target, scale, ours / theirs)
+    return fit_motion(positions, target, scale, shipped.frame_time)
+
+
+def on_frame_grid(positions: np.ndarray, frame_time: float, grid_time: float) -> np.ndarray:
+    """(F', J, 3): positions sampled every frame_time, resampled linearly every grid_time."""
+    if abs(frame_time - grid_time) <= 1e-9 * grid_time:
+        return positions
+    t = np.arange(positions.shape[0]) * frame_time
+    grid = np.arange(0.0, t[-1] + 1e-9, grid_time)
+    flat = positions.reshape(positions.shape[0], -1)
+    return np.stack([np.interp(grid, t, flat[:, k]) for k in range(flat.shape[1])], axis=1).reshape(
+        (grid.shape[0],) + positions.shape[1:])
+
+
+def add_clip(source_path: str, name: str, spec, folder: Path, foot: str | None = None,
+             skeleton_file: str | None = None, kick_class: str | None = None) -> LibraryClip:
+    """Retarget `source_path` into the library as `name`; the foot is the faster-kicking one
+    unless given, the class its kicks' speed's unless given. A UsageError for a bad name, a
+    name taken or an unknown class, a DataError for a bad file."""
+    from engine.motion.kinematics import central_velocity
+
+    if not NAME.fullmatch(name):
+        raise UsageError(f"--name {name!r}: expected letters, digits, '_', '.' or '-' (at most 64)")
+    shipped = {c.name for c in spec.clips}
+    classes = [c for c, _ in spec.classes]
+    if kick_class is not None and kick_class not in classes:
+        raise UsageError(f"--class {kick_class}: expected one of {', '.join(classes)} (the motion data file's classes)")
+    if name in shipped or (folder / f"{name}.toml").exists():
+        raise UsageError(f"--name {name}: a clip of that name is already {'shipped' if name in shipped else 'in ' + str(folder)}")
+    motion = retargeted(source_path, spec, skeleton_file)
+    if foot is None:
+        positions, _ = motion_positions(motion, spec.metres_per_unit)
+        speed = {f: float(np.linalg.norm(central_velocity(np.ascontiguousarray(
+            positions[:, motion.skeleton.index(hit_bone(spec, f))]), motion.fps), axis=1).max()) for f in FEET}
+        foot = max(FEET, key=lambda f: (speed[f], f))
+    folder.mkdir(parents=True, exist_ok=True)
+    bvh, toml = folder / f"{name}.bvh", folder / f"{name}.toml"
+    part_bvh, part_toml = folder / f".{name}.bvh.part", folder / f".{name}.toml.part"
+    write_bvh(motion, part_bvh)
+    part_toml.write_text(f'name = "{name}"\nfoot = "{foot}"\nframes = {motion.frames}\n'
+                         + (f'class = "{kick_class}"\n' if kick_class else "")
+                         + f'source = {_toml_string(str(Path(source_path).resolve()))}\n')
+    os.replace(part_bvh, bvh)      # the motion first: a TOML is the clip's entry, and comes last
+    os.replace(part_toml, toml)
+    return LibraryClip(name=name, bvh=bvh, frames=motion.frames, foot=foot, source=str(source_path),
+                       kick_class=kick_class)
+
+
+def remove_clip(name: str, folder: Path) -> None:
+    toml = folder / f"{name}.toml"
+    if not toml.exists():
+        known = ", ".join(c.name for c in read_library(folder)) or "none"
+        raise UsageError(f"no clip {name} in {folder} (its clips: {known})")
+    toml.unlink()                  # the entry first: a BVH without one is never read
+    toml.with_suffix(".bvh").unlink(missing_ok=True)
+
+
+def _toml_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
