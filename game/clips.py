@@ -105,8 +105,16 @@ def hit_bone(spec, foot: str) -> str:
 
 
 def retargeted(source_path: str, spec, skeleton_file: str | None = None):
-    """The motion of `source_path` (a BVH of any shipped convention and unit) on the shipped
-    clips' skeleton, in their unit."""
+    """The motion of `source_path` (a BVH of any shipped convention and unit, or a capture
+    of a body tracker) on the shipped clips' skeleton, in their unit."""
+    from engine.sensors.capture import is_capture
+
+    shipped = read_bvh(spec.clips[0].path)   # the runtime skeleton and frame rate: the shipped clips'
+    scale = spec.metres_per_unit
+    if is_capture(source_path):
+        tracked, names, times = tracked_positions(source_path)
+        source = on_frame_grid(tracked, times, shipped.frame_time)
+        return _onto(source, names, spec, shipped)
     try:
         motion = read_bvh(source_path)
     except BvhError as e:
@@ -122,25 +130,78 @@ def retargeted(source_path: str, spec, skeleton_file: str | None = None):
     if missing:
         raise DataError(f"{source_path}: its joints are in no convention of data/skeletons (no joint "
                         f"{', '.join(missing)} under any of their names); name one with --skeleton FILE")
-    shipped = read_bvh(spec.clips[0].path)   # the runtime skeleton and frame rate: the shipped clips'
+    source = on_frame_grid(motion_positions(motion, scale)[0], np.arange(motion.frames) * motion.frame_time,
+                           shipped.frame_time)
+    return _onto(source, motion.skeleton.names, spec, shipped, rest_positions(motion.skeleton, scale))
+
+
+LEG = ("UpLeg", "Leg", "Foot", "ToeBase_End")   # a side's leg joints below the root, by the runtime's names
+
+
+def _onto(source: np.ndarray, names: list[str], spec, shipped, source_rest: np.ndarray | None = None):
+    """The shipped clips' skeleton moved as `source` (F, J, 3 metres, named `names`) moves,
+    the root scaled by the legs' ratio: the source's rest pose's legs, or (a tracker's, with
+    no rest pose) the median of its frames'."""
     target, scale = shipped.skeleton, spec.metres_per_unit
-    source = on_frame_grid(motion_positions(motion, scale)[0], motion.frame_time, shipped.frame_time)
-    feet = [spec.user_joints[3], spec.user_joints[4]]
-    theirs = leg_length(rest_positions(motion.skeleton, scale), motion.skeleton.index(spec.user_joints[0]),
-                        [motion.skeleton.index(f) for f in feet])
-    ours = leg_length(rest_positions(target, scale), target.index(spec.user_joints[0]), [target.index(f) for f in feet])
-    positions = retarget_positions(source, motion.skeleton.names, target, scale, ours / theirs)
+    left, right = spec.mirror_prefixes[0]   # the runtime's side prefixes: Left, Right
+    chains = [[spec.root] + [side + j for j in LEG] for side in (left, right)]
+    shared = [[j for j in chain if j in names and j in target.names] for chain in chains]
+    theirs = leg_length(source_rest if source_rest is not None else source,
+                        [[names.index(j) for j in chain] for chain in shared])
+    ours = leg_length(rest_positions(target, scale), [[target.index(j) for j in chain] for chain in shared])
+    positions = retarget_positions(source, names, target, scale, ours / theirs)
     return fit_motion(positions, target, scale, shipped.frame_time)
 
 
-def on_frame_grid(positions: np.ndarray, frame_time: float, grid_time: float) -> np.ndarray:
-    """(F', J, 3): positions sampled every frame_time, resampled linearly every grid_time."""
-    if abs(frame_time - grid_time) <= 1e-9 * grid_time:
+def tracked_positions(path: str) -> tuple[np.ndarray, list[str], np.ndarray]:
+    """(positions (F, J, 3) in metres, the runtime's axes, the floor at the lowest toe; the
+    runtime joint names they are, by data/skeletons/trackers.toml; times (F,) in seconds
+    from the first) of a capture of a body tracker. A DataError naming the file otherwise."""
+    from engine.ecs.errors import RecordingError
+    from engine.sensors import skeleton
+    from engine.sensors.capture import DATA, read_capture
+    from engine.sensors.sources import SOURCE_CLASSES, ReplayTransport, SkeletonSource
+    from engine.sensors.spec import SensorSpecError, parse_spec
+    from game.config import load_sensors
+    from game.config.skeletons import load_tracker_maps
+
+    try:
+        header, chunks = read_capture(path)
+        kind = parse_spec(header["sensor"], {"skf1-serial": 1, "imu-serial": 1}, 0).kind
+    except (RecordingError, SensorSpecError) as e:
+        raise DataError(f"{path}: {e}") from None
+    source = SOURCE_CLASSES[kind](path, ReplayTransport(header, chunks), load_sensors().source) \
+        if kind in SOURCE_CLASSES else None
+    if not isinstance(source, SkeletonSource):
+        raise DataError(f"{path}: a capture of {header['sensor']}, which tracks no body: a clip comes from a body "
+                        "tracker's capture (skf1-serial, skf1-udp, camera, video)")
+    frames = [f for c in chunks if c.kind == DATA for f in source.frames(c.data)]
+    layout = {code: lay.name for code, lay in skeleton.LAYOUTS.items()}
+    maps = load_tracker_maps()
+    frames = [f for f in frames if layout.get(f.layout) in maps and f.ids.shape[0] == f.positions.shape[0]]
+    if len(frames) < 2:
+        raise DataError(f"{path}: fewer than two whole frames of a tracker in data/skeletons/trackers.toml "
+                        f"({', '.join(maps)})")
+    wanted = maps[layout[frames[0].layout]]
+    names = list(wanted)
+    out = np.empty((len(frames), len(names), 3))
+    for k, f in enumerate(frames):
+        axes = np.array(skeleton.LAYOUTS[f.layout].axes) if f.frame == skeleton.NATIVE else np.ones(3)
+        out[k] = [f.positions[list(ids)].mean(axis=0) * axes for ids in wanted.values()]
+    feet = [names.index(n) for n in names if n.endswith("ToeBase_End")]
+    out[..., 1] -= out[:, feet, 1].min()   # the sand: where the feet come down
+    times = np.array([f.t_us for f in frames], np.float64) * 1e-6
+    keep = np.concatenate([[True], np.diff(times) > 0])   # a repeated time is one frame heard twice
+    return out[keep], names, times[keep] - times[0]
+
+
+def on_frame_grid(positions: np.ndarray, times: np.ndarray, grid_time: float) -> np.ndarray:
+    """(F', J, 3): positions at `times` (seconds, rising), resampled linearly every grid_time."""
+    if positions.shape[0] > 1 and np.allclose(np.diff(times), grid_time, rtol=1e-9, atol=0.0):
         return positions
-    t = np.arange(positions.shape[0]) * frame_time
-    grid = np.arange(0.0, t[-1] + 1e-9, grid_time)
+    grid = np.arange(0.0, times[-1] + 1e-9, grid_time)
     flat = positions.reshape(positions.shape[0], -1)
-    return np.stack([np.interp(grid, t, flat[:, k]) for k in range(flat.shape[1])], axis=1).reshape(
+    return np.stack([np.interp(grid, times, flat[:, k]) for k in range(flat.shape[1])], axis=1).reshape(
         (grid.shape[0],) + positions.shape[1:])
 
 

@@ -25,9 +25,12 @@ def rest_positions(skeleton: Skeleton, metres_per_unit: float) -> np.ndarray:
     return out
 
 
-def leg_length(rest: np.ndarray, root: int, toes: list[int]) -> float:
-    """The longer of the root-to-toe-tip distances of a rest pose (m)."""
-    return max(float(np.linalg.norm(rest[t] - rest[root])) for t in toes)
+def leg_length(positions: np.ndarray, chains: list[list[int]]) -> float:
+    """The longer leg of a pose (J, 3) or of poses (F, J, 3), the median over them (m): each
+    chain's joints (root, hip, knee, ankle, toe tip) joined bone by bone, so a bent leg is
+    as long as a straight one."""
+    lengths = [np.linalg.norm(np.diff(positions[..., chain, :], axis=-2), axis=-1).sum(axis=-1) for chain in chains]
+    return float(np.median(np.max(lengths, axis=0)))
 
 
 def retarget_positions(source: np.ndarray, source_names: list[str], target: Skeleton, metres_per_unit: float,

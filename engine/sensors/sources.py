@@ -274,7 +274,11 @@ class SkeletonSource(Source):
         self._gaps = SequenceGaps()
 
     def decode(self, chunk: bytes) -> list:
-        return self._samples(self._datagram(chunk) if self.transport.kind == "udp" else self._modes.feed(chunk, self))
+        return self._samples(self.frames(chunk))
+
+    def frames(self, chunk: bytes) -> list:
+        """The whole SKF1 frames a chunk completes (bad ones dropped and counted)."""
+        return self._datagram(chunk) if self.transport.kind == "udp" else self._modes.feed(chunk, self)
 
     def _datagram(self, chunk: bytes) -> list:
         """The one SKF1 frame a chunk is (none when it is bad: dropped and counted)."""
@@ -318,7 +322,10 @@ class CameraSource(SkeletonSource):
         if not chunk:
             self.drop("no person")
             return []
-        return self._samples(self._datagram(chunk))
+        return self._samples(self.frames(chunk))
+
+    def frames(self, chunk: bytes) -> list:
+        return self._datagram(chunk) if chunk else []
 
 
 class ImuSerialSource(Source):

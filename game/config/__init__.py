@@ -6,7 +6,7 @@
     sport    data/sports/*.toml         a sport
     sensors  data/sensors.toml          sensor ingest
     teams    data/teams/*.toml          teams and the user's player
-    skeletons data/skeletons/*.toml     BVH conventions' joint names, and the units a BVH may be in
+    skeletons data/skeletons/*.toml     BVH conventions' joint names, the units a BVH may be in, body trackers' joints
     qa       data/qa.toml               how `footvolley qa` measures a scene
 
 A bad file raises one DataError naming the file, the key and what was expected. Each
@@ -22,7 +22,7 @@ from game.config.engine import EngineConfig, load_engine
 from game.config.motions import load_motions
 from game.config.qa import QaConfig, load_qa
 from game.config.sensors import SensorConfig, load_sensors
-from game.config.skeletons import load_skeleton_map, load_units
+from game.config.skeletons import load_skeleton_map, load_tracker_maps, load_units
 from game.config.sport import SportConfig, load_sport
 from game.config.table import DATA_DIR
 from game.config.teams import TEAMS_FILE, TeamsConfig, load_teams
@@ -53,6 +53,8 @@ def check_file(path: str | Path) -> str:
         if p.name == "units.toml":
             load_units(p)
             return "units"
+        if p.name == "trackers.toml":
+            return f"body trackers' joints of {', '.join(load_tracker_maps(p))}"
         return f"skeleton names of {load_skeleton_map(p, load_motions().user_joints).name}"
     if p.parent.name == "motions":
         load_motions(p)

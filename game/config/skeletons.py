@@ -12,6 +12,7 @@ from game.config.table import DATA_DIR, read_toml
 
 SKELETONS_DIR = DATA_DIR / "skeletons"
 UNITS_FILE = SKELETONS_DIR / "units.toml"
+TRACKERS_FILE = SKELETONS_DIR / "trackers.toml"
 
 
 @dataclass(frozen=True)
@@ -56,7 +57,7 @@ def load_skeleton_map(path: str | Path, wanted: Sequence[str]) -> SkeletonMap:
 
 def skeleton_maps(wanted: Sequence[str]) -> list[SkeletonMap]:
     """Every shipped convention, in file-name order."""
-    return [load_skeleton_map(p, wanted) for p in sorted(SKELETONS_DIR.glob("*.toml")) if p != UNITS_FILE]
+    return [load_skeleton_map(p, wanted) for p in sorted(SKELETONS_DIR.glob("*.toml")) if p not in (UNITS_FILE, TRACKERS_FILE)]
 
 
 def load_units(path: str | Path = UNITS_FILE) -> UnitsConfig:
@@ -71,3 +72,25 @@ def load_units(path: str | Path = UNITS_FILE) -> UnitsConfig:
     t.done()
     root.done()
     return UnitsConfig(metres_per_unit=units, leg_range=(low, high))
+
+
+def load_tracker_maps(path: str | Path = TRACKERS_FILE) -> dict[str, dict[str, tuple[int, ...]]]:
+    """Per body-tracker layout (by its name): the runtime joint -> the layout's joint ids
+    averaged into it. Every layout's ids must be its own; the root must be among them."""
+    from engine.sensors.skeleton import LAYOUTS
+
+    joints = {lay.name: lay.joints for lay in LAYOUTS.values()}
+    root = read_toml(path)
+    out = {}
+    for name in sorted(root.values):
+        if name not in joints:
+            raise root.error(name, f"expected a tracker layout ({', '.join(sorted(joints))})")
+        t = root.table(name)
+        ids = {j: tuple(t.integers(j)) for j in sorted(t.values)}
+        for j, rows in ids.items():
+            if not rows or not all(0 <= r < joints[name] for r in rows):
+                raise t.error(j, f"expected joint ids of {name} (0-{joints[name] - 1}), got {list(rows)}")
+        t.done()
+        out[name] = ids
+    root.done()
+    return out

@@ -66,6 +66,49 @@ def test_a_kick_from_two_other_tools_gives_back_the_shipped_clip_s_hit_sections(
             assert v2 == pytest.approx(v, rel=0.02)
 
 
+def kinect_capture(tmp_path, clip="10_02", frames=(1, 590), rate=30.0, yaw=20.0):
+    """A capture of a Kinect v2 watching the clip's subject kick: SKF1 frames over serial at
+    `rate`, every joint data/skeletons/trackers.toml names placed where the clip has it, in
+    the camera's frame (2.5 m away, 0.8 m up, turned `yaw`), in millimetres."""
+    from engine.motion.kinematics import motion_positions
+    from engine.sensors import skeleton
+    from engine.sensors.capture import DATA, CaptureWriter
+    from engine.sensors.framing import cobs_encode
+    from game.config.skeletons import load_tracker_maps
+
+    motion = crop(read_bvh(ROOT / "data" / "mocap" / f"{clip}.bvh"), *frames)
+    pos, _ = motion_positions(motion, SPEC.metres_per_unit)
+    wanted = load_tracker_maps()["kinect-v2"]
+    a = np.deg2rad(yaw)
+    turn = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
+    path = tmp_path / "kinect.fvcap"
+    writer = CaptureWriter(path, lambda: {"sensor": "skf1-serial:/dev/ttyUSB0", "transport": "serial",
+                                          "product_id": None, "bluetooth": False})
+    for seq, f in enumerate(np.arange(0, pos.shape[0], motion.fps / rate).astype(int)):
+        joints = np.zeros((25, 3))
+        for name, ids in wanted.items():
+            joints[ids[0]] = pos[f, motion.skeleton.index(name)] @ turn.T + np.array([0.0, -0.8, 2.5])
+        frame = skeleton.SkeletonFrame(skeleton.KINECT_V2, skeleton.NATIVE, 1, seq, 1_000_000 + int(f / motion.fps * 1e6),
+                                       np.arange(25), joints, np.full(25, 2, np.uint8))
+        writer.write(f / motion.fps, DATA, cobs_encode(skeleton.encode(frame)) + b"\x00")
+    writer.close()
+    return path
+
+
+def test_a_kick_recorded_by_a_body_tracker_becomes_a_clip_with_the_same_hit_section(tmp_path):
+    """10_02 seen by a Kinect v2 at 30 Hz (a capture, as `record` writes one): the added clip
+    kicks with the right foot, its S_H within 3 frames of 10_02's at 120 Hz."""
+    library = tmp_path / "lib"
+    added = run_cli("clips", "add", kinect_capture(tmp_path), "--name", "tracked", "--clips", library, "--json")
+    assert added.returncode == 0, added.stderr
+    assert json.loads(added.stdout)["foot"] == "right"
+    db = motion_db.build(with_library(SPEC, library))
+    ((a, b, v),) = sections(db, "10_02")
+    ((a2, b2, v2),) = sections(db, "tracked")
+    assert abs(a2 - a) <= 3 and abs(b2 - b) <= 3, ((a, b), (a2, b2))
+    assert v2 == pytest.approx(v, rel=0.1)
+
+
 def test_an_added_kick_is_matched_and_played_in_a_match(tmp_path):
     """A user's own kick (10_05 slowed to 0.85, a kick no shipped clip is) added to a library,
     then kicked by the user in a match run with that library: matched to it, and played."""
