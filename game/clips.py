@@ -2,11 +2,13 @@
 runtime skeleton and joined to the motion database when asked (`--clips [DIR]`).
 
 A library is a folder of BVH files, each with a TOML beside it saying what it is (its
-name, the foot that kicks, the file it came from). `add` reads a BVH in any convention
-of data/skeletons and any unit of units.toml, moves it onto the shipped clips' skeleton
-(engine.motion.retarget: the bones turned along the source's, the root scaled by the
-legs' ratio) and writes both files through temporary names, so a library never holds half
-a clip. The database's cache key covers the files' bytes, so an added clip rebuilds it.
+name, the foot that kicks, its class if the user gave one, the file it came from). `add`
+reads a BVH in any convention of data/skeletons and any unit of units.toml, or a capture
+of a body tracker (its joints by data/skeletons/trackers.toml), moves it onto the shipped
+clips' skeleton (engine.motion.retarget: the bones turned along the source's, the root
+scaled by the legs' ratio) and writes both files through temporary names, so a library
+never holds half a clip. The database's cache key covers the files' bytes, so an added
+clip rebuilds it.
 """
 
 from __future__ import annotations
