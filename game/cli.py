@@ -208,6 +208,13 @@ def build_parser() -> argparse.ArgumentParser:
     add.add_argument("--class", dest="kick_class", metavar="CLASS",
                      help="its kicks' class, toss, pass or attack (default: by their speed)")
     add.add_argument("--skeleton", metavar="FILE", help="its convention, a data/skeletons file (default: by its names)")
+    rec_clip = cl_sub.add_parser("record", help="count down, record a sensor, and add each kick found as a clip")
+    rec_clip.add_argument("--sensor", required=True, metavar="SPEC", help=SENSOR_HELP)
+    rec_clip.add_argument("--name", required=True, help="the clips' names: NAME_1, NAME_2, ...")
+    rec_clip.add_argument("--seconds", type=_seconds, default=10.0, help="how long to record (default 10)")
+    rec_clip.add_argument("--countdown", type=_nonnegative, default=3, metavar="S",
+                          help="seconds counted down before a live sensor records (default 3)")
+    rec_clip.add_argument("--class", dest="kick_class", metavar="CLASS", help="the kicks' class (default: by speed)")
     for action, text in (("list", "the library's clips"), ("remove", "take a clip out of the library")):
         p = cl_sub.add_parser(action, help=text)
         if action == "remove":
@@ -475,26 +482,64 @@ def cmd_credits(args) -> int:
     return 0
 
 
+def _clips_record(args, folder) -> int:
+    import time
+
+    from game.clips import record_clips
+    from game.config import load_motions
+
+    quiet = args.json or not sys.stdout.isatty()
+    if not args.sensor.startswith(("replay:", "video:")):   # a person is about to kick: give them time
+        for k in range(args.countdown, 0, -1):
+            if not quiet:
+                print(f"{k}...", flush=True)
+            time.sleep(1.0)
+        if not quiet:
+            print(f"stand still for a moment, then kick: recording {args.seconds:g} s", flush=True)
+    clips = record_clips(args.sensor, args.name, load_motions(), folder, args.seconds, args.kick_class,
+                         say=(lambda _: None) if args.json else print)
+    added = [_clip_report(c) for c in clips]
+    if args.json:
+        print(json.dumps({"library": str(folder), "added": added}))
+    else:
+        for c in added:
+            _print_clip(c, "a recorded kick")
+    return 0
+
+
+def _clip_report(clip) -> dict:
+    """An added clip as `clips add` and `clips record` report it: its kicks as the database will hold them."""
+    from game.motions import analyze_file
+
+    kicks = analyze_file(str(clip.bvh), None, None, None)["kicks"]
+    for k in kicks:
+        k["class"] = clip.kick_class or k["class"]
+    return {"name": clip.name, "file": str(clip.bvh), "frames": clip.frames, "foot": clip.foot,
+            "class": clip.kick_class, "kicks": kicks}
+
+
+def _print_clip(report: dict, source: str) -> None:
+    print(f"{report['name']}: {report['file']} ({report['frames']} frames, {report['foot']} foot, from {source})")
+    for k in report["kicks"]:
+        print(f"  kick S_H {k['S_H']}: {k['class']}, {k['foot']} foot, v_max {k['v_max']:.2f} m/s")
+    if not report["kicks"]:
+        print("  no kick found: it joins the database as link motion only")
+
+
 def cmd_clips(args) -> int:
     from game.clips import add_clip, library_dir, read_library, remove_clip
     from game.config import load_motions
-    from game.motions import analyze_file
 
     folder = library_dir(args.clips)
+    if args.clips_command == "record":
+        return _clips_record(args, folder)
     if args.clips_command == "add":
-        clip = add_clip(args.source, args.name, load_motions(), folder, args.foot, args.skeleton, args.kick_class)
-        kicks = analyze_file(str(clip.bvh), None, None, None)["kicks"]
-        for k in kicks:   # as the database will hold them
-            k["class"] = clip.kick_class or k["class"]
-        report = {"name": clip.name, "file": str(clip.bvh), "frames": clip.frames, "foot": clip.foot,
-                  "class": clip.kick_class, "kicks": kicks}
+        report = _clip_report(add_clip(args.source, args.name, load_motions(), folder, args.foot, args.skeleton,
+                                       args.kick_class))
         if args.json:
             print(json.dumps(report))
         else:
-            print(f"{clip.name}: {clip.bvh} ({clip.frames} frames, {clip.foot} foot, from {args.source})")
-            for k in report["kicks"] or [{"S_H": None}]:
-                print(f"  kick S_H {k['S_H']}: {k['class']}, {k['foot']} foot, v_max {k['v_max']:.2f} m/s"
-                      if k["S_H"] else "  no kick found: it joins the database as link motion only")
+            _print_clip(report, args.source)
         return 0
     if args.clips_command == "remove":
         remove_clip(args.name, folder)

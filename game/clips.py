@@ -212,17 +212,28 @@ def add_clip(source_path: str, name: str, spec, folder: Path, foot: str | None =
     """Retarget `source_path` into the library as `name`; the foot is the faster-kicking one
     unless given, the class its kicks' speed's unless given. A UsageError for a bad name, a
     name taken or an unknown class, a DataError for a bad file."""
-    from engine.motion.kinematics import central_velocity
+    _check_new(name, kick_class, spec, folder)
+    return _write_clip(retargeted(source_path, spec, skeleton_file), name, spec, folder, foot, kick_class,
+                       str(Path(source_path).resolve()))
 
+
+def _check_new(name: str, kick_class: str | None, spec, folder: Path) -> None:
     if not NAME.fullmatch(name):
         raise UsageError(f"--name {name!r}: expected letters, digits, '_', '.' or '-' (at most 64)")
-    shipped = {c.name for c in spec.clips}
     classes = [c for c, _ in spec.classes]
     if kick_class is not None and kick_class not in classes:
         raise UsageError(f"--class {kick_class}: expected one of {', '.join(classes)} (the motion data file's classes)")
+    shipped = {c.name for c in spec.clips}
     if name in shipped or (folder / f"{name}.toml").exists():
         raise UsageError(f"--name {name}: a clip of that name is already {'shipped' if name in shipped else 'in ' + str(folder)}")
-    motion = retargeted(source_path, spec, skeleton_file)
+
+
+def _write_clip(motion, name: str, spec, folder: Path, foot: str | None, kick_class: str | None,
+                source: str) -> LibraryClip:
+    """`motion` (on the runtime skeleton) into the library as `name`, the motion first and
+    its entry last, each through a temporary name; `source` says where it came from."""
+    from engine.motion.kinematics import central_velocity
+
     if foot is None:
         positions, _ = motion_positions(motion, spec.metres_per_unit)
         speed = {f: float(np.linalg.norm(central_velocity(np.ascontiguousarray(
@@ -234,11 +245,10 @@ def add_clip(source_path: str, name: str, spec, folder: Path, foot: str | None =
     write_bvh(motion, part_bvh)
     part_toml.write_text(f'name = "{name}"\nfoot = "{foot}"\nframes = {motion.frames}\n'
                          + (f'class = "{kick_class}"\n' if kick_class else "")
-                         + f'source = {_toml_string(str(Path(source_path).resolve()))}\n')
+                         + f'source = {_toml_string(source)}\n')
     os.replace(part_bvh, bvh)      # the motion first: a TOML is the clip's entry, and comes last
     os.replace(part_toml, toml)
-    return LibraryClip(name=name, bvh=bvh, frames=motion.frames, foot=foot, source=str(source_path),
-                       kick_class=kick_class)
+    return LibraryClip(name=name, bvh=bvh, frames=motion.frames, foot=foot, source=source, kick_class=kick_class)
 
 
 def remove_clip(name: str, folder: Path) -> None:
@@ -252,3 +262,59 @@ def remove_clip(name: str, folder: Path) -> None:
 
 def _toml_string(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+LEAD_SECONDS, TAIL_SECONDS = 1.0, 0.5   # kept before a recorded kick's S_H (its run-up) and after (its landing)
+
+
+def recorded_kicks(capture: str, spec) -> list[tuple[int, int, str]]:
+    """(first, last, foot) of every kick in a capture of a body tracker, in frames of its
+    120 Hz grid (tracked_positions resampled), cut as the game cuts a user's kicks online
+    (engine.motion.online_hits, after the stance it calibrates on)."""
+    from components.user import USER_WINDOW_FRAMES
+    from engine.motion.kick_matching import KickMatcher
+    from engine.motion.motion_db import cached
+    from engine.motion.online_hits import DetectorState, OnlineHitDetector
+
+    tracked, names, times = tracked_positions(capture)
+    rows = [names.index(j) for j in spec.user_joints]
+    fps = 1.0 / read_bvh(spec.clips[0].path).frame_time
+    detector = OnlineHitDetector(spec.hit, fps, spec.motion_samples, KickMatcher(cached(spec)[0], spec).leg_length,
+                                 spec.matching.calibration_seconds, spec.facing_seconds,
+                                 DetectorState(USER_WINDOW_FRAMES))
+    kicks = [k for t, joints in zip(times, tracked[:, rows]) for k in detector.push(float(t), joints)]
+    return [(k.first_frame, k.last_frame, k.foot) for k in kicks]
+
+
+def record_clips(sensor: str, name: str, spec, folder: Path, seconds: float, kick_class: str | None = None,
+                 say=print) -> list[LibraryClip]:
+    """`clips record`: capture `sensor` for `seconds` (a replayed capture or a video: to its
+    end), cut the kicks found and add each, with its run-up and landing, as NAME_1, NAME_2,
+    ... A UsageError when no kick is found (nothing is added)."""
+    import tempfile
+
+    from game.recording import record
+
+    _check_new(f"{name}_1", kick_class, spec, folder)
+    with tempfile.TemporaryDirectory() as tmp:
+        capture = str(Path(tmp) / "take.fvcap")
+        summary = record(sensor, capture, seconds, None)
+        say(f"recorded {summary['seconds']:.1f} s, {summary['frames']} frames from {sensor}")
+        if not os.path.exists(capture):
+            raise UsageError(f"--sensor {sensor}: nothing was recorded")
+        kicks = recorded_kicks(capture, spec)
+        if not kicks:
+            raise UsageError(f"--sensor {sensor}: no kick in the {summary['seconds']:.1f} s recorded (stand still "
+                             f"for {spec.matching.calibration_seconds:g} s first, then kick)")
+        tracked, names, times = tracked_positions(capture)
+        shipped = read_bvh(spec.clips[0].path)
+        grid = on_frame_grid(tracked, times, shipped.frame_time)
+        out = []
+        for k, (first, last, foot) in enumerate(kicks, start=1):
+            lead, tail = int(LEAD_SECONDS / shipped.frame_time), int(TAIL_SECONDS / shipped.frame_time)
+            piece = grid[max(0, first - lead):min(grid.shape[0], last + tail + 1)]
+            clip_name = f"{name}_{k}"
+            _check_new(clip_name, kick_class, spec, folder)
+            out.append(_write_clip(_onto(piece, names, spec, shipped), clip_name, spec, folder, foot, kick_class,
+                                   f"{sensor} (kick {k} of {len(kicks)})"))
+    return out

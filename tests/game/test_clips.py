@@ -191,3 +191,28 @@ def test_a_clip_s_class_is_the_one_the_user_gives(tmp_path):
         assert [names[int(c)] for c in db.hits.kick_class[rows]] == [wanted], clip
     bad = run_cli("clips", "add", CLIP, "--name", "other", "--class", "volley", "--clips", library)
     assert bad.returncode == 2 and "volley" in bad.stderr and "toss" in bad.stderr
+
+
+def test_clips_record_cuts_each_kick_of_a_take_and_adds_it(tmp_path):
+    """`clips record` on a Kinect v2 take (a capture replayed as the sensor, so no countdown):
+    the one kick of 10_02 is cut as the game cuts a user's kick, kept with a second of its
+    run-up and half a second after it, and added as NAME_1 with its S_H inside; a take with
+    no kick (10_02's stance only) adds nothing and says so."""
+    library = tmp_path / "lib"
+    take = kinect_capture(tmp_path)
+    rec = run_cli("clips", "record", "--sensor", f"replay:{take}", "--name", "take", "--seconds", 20,
+                  "--clips", library, "--json")
+    assert rec.returncode == 0, rec.stderr
+    (clip,) = json.loads(rec.stdout)["added"]
+    assert clip["name"] == "take_1" and clip["foot"] == "right"
+    ((first, last),) = [k["S_H"] for k in clip["kicks"]]
+    lead, tail = 120, 60                       # LEAD_SECONDS and TAIL_SECONDS at 120 fps
+    assert abs(first - lead) <= 3 and abs(clip["frames"] - 1 - last - tail) <= 3
+    ((a, b, _),) = sections(motion_db.build(load_motions()), "10_02")
+    assert abs((last - first) - (b - a)) <= 4   # the same kick, as long as 10_02's S_H
+    still = tmp_path / "still"
+    still.mkdir()
+    none = run_cli("clips", "record", "--sensor", f"replay:{kinect_capture(still, frames=(1, 250))}", "--name", "n",
+                   "--seconds", 20, "--clips", library)
+    assert none.returncode == 2 and "no kick" in none.stderr
+    assert [c.name for c in read_library(library)] == ["take_1"]
