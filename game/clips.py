@@ -31,6 +31,7 @@ from game.errors import DataError, UsageError
 from game.user_motion import conformed, listed_clip
 
 FEET = ("left", "right")
+VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".webm", ".m4v")   # a SOURCE OpenCV plays, by its name
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
 
 
@@ -115,8 +116,16 @@ def retargeted(source_path: str, spec, skeleton_file: str | None = None):
     scale = spec.metres_per_unit
     if is_capture(source_path):
         tracked, names, times = tracked_positions(source_path)
-        source = on_frame_grid(tracked, times, shipped.frame_time)
-        return _onto(source, names, spec, shipped)
+        return _onto(on_frame_grid(tracked, times, shipped.frame_time), names, spec, shipped)
+    if Path(source_path).suffix.lower() in VIDEO_SUFFIXES:   # tracked as `--sensor video:` would be, then as its capture
+        import tempfile
+
+        from game.recording import record
+
+        with tempfile.TemporaryDirectory() as tmp:
+            capture = str(Path(tmp) / "video.fvcap")
+            record(f"video:{source_path}", capture, None, None)
+            return retargeted(capture, spec)
     try:
         motion = read_bvh(source_path)
     except BvhError as e:
@@ -172,8 +181,8 @@ def tracked_positions(path: str) -> tuple[np.ndarray, list[str], np.ndarray]:
         kind = parse_spec(header["sensor"], {"skf1-serial": 1, "imu-serial": 1}, 0).kind
     except (RecordingError, SensorSpecError) as e:
         raise DataError(f"{path}: {e}") from None
-    source = SOURCE_CLASSES[kind](path, ReplayTransport(header, chunks), load_sensors().source) \
-        if kind in SOURCE_CLASSES else None
+    settings = load_sensors().source
+    source = SOURCE_CLASSES[kind](path, ReplayTransport(header, chunks), settings) if kind in SOURCE_CLASSES else None
     if not isinstance(source, SkeletonSource):
         raise DataError(f"{path}: a capture of {header['sensor']}, which tracks no body: a clip comes from a body "
                         "tracker's capture (skf1-serial, skf1-udp, camera, video)")
@@ -185,6 +194,12 @@ def tracked_positions(path: str) -> tuple[np.ndarray, list[str], np.ndarray]:
         raise DataError(f"{path}: fewer than two whole frames of a tracker in data/skeletons/trackers.toml "
                         f"({', '.join(maps)})")
     wanted = maps[layout[frames[0].layout]]
+    rows = np.array(sorted({r for ids in wanted.values() for r in ids}))
+    frames = [f for f in frames if f.layout == frames[0].layout
+              and (f.confidence is None or f.confidence[rows].min() >= settings.min_confidence)]   # every joint seen
+    if len(frames) < 2:
+        raise DataError(f"{path}: fewer than two frames in which the tracker saw every joint of the body "
+                        f"(data/skeletons/trackers.toml)")
     names = list(wanted)
     out = np.empty((len(frames), len(names), 3))
     for k, f in enumerate(frames):

@@ -172,3 +172,12 @@ def test_the_cameras_listed_are_those_opencv_opens():
     assert list_cameras(range(4), Device) == [{"index": 2, "width": 640, "height": 480, "sensor": "camera:2"}]
     done = run_cli("sensors", "--json")
     assert done.returncode == 0 and json.loads(done.stdout)["cameras"] == list_cameras()
+
+
+def test_a_video_as_a_clip_is_tracked_and_refused_when_the_body_is_not_all_seen(video, tmp_path):
+    """`clips add VIDEO` tracks it as `--sensor video:` does; the portrait shows no hips, legs
+    or feet, so no frame holds the whole body and nothing joins the library."""
+    library = tmp_path / "lib"
+    added = run_cli("clips", "add", video, "--name", "hopper", "--clips", library)
+    assert added.returncode == 2 and "saw every joint" in added.stderr, added.stderr
+    assert not library.exists() or list(library.iterdir()) == []
