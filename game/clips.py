@@ -108,8 +108,8 @@ def hit_bone(spec, foot: str) -> str:
 
 
 def retargeted(source_path: str, spec, skeleton_file: str | None = None):
-    """The motion of `source_path` (a BVH of any shipped convention and unit, or a capture
-    of a body tracker) on the shipped clips' skeleton, in their unit."""
+    """The motion of `source_path` (a BVH of any shipped convention and unit, a capture of a
+    body tracker, or a video) on the shipped clips' skeleton, in their unit."""
     from engine.sensors.capture import is_capture
 
     shipped = read_bvh(spec.clips[0].path)   # the runtime skeleton and frame rate: the shipped clips'
