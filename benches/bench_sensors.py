@@ -1,9 +1,10 @@
 """Sensor ingest benchmark; prints numbers. Run: .venv/bin/python -m benches.bench_sensors (or ./run bench)
 
-Per frame: tracking a camera's picture (MediaPipe Pose), decoding (bytes to samples) and
-ingesting (samples into the input queue) for each source kind; per IMU sample: the kick estimator. Then the latency from the frame that
-completes a user's kick to the matched clip, in ticks, on the real clips played as a
-30 Hz Kinect.
+Per frame: tracking a camera's picture (MediaPipe Pose), and a match's tick alone and
+beside a tracker running on its thread; decoding (bytes to samples) and ingesting
+(samples into the input queue) for each source kind; per IMU sample: the kick estimator.
+Then the latency from the frame that completes a user's kick to the matched clip, in
+ticks, on the real clips played as a 30 Hz Kinect.
 """
 
 import itertools
@@ -173,11 +174,58 @@ def tracking_ms() -> tuple[float, float] | None:
     return median * 1e3, best * 1e3
 
 
+def ticks_beside_a_tracker(rounds: int = 2) -> list[tuple[float, float]] | None:
+    """Per round, (alone, beside) the median microseconds of one match's tick: timed alone,
+    then while MediaPipe Pose tracks the photograph frame after frame on a worker thread, as
+    a camera's tracker does (engine.sensors.camera); None without the camera extra."""
+    import threading
+
+    try:
+        import cv2
+    except ImportError:
+        return None
+    from matplotlib import cbook
+
+    from engine.sensors.camera import PoseTracker
+
+    frame = cv2.imread(str(cbook.get_sample_data("grace_hopper.jpg", asfileobj=False)))
+    match = Match(seed=0)
+    match.run(240)
+
+    def tick_us() -> float:
+        return per_call(match.step, inner=400, repeats=3)[1] * 1e6
+
+    def track(stop: threading.Event, started: threading.Event) -> None:
+        tracker = PoseTracker()   # made on its thread, as the camera's worker makes it
+        started.set()
+        while not stop.is_set():
+            tracker.track(frame)
+
+    out = []
+    for _ in range(rounds):
+        alone = tick_us()
+        stop, started = threading.Event(), threading.Event()
+        worker = threading.Thread(target=track, args=(stop, started), daemon=True)
+        worker.start()
+        started.wait()
+        try:
+            beside = tick_us()
+        finally:
+            stop.set()
+            worker.join()
+        out.append((alone, beside))
+    return out
+
+
 def main():
     tracked = tracking_ms()
     figure("sensors: a camera frame (600x512) through MediaPipe Pose, on the tracker's thread",
            "no camera extra" if tracked is None else f"{tracked[0]:.1f} ms median, {tracked[1]:.1f} best",
            "33 ms (a 30 fps camera)")
+    beside = ticks_beside_a_tracker()
+    figure("sensors: one match's tick alone / beside a tracker running on its thread",
+           "no camera extra" if beside is None else
+           ", ".join(f"{alone:.0f} / {near:.0f} us" for alone, near in beside), "no worse beside")
     decode, udp_decode, push = skeleton_cost()
     figure("sensors: SKF1 Kinect v2 frame, serial (COBS + CRC + joints), decode", f"{decode:.1f} us", "20 us with ingest")
     figure("sensors: SKF1 Kinect v2 frame, UDP datagram, decode", f"{udp_decode:.1f} us", "20 us with ingest")
