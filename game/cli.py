@@ -151,6 +151,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="worker processes (default: every core); with a local --ray, its CPUs")
     gen.add_argument("--ray", nargs="?", const="local", metavar="ADDRESS",
                      help="run the scenes as Ray tasks: on a Ray started here, or on the cluster at ADDRESS")
+    _clips_option(gen)
     gen.add_argument("--json", action="store_true", help="no progress bar: one JSON line per scene as it "
                                                          "finishes, then the summary")
 
@@ -328,11 +329,13 @@ def cmd_qa(args) -> int:
 def cmd_generate(args) -> int:
     from pathlib import Path
 
+    from game.clips import library_arg
     from game.generate import GenerateRequest, generate
 
+    library = library_arg(args.clips)
     request = GenerateRequest(scenes=args.scenes, out=Path(args.out), seed=args.seed, ticks=args.ticks,
                               sports=tuple(args.sport), teams=tuple(args.teams), user_motions=tuple(args.user_motion),
-                              workers=args.workers, ray=args.ray)
+                              workers=args.workers, ray=args.ray, clips=None if library is None else str(library))
     say = (lambda line: print(json.dumps(line), flush=True)) if args.json else None
     try:
         report = generate(request, quiet=args.json, report_line=say)

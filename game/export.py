@@ -107,14 +107,14 @@ def write_scene(folder: str | os.PathLike, poses: np.ndarray, ball_rows: list[tu
 
 
 def simulate_scene(ticks: int, seed: int, sport_file: str | None = None, teams_file: str | None = None,
-                   user_motion: str | None = None):
-    """`simulate --ticks T --seed S [--sport F] [--teams F] [--user-motion F] --export DIR`
+                   user_motion: str | None = None, clips: Path | None = None):
+    """`simulate --ticks T --seed S [--sport F] [--teams F] [--user-motion F] [--clips DIR] --export DIR`
     up to writing: the match as the run left it and its recorded scene. The user's player
     is driven by `user_motion` (default: the shipped recording)."""
     from game.match import Match
     from game.user_input import UserInput
 
-    match = Match(seed=seed, sport_file=sport_file, teams_file=teams_file)
+    match = Match(seed=seed, sport_file=sport_file, teams_file=teams_file, clips=clips)
     user = UserInput(match, None, user_motion)
     scene = SceneRecorder(match)
     try:

@@ -68,6 +68,7 @@ class SceneJob:
     teams: InputFile | None         # None: the shipped teams, the sport's user player
     user_motion: InputFile | None   # None: the shipped recording
     fingerprint: str                # of every file the scene is made from (scene_fingerprint)
+    clips: InputFile | None = None  # a clip library joined to the shipped clips (a folder); None: none
 
     @property
     def folder(self) -> str:
@@ -76,7 +77,8 @@ class SceneJob:
     def command(self) -> str:
         """The `simulate` line that makes this scene's motion and ball files."""
         words = ["footvolley", "simulate", "--ticks", str(self.ticks), "--seed", str(self.seed)]
-        for flag, f in (("--sport", self.sport), ("--teams", self.teams), ("--user-motion", self.user_motion)):
+        for flag, f in (("--sport", self.sport), ("--teams", self.teams), ("--user-motion", self.user_motion),
+                        ("--clips", self.clips)):
             if f is not None:
                 words += [flag, f.given]
         return shlex.join(words + ["--export", self.folder])
@@ -85,7 +87,7 @@ class SceneJob:
         """The manifest's words for this job."""
         return {"scene": self.index, "folder": self.folder, "seed": self.seed, "ticks": self.ticks,
                 "sport": _given(self.sport), "teams": _given(self.teams), "user_motion": _given(self.user_motion),
-                "command": self.command()}
+                "clips": _given(self.clips), "command": self.command()}
 
 
 def _given(f: InputFile | None) -> str | None:
@@ -94,6 +96,10 @@ def _given(f: InputFile | None) -> str | None:
 
 def _opened(f: InputFile | None) -> str | None:
     return None if f is None else f.path
+
+
+def _folder(f: InputFile | None) -> Path | None:
+    return None if f is None else Path(f.path)
 
 
 @dataclass(frozen=True)
@@ -108,6 +114,7 @@ class GenerateRequest:
     user_motions: tuple[str, ...]       # files or folders; empty: the shipped recording
     workers: int
     ray: str | None                     # None: the process pool; "local": a Ray started here; else its address
+    clips: str | None = None            # a clip library's folder joined to every scene's database; None: none
 
 
 @dataclass(frozen=True)
@@ -178,9 +185,14 @@ def plan(request: GenerateRequest) -> list[SceneJob]:
     sports: list[InputFile | None] = [_input(s, "--sport") for s in request.sports] or [None]
     teams: list[InputFile | None] = [_input(t, "--teams") for t in request.teams] or [None]
     motions = _user_motions(request.user_motions)
+    clips = None
+    if request.clips is not None:
+        if not Path(request.clips).is_dir():
+            raise UsageError(f"--clips {request.clips}: no such folder")
+        clips = InputFile(given=request.clips, path=str(Path(request.clips).resolve()))
     combos = []
     for sport, team in product(sports, teams):
-        match = Match(seed=0, sport_file=_opened(sport), teams_file=_opened(team))
+        match = Match(seed=0, sport_file=_opened(sport), teams_file=_opened(team), clips=_folder(clips))
         for motion in motions:
             UserInput(match, None, _opened(motion)).close()   # a motion it cannot play: a DataError naming the file
             combos.append((sport, team, motion, scene_fingerprint(match, _opened(motion))))
@@ -190,7 +202,7 @@ def plan(request: GenerateRequest) -> list[SceneJob]:
     for k in range(request.scenes):
         sport, team, motion, fingerprint = combos[order[k % len(combos)]]
         jobs.append(SceneJob(index=k, seed=scene_seed(request.seed, k), ticks=request.ticks, sport=sport, teams=team,
-                             user_motion=motion, fingerprint=fingerprint))
+                             user_motion=motion, fingerprint=fingerprint, clips=clips))
     return jobs
 
 
@@ -208,7 +220,8 @@ def make_scene(job: SceneJob) -> dict[str, bytes]:
     from game.play import still_frame
     from game.qa import run_qa
 
-    match, scene = simulate_scene(job.ticks, job.seed, _opened(job.sport), _opened(job.teams), _opened(job.user_motion))
+    match, scene = simulate_scene(job.ticks, job.seed, _opened(job.sport), _opened(job.teams), _opened(job.user_motion),
+                                  _folder(job.clips))
     here = scene_fingerprint(match, _opened(job.user_motion))
     if here != job.fingerprint:
         raise DataError(f"{socket.gethostname()}: the data files of scene {job.index} differ from the ones the run was "

@@ -216,3 +216,26 @@ def test_clips_record_cuts_each_kick_of_a_take_and_adds_it(tmp_path):
                    "--seconds", 20, "--clips", library)
     assert none.returncode == 2 and "no kick" in none.stderr
     assert [c.name for c in read_library(library)] == ["take_1"]
+
+
+def test_generate_joins_a_library_and_each_scene_s_command_says_so(tmp_path):
+    """`generate --clips DIR`: the scene's command line carries --clips, and run again it makes
+    the same files; a library folder that is not there is one error before any work."""
+    import shlex
+
+    library = tmp_path / "lib"
+    add_clip(str(CLIP), "copy", SPEC, library)
+    out = tmp_path / "scenes"
+    done = run_cli("generate", "--scenes", 1, "--ticks", 24, "--out", out, "--clips", library, "--workers", 1, "--json")
+    assert done.returncode == 0, done.stderr
+    (line,) = [json.loads(text) for text in (out / "manifest.jsonl").read_text().splitlines()]
+    assert line["clips"] == str(library)
+    words = shlex.split(line["command"])
+    assert words[words.index("--clips") + 1] == str(library)
+    again = tmp_path / "again"
+    again.mkdir()
+    assert run_cli(*words[1:], cwd=again).returncode == 0
+    for name in ("ball.csv", "player_0_Marta.bvh"):
+        assert (again / line["folder"] / name).read_bytes() == (out / line["folder"] / name).read_bytes()
+    missing = run_cli("generate", "--scenes", 1, "--ticks", 24, "--out", tmp_path / "none", "--clips", tmp_path / "nowhere")
+    assert missing.returncode == 2 and "--clips" in missing.stderr and not (tmp_path / "none").exists()
