@@ -282,18 +282,17 @@ def _toml_string(text: str) -> str:
 LEAD_SECONDS, TAIL_SECONDS = 1.0, 0.5   # kept before a recorded kick's S_H (its run-up) and after (its landing)
 
 
-def recorded_kicks(capture: str, spec) -> list[tuple[int, int, str]]:
-    """(first, last, foot) of every kick in a capture of a body tracker, in frames of its
-    120 Hz grid (tracked_positions resampled), cut as the game cuts a user's kicks online
+def recorded_kicks(tracked: np.ndarray, names: list[str], times: np.ndarray, spec,
+                   fps: float) -> list[tuple[int, int, str]]:
+    """(first, last, foot) of every kick in a body tracker's positions (tracked_positions),
+    in frames of their `fps` grid (on_frame_grid), cut as the game cuts a user's kicks online
     (engine.motion.online_hits, after the stance it calibrates on)."""
     from components.user import USER_WINDOW_FRAMES
     from engine.motion.kick_matching import KickMatcher
     from engine.motion.motion_db import cached
     from engine.motion.online_hits import DetectorState, OnlineHitDetector
 
-    tracked, names, times = tracked_positions(capture)
     rows = [names.index(j) for j in spec.user_joints]
-    fps = 1.0 / read_bvh(spec.clips[0].path).frame_time
     detector = OnlineHitDetector(spec.hit, fps, spec.motion_samples, KickMatcher(cached(spec)[0], spec).leg_length,
                                  spec.matching.calibration_seconds, spec.facing_seconds,
                                  DetectorState(USER_WINDOW_FRAMES))
@@ -317,16 +316,16 @@ def record_clips(sensor: str, name: str, spec, folder: Path, seconds: float, kic
         say(f"recorded {summary['seconds']:.1f} s, {summary['frames']} frames from {sensor}")
         if not os.path.exists(capture):
             raise UsageError(f"--sensor {sensor}: nothing was recorded")
-        kicks = recorded_kicks(capture, spec)
+        tracked, names, times = tracked_positions(capture)
+        shipped = read_bvh(spec.clips[0].path)
+        kicks = recorded_kicks(tracked, names, times, spec, shipped.fps)
         if not kicks:
             raise UsageError(f"--sensor {sensor}: no kick in the {summary['seconds']:.1f} s recorded (stand still "
                              f"for {spec.matching.calibration_seconds:g} s first, then kick)")
-        tracked, names, times = tracked_positions(capture)
-        shipped = read_bvh(spec.clips[0].path)
         grid = on_frame_grid(tracked, times, shipped.frame_time)
+        lead, tail = int(LEAD_SECONDS / shipped.frame_time), int(TAIL_SECONDS / shipped.frame_time)
         out = []
         for k, (first, last, foot) in enumerate(kicks, start=1):
-            lead, tail = int(LEAD_SECONDS / shipped.frame_time), int(TAIL_SECONDS / shipped.frame_time)
             piece = grid[max(0, first - lead):min(grid.shape[0], last + tail + 1)]
             clip_name = f"{name}_{k}"
             _check_new(clip_name, kick_class, spec, folder)
