@@ -12,6 +12,7 @@ class UserJoints(Input):
     """A user sensor sample (systems/user_ingest)."""
     t = Field(np.float64)                          # seconds since the stream's first sample
     joints = Field(np.float64, (USER_JOINTS, 3))   # root, left hip, right hip, left foot, right foot (m, Y up)
+    seat = Field(np.int64, default=0)              # whose: a UserStream's seat (0 alone; a peer's in a session)
 
 
 class KeyKick(Input):
@@ -19,15 +20,18 @@ class KeyKick(Input):
     foot = Field(np.int64)             # 0 left, 1 right
     direction = Field(np.float64)      # degrees from the user's forward
     kick_class = Field(np.int64)       # a KickClass
+    seat = Field(np.int64, default=0)
 
 
 class Control(Input):
     """The player the user drives (systems/user_control)."""
     player = Field(np.int64)           # its number in the user's match
+    seat = Field(np.int64, default=0)
 
 
 class UserStream(Component):
-    """The online hit detector's state (engine.online_hits), so snapshots carry it."""
+    """The online hit detector's state (engine.online_hits), so snapshots carry it. The
+    player that has it is driven by a user: seat 0 alone, each peer's in a network session."""
     frames = Field(np.float64, (USER_WINDOW_FRAMES, USER_JOINTS, 3))
     count = Field(np.int64)            # frames in the buffer
     base = Field(np.int64)             # grid index of buffer row 0
@@ -41,6 +45,7 @@ class UserStream(Component):
     reported_left = Field(np.int64)    # last S_H frame reported per foot
     reported_right = Field(np.int64)
     rejected = Field(np.int64)         # samples dropped: out of order or not finite
+    seat = Field(np.int64)             # the user's: the inputs stamped with it drive this player
 
 
 class KickChoice(Component):

@@ -35,7 +35,8 @@ MATCH_SPACING = 12.0  # m along the net between the courts when one world holds 
 
 class Match:
     def __init__(self, seed: int = 0, sport_file: str | Path | None = None, matches: int = 1,
-                 teams_file: str | Path | None = None, clips: Path | None = None):
+                 teams_file: str | Path | None = None, clips: Path | None = None,
+                 seats: tuple[int, ...] | None = None):
         self.engine = load_engine()
         self.sport = load_sport(sport_file) if sport_file else load_sport()
         self.teams = load_teams(teams_file or TEAMS_FILE, self.sport)
@@ -47,6 +48,8 @@ class Match:
         else:
             raise DataError(f"{self.teams.path}: user: {self.teams.user} does not play in {self.sport.name} "
                             f"(its players: {', '.join(self.names)})")
+        # seat k's user drives player seats[k]: the one user alone, each peer's in a network session
+        self.seats = seats if seats is not None else (() if self.user_player < 0 else (self.user_player,))
         self.spec = load_motions(self.sport.motions)
         if clips is not None:   # the user's clip library joins the shipped clips
             from game.clips import with_library
@@ -72,7 +75,7 @@ class Match:
 
     def _spawn_match(self, k: int) -> None:
         """Match k's players, ball and rally, its court moved k * MATCH_SPACING along the net;
-        the user drives a player of match 0 only."""
+        the users drive players of match 0 only."""
         w, tables = self.world, self.world.resource(MotionTables)
         shift = np.array([0.0, k * MATCH_SPACING])
         match = w.spawn()
@@ -84,8 +87,8 @@ class Match:
             comps = player_components(tables, w.resource(FootTables), p.team, np.array(p.spot) + shift, p.home_yaw)
             comps[PlayerNumber] = {"match": match, "number": i}
             comps[KickChoice] = {"hit": -1, "d_m": float("nan"), "aim": float("nan")}
-            if k == 0 and i == self.user_player:
-                comps[UserStream] = {"reported_left": -1, "reported_right": -1}
+            if k == 0 and i in self.seats:
+                comps[UserStream] = {"reported_left": -1, "reported_right": -1, "seat": self.seats.index(i)}
             players.append(w.spawn(comps))
         w.insert(match, Rally, ball=ball, state=SERVE, pending=NULL, next_hit=-1, next_dm=float("nan"),
                  next_aim=float("nan"), next_receiver=-1,
@@ -93,10 +96,35 @@ class Match:
         self.matches = getattr(self, "matches", []) + [(match, ball, players)]
 
     def step(self, timings: dict | None = None) -> None:
-        w = self.world
-        self._run_tick(self.inputs.drain(w.tick), timings)
-        self.inputs.next_tick = w.tick
+        self.run_inputs(self.inputs.drain(self.world.tick), timings)
+
+    def run_inputs(self, inputs: dict, timings: dict | None = None) -> None:
+        """One tick with these inputs (a network session's merged ones, or the queue's)."""
+        self._run_tick(inputs, timings)
+        self.inputs.next_tick = self.world.tick
         self._note_events()
+
+    def drive(self, seats: tuple[int, ...]) -> None:
+        """Before the first tick: seat k's user drives player seats[k] (a network session's
+        seats, known once every peer has joined). Every peer does this the same way."""
+        w = self.world
+        for entity in w.query(UserStream).entities.tolist():
+            w.remove(entity, UserStream)
+        self.seats = seats
+        for seat, number in enumerate(seats):
+            w.insert(self.players[number], UserStream, reported_left=-1, reported_right=-1, seat=seat)
+
+    def rewound(self, tick: int) -> None:
+        """The world went back to `tick` (a rollback): forget what the report says happened
+        from then on; simulating the ticks again says it anew."""
+        for entry in [e for e in self.passes if e["planned_tick"] >= tick]:
+            self._by_pass = {k: v for k, v in self._by_pass.items() if v is not entry}
+        self.passes = [e for e in self.passes if e["planned_tick"] < tick]
+        for entry in self.passes:
+            if entry.get("arrived_tick", -1) >= tick:
+                entry["contact_error"] = None
+                del entry["arrived_tick"], entry["hit_frame_error"]
+        self.user_kicks = [k for k in self.user_kicks if k["detected_tick"] < tick]
 
     def sync_test(self, depth: int) -> SyncTest:
         """From now on every tick is checked by rolling back `depth` ticks and simulating them
@@ -118,7 +146,7 @@ class Match:
             return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
         return {"engine": digest(ENGINE_FILE), "sport": digest(self.sport.path), "motions": self.spec.fingerprint(),
-                "teams": digest(self.teams.path), "user_player": str(self.user_player)}
+                "teams": digest(self.teams.path), "user_player": ",".join(map(str, self.seats)) or "-1"}
 
     def snapshot(self, path) -> None:
         self.world.snapshot(path, self.fingerprint())

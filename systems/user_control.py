@@ -1,6 +1,7 @@
-"""Input phase: which player the user drives. Input channel Control: the player's number in
-the user's match. The user's stream moves to that player (a fresh stream: the detector
-calibrates again on the new player's first samples)."""
+"""Input phase: which player each user drives. Input channel Control: the player's number in
+the user's match and the user's seat. The seat's stream moves to that player (a fresh
+stream: the detector calibrates again on the new player's first samples), unless another
+seat drives it."""
 
 import numpy as np
 
@@ -14,18 +15,22 @@ def user_control(ctx):
     wanted = ctx.inputs(Control)
     if not wanted.shape[0]:
         return
-    current = ctx.single(UserStream, PlayerNumber)
-    if current is None:
-        return
     players = ctx.query(PlayerNumber)
     rows = players.rows[PlayerNumber]
     match_of = ctx.column(PlayerNumber.match)
-    match = int(match_of[ctx.rows_of(PlayerNumber, np.array([current]))[0]])
-    number = int(wanted["player"][-1])          # the last request of the tick wins
-    mine = (match_of[rows] == match) & (ctx.column(PlayerNumber.number)[rows] == number)
-    if not mine.any():
-        return
-    target = int(players.entities[np.flatnonzero(mine)[0]])
-    if target != current:
-        ctx.commands.remove(current, UserStream)
-        ctx.commands.insert(target, UserStream, reported_left=-1, reported_right=-1)
+    driven = set(ctx.query(UserStream).entities.tolist())
+    for seat in np.unique(wanted["seat"]).tolist():
+        current = ctx.find(UserStream.seat, seat)
+        if current is None:
+            continue
+        match = int(match_of[ctx.rows_of(PlayerNumber, np.array([current]))[0]])
+        number = int(wanted["player"][wanted["seat"] == seat][-1])   # the seat's last request of the tick wins
+        mine = (match_of[rows] == match) & (ctx.column(PlayerNumber.number)[rows] == number)
+        if not mine.any():
+            continue
+        target = int(players.entities[np.flatnonzero(mine)[0]])
+        if target not in driven:   # a player another seat drives stays theirs
+            ctx.commands.remove(current, UserStream)
+            ctx.commands.insert(target, UserStream, reported_left=-1, reported_right=-1, seat=seat)
+            driven.discard(current)
+            driven.add(target)

@@ -4,8 +4,11 @@ plays at its next touch (KickChoice) towards the player its aim picks (systems/r
 is announced (UserKickDetected).
 
 Input channel UserJoints: one record per sensor sample, its time and the root, left hip,
-right hip, left foot and right foot positions (x, y, z) in metres, Y up.
+right hip, left foot and right foot positions (x, y, z) in metres, Y up, and the seat of
+the user whose sensor sent it (the player with that UserStream seat plays its kicks).
 """
+
+import numpy as np
 
 from components.user import KickChoice, UserJoints, UserKickDetected, UserStream
 from engine.ecs import system
@@ -18,22 +21,23 @@ def user_ingest(ctx):
     samples = ctx.inputs(UserJoints)
     if not samples.shape[0]:
         return
-    user = ctx.single(UserStream, KickChoice)
-    if user is None:
-        return  # nobody is driven by the user: the samples are recorded and ignored
     k = ctx.resource(KickMatcher)
-    detector = OnlineHitDetector(k.spec.hit, 1.0 / ctx.dt, k.spec.motion_samples, k.leg_length,
-                                 k.spec.matching.calibration_seconds, k.spec.facing_seconds,
-                                 ctx.row_view(UserStream, user))
-    for t, joints in zip(samples["t"].tolist(), samples["joints"]):
-        for kick in detector.push(t, joints):
-            m = match_kick(k.db, kick.features, k.spec.matching, k.spec.mirror_prefixes)
-            if m is None:
-                continue
-            choice = ctx.row_view(KickChoice, user)
-            choice.hit, choice.d_m, choice.aim = m.hit, m.D_m, m.aim
-            ctx.events(UserKickDetected).emit(
-                player=user, tick=ctx.tick, first_frame=kick.first_frame, last_frame=kick.last_frame,
-                foot=0 if kick.foot == "left" else 1, v_max=kick.v_max, hit=m.hit, variant=m.variant,
-                d_m=m.D_m, aim=m.aim)
-
+    for seat in np.unique(samples["seat"]).tolist():   # each user's samples, seats in order
+        user = ctx.find(UserStream.seat, seat)
+        if user is None:
+            continue  # nobody is driven from this seat: the samples are recorded and ignored
+        detector = OnlineHitDetector(k.spec.hit, 1.0 / ctx.dt, k.spec.motion_samples, k.leg_length,
+                                     k.spec.matching.calibration_seconds, k.spec.facing_seconds,
+                                     ctx.row_view(UserStream, user))
+        mine = samples[samples["seat"] == seat]
+        for t, joints in zip(mine["t"].tolist(), mine["joints"]):
+            for kick in detector.push(t, joints):
+                m = match_kick(k.db, kick.features, k.spec.matching, k.spec.mirror_prefixes)
+                if m is None:
+                    continue
+                choice = ctx.row_view(KickChoice, user)
+                choice.hit, choice.d_m, choice.aim = m.hit, m.D_m, m.aim
+                ctx.events(UserKickDetected).emit(
+                    player=user, tick=ctx.tick, first_frame=kick.first_frame, last_frame=kick.last_frame,
+                    foot=0 if kick.foot == "left" else 1, v_max=kick.v_max, hit=m.hit, variant=m.variant,
+                    d_m=m.D_m, aim=m.aim)

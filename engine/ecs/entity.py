@@ -129,6 +129,23 @@ class EntityAllocator:
             "free": self._free[order].copy(),
         }
 
+    def save(self) -> EntityAllocator:
+        """A copy, for a rollback (World.save_state)."""
+        out = EntityAllocator.__new__(EntityAllocator)
+        out.generations, out.alive, out._free = self.generations.copy(), self.alive.copy(), self._free.copy()
+        out._free_head, out._free_count, out.slots_used = self._free_head, self._free_count, self.slots_used
+        return out
+
+    def restore(self, saved: EntityAllocator) -> None:
+        """Back to what `save` gave (which stays as it is, to be restored again)."""
+        for name in ("generations", "alive", "_free"):
+            mine, theirs = getattr(self, name), getattr(saved, name)
+            if mine.shape == theirs.shape:
+                np.copyto(mine, theirs)
+            else:
+                setattr(self, name, theirs.copy())
+        self._free_head, self._free_count, self.slots_used = saved._free_head, saved._free_count, saved.slots_used
+
     @classmethod
     def from_state(cls, arrays: dict[str, np.ndarray]) -> EntityAllocator:
         used = arrays["generations"].shape[0]

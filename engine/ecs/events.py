@@ -11,7 +11,7 @@ one-element count array that the kernel advances; plain Python uses `emit(...)`.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -19,11 +19,39 @@ from engine.ecs.errors import SchemaError
 from engine.ecs.schema import Event
 
 
+def _arena_bytes(event: type[Event], capacity: int) -> int:
+    at = 0
+    for f in event.fields:
+        at = -(-at // _ALIGN) * _ALIGN + capacity * int(np.prod(f.shape, dtype=np.int64)) * f.dtype.itemsize
+    return at
+
+
+_ALIGN = 16
+
+
+class BufferState(NamedTuple):
+    rows: int
+    capacity: int
+    arena: np.ndarray | None   # a copy of the arena; None when it held nothing
+
+
 class _Buffer:
+    """One tick's events: the columns are contiguous blocks of one byte arena, so a buffer
+    is saved and restored as one copy."""
+
     def __init__(self, event: type[Event], capacity: int):
+        self.event = event
         self.count = np.zeros(1, np.int64)
-        self.columns = {f.name: np.zeros((capacity,) + f.shape, f.dtype) for f in event.fields}
-        self.capacity = capacity
+        self._use(capacity, np.zeros(_arena_bytes(event, capacity), np.uint8))
+
+    def _use(self, capacity: int, arena: np.ndarray) -> None:
+        self.capacity, self.arena = capacity, arena
+        self.columns, at = {}, 0
+        for f in self.event.fields:
+            at = -(-at // _ALIGN) * _ALIGN
+            n = capacity * int(np.prod(f.shape, dtype=np.int64)) * f.dtype.itemsize
+            self.columns[f.name] = arena[at:at + n].view(f.dtype).reshape((capacity,) + f.shape)
+            at += n
 
     def grow_to(self, needed: int) -> None:
         if needed <= self.capacity:
@@ -31,11 +59,22 @@ class _Buffer:
         cap = self.capacity
         while cap < needed:
             cap *= 2
-        for name, col in self.columns.items():
-            grown = np.zeros((cap,) + col.shape[1:], col.dtype)
-            grown[: self.capacity] = col[: self.capacity]
-            self.columns[name] = grown
-        self.capacity = cap
+        old = self.columns
+        self._use(cap, np.zeros(_arena_bytes(self.event, cap), np.uint8))
+        for name, col in old.items():
+            self.columns[name][: col.shape[0]] = col
+
+    def save(self) -> BufferState:
+        n = int(self.count[0])
+        return BufferState(n, self.capacity, self.arena.copy() if n else None)
+
+    def restore(self, saved: BufferState) -> None:
+        if saved.arena is not None:
+            if saved.capacity == self.capacity:
+                np.copyto(self.arena, saved.arena)
+            else:   # the capacity it had when saved, its columns laid out for it
+                self._use(saved.capacity, saved.arena.copy())
+        self.count[0] = saved.rows
 
     def view(self) -> dict[str, np.ndarray]:
         n = int(self.count[0])
@@ -89,6 +128,25 @@ class EventChannel:
         return buf.columns, buf.count
 
     # -- state for hashing and snapshots -------------------------------------------
+    def save(self) -> tuple[BufferState, BufferState]:
+        return self._current.save(), self._previous.save()
+
+    def restore(self, saved: tuple[BufferState, BufferState]) -> None:
+        self._current.restore(saved[0])
+        self._previous.restore(saved[1])
+
+    def saved_arrays(self, saved: tuple[BufferState, BufferState]) -> dict[str, np.ndarray]:
+        """What state_arrays gives, of a saved state."""
+        out: dict[str, np.ndarray] = {}
+        for tag, buf in zip(("cur", "prev"), saved):
+            out[f"{tag}#count"] = np.array([buf.rows], np.int64)
+            view = _Buffer(self.event, 1)
+            if buf.arena is not None:
+                view._use(buf.capacity, buf.arena)
+            for f in self.event.fields:
+                out[f"{tag}.{f.name}"] = view.columns[f.name][:buf.rows]
+        return out
+
     def state_arrays(self) -> dict[str, np.ndarray]:
         out = {}
         for tag, buf in (("cur", self._current), ("prev", self._previous)):

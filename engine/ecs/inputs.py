@@ -64,17 +64,20 @@ class InputQueue:
                          for c in self.channels]
         self._recording: BinaryIO | None = None
         self.next_tick = 0  # the tick a live push lands on; the game loop keeps it current
+        self.about: dict[str, Any] = {}   # the last loaded recording's `about` (record_to)
 
     def push(self, channel: type[Input], tick: int | None = None, **values: Any) -> None:
         """Queue one record of `channel`, its fields given by name, for `tick` (default:
-        next_tick). A missing, unknown or misshapen field is a SchemaError."""
+        next_tick); a field with a default may be left out. A missing, unknown or misshapen
+        field is a SchemaError."""
         number = self._channel(channel)
         names, shapes, dtype = self._layouts[number]
-        if len(values) != len(names) or not all(n in values for n in names):
+        defaults = {f.name: f.default for f in channel.fields if f.default is not None and f.name not in values}
+        if len(values) + len(defaults) != len(names) or not all(n in values or n in defaults for n in names):
             raise SchemaError(f"input {channel.__name__} takes {list(names)}, got {sorted(values)}")
         record = np.zeros((), dtype)
         for name, shape in zip(names, shapes):
-            value = values[name]
+            value = values[name] if name in values else defaults[name]
             if _shape(value) != shape:  # exactly the declared shape: nothing is broadcast
                 raise SchemaError(f"input {channel.__name__}.{name} has shape {shape}, got {_shape(value)}")
             try:
@@ -87,19 +90,37 @@ class InputQueue:
     def drain(self, tick: int) -> dict[type[Input], np.ndarray]:
         """All records stamped `tick`, per channel, in arrival order; later ticks stay queued.
         A recording receives exactly what is drained: what entered the simulation."""
-        records = self._pending.pop(tick, None)
+        records = self.take(tick)
+        self.write(tick, records)
+        return self.pack(records)
+
+    def take(self, tick: int) -> list[tuple[int, np.ndarray]]:
+        """The records stamped `tick` as (channel number, record), taken off the queue and not
+        recorded: a network session sends them and decides when they enter the simulation."""
+        return self._pending.pop(tick, [])
+
+    def pack(self, records: list[tuple[int, np.ndarray]]) -> dict[type[Input], np.ndarray]:
+        """(channel number, record) pairs as a tick's input: per channel, in the order given."""
         if not records:
             return self._empty
-        if self._recording is not None:
-            for number, record in records:
-                payload = record.tobytes()
-                self._recording.write(_RECORD.pack(tick, number, len(payload)) + payload)
-            self._recording.flush()
         out = {}
         for number, channel in enumerate(self.channels):
             rows = [r for n, r in records if n == number]
             out[channel] = np.stack(rows) if rows else self._empty[channel]
         return out
+
+    def write(self, tick: int, records: list[tuple[int, np.ndarray]]) -> None:
+        """Append a tick's records to the recording, if one is being made."""
+        if self._recording is None or not records:
+            return
+        for number, record in records:
+            payload = record.tobytes()
+            self._recording.write(_RECORD.pack(tick, number, len(payload)) + payload)
+        self._recording.flush()
+
+    def record_dtypes(self) -> tuple[np.dtype, ...]:
+        """Each channel's packed record, by channel number."""
+        return tuple(layout[2] for layout in self._layouts)
 
     def pending_ticks(self) -> list[int]:
         return sorted(self._pending)
@@ -112,10 +133,13 @@ class InputQueue:
             raise SchemaError(f"no input channel {getattr(channel, '__name__', channel)!r}; the channels are {names}") from None
 
     # -- recording and replay ------------------------------------------------------
-    def record_to(self, path: str | os.PathLike[str]) -> None:
-        """From now on, append every drained record to `path` (a new file)."""
+    def record_to(self, path: str | os.PathLike[str], about: dict[str, Any] | None = None) -> None:
+        """From now on, append every drained record to `path` (a new file); `about` goes in
+        its header (what a replay must know besides the records: who drove whom, say)."""
         f = open(path, "wb")
-        header = {"channels": {c.__name__: c.describe() for c in self.channels}}
+        header: dict[str, Any] = {"channels": {c.__name__: c.describe() for c in self.channels}}
+        if about:
+            header["about"] = about
         f.write(MAGIC + json.dumps(header, sort_keys=True).encode() + b"\n")
         self._recording = f
 
@@ -146,10 +170,11 @@ class InputQueue:
             if channel is None:
                 raise RecordingError(f"{where}: recorded channel {name!r} is not one of "
                                      f"{', '.join(self._by_name)}")
-            if saved[name] != channel.describe():
+            recorded = channel.record_dtype() if saved[name] == channel.describe() else _older_layout(channel, saved[name])
+            if recorded is None:
                 raise RecordingError(f"{where}: recorded channel {name} has fields {saved[name]}; this game's "
                                      f"{name} has {channel.describe()}")
-            layouts.append((self._number[channel], channel.record_dtype()))
+            layouts.append((self._number[channel], recorded, channel))
         pos, count = body, 0
         while pos < len(data):
             if pos + _RECORD.size > len(data):
@@ -158,15 +183,37 @@ class InputQueue:
             pos += _RECORD.size
             if number >= len(layouts):
                 raise RecordingError(f"{where}: record at byte {pos - _RECORD.size} names channel {number}")
-            ours, dtype = layouts[number]
+            ours, dtype, channel = layouts[number]
             if nbytes != dtype.itemsize or pos + nbytes > len(data):
                 raise RecordingError(f"{where}: record at byte {pos - _RECORD.size} has a bad length {nbytes}")
             if tick >= from_tick:
-                record = np.frombuffer(data, dtype, 1, pos).reshape(()).copy()
+                record = _with_defaults(channel, np.frombuffer(data, dtype, 1, pos).reshape(()))
                 self._pending.setdefault(tick, []).append((ours, record))
                 count += 1
             pos += nbytes
+        about = header.get("about")
+        self.about = about if isinstance(about, dict) else {}
         return count
+
+
+def _older_layout(channel: type[Input], recorded: list[Any]) -> np.dtype | None:
+    """The record layout of a recording made before some of `channel`'s fields were declared
+    (each of those has a default), or None if `recorded` is not such a layout."""
+    current = channel.describe()
+    missing = [f for f, described in zip(channel.fields, current) if described not in recorded]
+    if [d for d in current if d in recorded] != recorded or any(f.default is None for f in missing):
+        return None
+    return np.dtype([(f.name, f.dtype, f.shape) for f in channel.fields if f not in missing])
+
+
+def _with_defaults(channel: type[Input], recorded: np.ndarray) -> np.ndarray:
+    """A recorded record in the channel's own layout; fields it lacks take their defaults."""
+    if recorded.dtype == channel.record_dtype():
+        return recorded.copy()
+    record = np.zeros((), channel.record_dtype())
+    for f in channel.fields:
+        record[f.name] = recorded[f.name] if f.name in (recorded.dtype.names or ()) else f.default
+    return record
 
 
 def _starts_with(path: str | os.PathLike[str], magic: bytes) -> bool:

@@ -145,6 +145,16 @@ class SystemContext:
             raise SchemaError(f"system {self.system.name} expects one entity with {names}, found {len(q)}")
         return int(q.entities[0]) if len(q) else None
 
+    def find(self, field: Field, value: int) -> int | None:
+        """The first entity (in the store's order) whose `field` equals `value`, or None: the
+        player a user's seat drives, say."""
+        component = field.owner
+        if not (isinstance(component, type) and issubclass(component, Component)):
+            raise SchemaError(f"{field!r} is not a component's field")
+        q = self.query(component)
+        hits = np.flatnonzero(self.column(field)[q.rows[component]] == value)
+        return int(q.entities[hits[0]]) if hits.shape[0] else None
+
     def column(self, field: Field) -> np.ndarray:
         """A field's live column (`ctx.column(PendingPass.launch_tick)`); read-only unless written."""
         cached = self._columns.get(field)

@@ -24,10 +24,11 @@ ANY = -1  # a Table field's dimension that its data sets (a clip's joint count, 
 class Field:
     """One column of a component or event: a numpy dtype and a per-row shape."""
 
-    __slots__ = ("dtype", "shape", "name", "owner")
+    __slots__ = ("dtype", "shape", "name", "owner", "default")
 
-    def __init__(self, dtype: npt.DTypeLike, shape: tuple[int, ...] = ()):
+    def __init__(self, dtype: npt.DTypeLike, shape: tuple[int, ...] = (), default: float | None = None):
         self.dtype = np.dtype(dtype)
+        self.default = default  # an input field's value in recordings made before it was declared
         if self.dtype.kind not in _ALLOWED_KINDS:
             raise TypeError(f"field dtype {self.dtype} is not a bool, integer or float type")
         self.shape = tuple(int(s) for s in shape)

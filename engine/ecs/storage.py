@@ -4,11 +4,17 @@ This is a sparse set (EnTT style): `entities[row]` is the id stored in a dense r
 `row_of[slot]` maps an entity's slot back to its row (-1 when absent). Every field is
 one numpy array whose first axis is the row. Rows stay dense: removing a row moves the
 last row into the hole, so a column's first `count` rows are always the live data.
+
+The columns (and `entities`) are contiguous blocks of one byte arena, so the store's
+whole state is one copy (`save`) and one copy back (`restore`): a rollback saves every
+tick. `version` is a number no other structure of any store has had: a cached query
+or column is valid while the version it was made at is the store's.
 """
 
 from __future__ import annotations
 
-from typing import Any
+import itertools
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -16,19 +22,60 @@ from engine.ecs.entity import INDEX_MASK
 from engine.ecs.errors import SchemaError
 from engine.ecs.schema import Component
 
+_NUMBERS = itertools.count(1)   # versions and arenas, unique in the process
+_ALIGN = 16
+FIRST_ARENA_BYTES = 1 << 14
+
+
+class StoreState(NamedTuple):   # a tuple, not a dataclass: made for every store on every tick of a rollback session
+    """A store's state in memory (ComponentStore.save)."""
+    capacity: int
+    rows: int               # its count
+    arena: np.ndarray       # a copy of the byte arena: entities and every column
+    row_of: np.ndarray
+    version: int
+    arena_id: int           # which arena it was copied from
+
 
 class ComponentStore:
-    def __init__(self, component: type[Component], capacity: int = 16):
+    def __init__(self, component: type[Component], capacity: int | None = None):
         self.component = component
         self.count = 0
-        self.entities = np.full(capacity, -1, np.int64)
+        self._layout = [("entities", np.dtype(np.int64), ())] + [(f.name, f.dtype, f.shape) for f in component.fields]
+        if capacity is None:   # 16 rows, fewer of a big component (a user's stream): a save copies the arena
+            capacity = max(1, min(16, FIRST_ARENA_BYTES // self._arena_bytes(1)))
         self.row_of = np.full(capacity, -1, np.int32)
-        self.columns = {f.name: np.zeros((capacity,) + f.shape, f.dtype) for f in component.fields}
-        self.version = 0  # bumped on every structural change; queries cache against it
+        self._use_arena(capacity, None)
+        self.entities[:] = -1
+        self.version = next(_NUMBERS)  # a new number on every structural change; queries cache against it
 
     @property
     def capacity(self) -> int:
-        return self.entities.shape[0]
+        return self._capacity
+
+    def views(self, arena: np.ndarray, capacity: int) -> dict[str, np.ndarray]:
+        """`entities` and each column as views of an arena laid out for `capacity` rows."""
+        out, at = {}, 0
+        for name, dtype, shape in self._layout:
+            at = -(-at // _ALIGN) * _ALIGN
+            n = capacity * int(np.prod(shape, dtype=np.int64))
+            out[name] = arena[at:at + n * dtype.itemsize].view(dtype).reshape((capacity,) + shape)
+            at += n * dtype.itemsize
+        return out
+
+    def _arena_bytes(self, capacity: int) -> int:
+        at = 0
+        for _, dtype, shape in self._layout:
+            at = -(-at // _ALIGN) * _ALIGN + capacity * int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+        return at
+
+    def _use_arena(self, capacity: int, arena: np.ndarray | None) -> None:
+        self.arena = np.zeros(self._arena_bytes(capacity), np.uint8) if arena is None else arena
+        self._arena_id = next(_NUMBERS)
+        self._capacity = capacity
+        views = self.views(self.arena, capacity)
+        self.entities = views.pop("entities")
+        self.columns = views
 
     def column(self, name: str) -> np.ndarray:
         """The live rows of one field (a view: writes go to the store)."""
@@ -53,7 +100,7 @@ class ComponentStore:
             self.row_of[slot] = row
             for col in self.columns.values():
                 col[row] = 0
-            self.version += 1
+            self.version = next(_NUMBERS)
         if values:
             self._assign(row, values)
         return row
@@ -72,7 +119,7 @@ class ComponentStore:
         for col in self.columns.values():
             col[rows] = 0
         self.count += n
-        self.version += 1
+        self.version = next(_NUMBERS)
         return rows
 
     def remove(self, slot: int) -> bool:
@@ -90,7 +137,7 @@ class ComponentStore:
         self.entities[last] = -1
         self.row_of[slot] = -1
         self.count = last
-        self.version += 1
+        self.version = next(_NUMBERS)
         return True
 
     def _assign(self, row: int, values: dict[str, Any]) -> None:
@@ -110,14 +157,13 @@ class ComponentStore:
 
     def _grow_rows(self) -> None:
         n = self.capacity
-        entities = np.full(2 * n, -1, np.int64)
-        entities[:n] = self.entities
-        self.entities = entities
-        for name, col in self.columns.items():
-            grown = np.zeros((2 * n,) + col.shape[1:], col.dtype)
-            grown[:n] = col
-            self.columns[name] = grown
-        self.version += 1  # views handed out before the growth point at old buffers
+        entities, columns = self.entities, self.columns
+        self._use_arena(2 * n, None)
+        self.entities[:n] = entities
+        self.entities[n:] = -1
+        for name, col in columns.items():
+            self.columns[name][:n] = col
+        self.version = next(_NUMBERS)  # views handed out before the growth point at old buffers
 
     def row_view(self, row: int) -> RowView:
         return RowView(self, row)
@@ -129,11 +175,36 @@ class ComponentStore:
             out["f." + f.name] = self.columns[f.name][: self.count]
         return out
 
+    def save(self) -> StoreState:
+        return StoreState(capacity=self._capacity, rows=self.count, arena=self.arena.copy(), row_of=self.row_of.copy(),
+                          version=self.version, arena_id=self._arena_id)
+
+    def restore(self, state: StoreState) -> None:
+        """Back to a state `save` gave. Into the same arena it keeps the saved version (the
+        structure is the saved one, so queries cached then are valid again); into another,
+        a new one."""
+        if state.arena_id == self._arena_id:
+            np.copyto(self.arena, state.arena)
+            if self.version != state.version:
+                self.row_of = state.row_of.copy()
+            self.version = state.version
+        else:
+            self._use_arena(state.capacity, state.arena.copy())
+            self.row_of = state.row_of.copy()
+            self.version = next(_NUMBERS)
+        self.count = state.rows
+
+    def saved_arrays(self, state: StoreState) -> dict[str, np.ndarray]:
+        """What state_arrays gives, of a saved state."""
+        views = self.views(state.arena, state.capacity)
+        return {"entities": views["entities"][: state.rows],
+                **{"f." + f.name: views[f.name][: state.rows] for f in self.component.fields}}
+
     def clear(self) -> None:
         self.row_of[:] = -1
         self.entities[:] = -1
         self.count = 0
-        self.version += 1
+        self.version = next(_NUMBERS)
 
     def load_state(self, arrays: dict[str, np.ndarray]) -> None:
         entities = arrays["entities"]
@@ -149,7 +220,7 @@ class ComponentStore:
         self.row_of[slots] = np.arange(n, dtype=np.int32)
         for f in self.component.fields:
             self.columns[f.name][:n] = arrays["f." + f.name]
-        self.version += 1
+        self.version = next(_NUMBERS)
 
 
 class RowView:

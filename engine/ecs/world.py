@@ -7,7 +7,6 @@ it, `snapshot()` saves all of it, and nothing else may influence a tick.
 
 from __future__ import annotations
 
-import copy
 import hashlib
 import json
 import os
@@ -22,10 +21,10 @@ from engine.ecs.atomic import atomic_path
 from engine.ecs.commands import CommandBuffer
 from engine.ecs.entity import INDEX_BITS, INDEX_MASK, EntityAllocator
 from engine.ecs.errors import SchemaError, SnapshotError
-from engine.ecs.events import EventChannel
+from engine.ecs.events import BufferState, EventChannel
 from engine.ecs.schedule import Plugin
 from engine.ecs.schema import Component, Event, Field, declared
-from engine.ecs.storage import ComponentStore
+from engine.ecs.storage import ComponentStore, StoreState
 
 SNAPSHOT_FORMAT = "footvolley-engine-snapshot/2"  # 2: a data-file fingerprint in its metadata
 R = TypeVar("R")
@@ -53,10 +52,14 @@ class Query:
 
 @dataclass(frozen=True)
 class WorldState:
-    """A world's whole state in memory (World.save_state): a snapshot without the file."""
-    arrays: dict[str, np.ndarray]   # named as in a snapshot: "tick", "alloc/...", "component/...", "event/..."
-    rng: dict[str, Any]             # the generator's bit_generator.state
+    """A world's whole state in memory (World.save_state): a snapshot without the file, each
+    store, event buffer and the allocator as one copy (what a rollback saves every tick)."""
+    tick: int
     seed: int
+    rng: dict[str, Any]             # the generator's bit_generator.state
+    entities: EntityAllocator
+    stores: dict[type[Component], StoreState]
+    channels: dict[type[Event], tuple[BufferState, BufferState]]
 
 
 class World:
@@ -233,21 +236,22 @@ class World:
         h.update(self._rng_state().encode())
         return h.hexdigest()
 
-    def snapshot(self, path: str | os.PathLike[str], fingerprint: dict[str, str] | None = None) -> None:
-        """Save the state to `path`, atomically: the file is whole or untouched. `fingerprint`
-        names what the state was made from (the game's data files); restore checks it."""
+    def snapshot(self, path: str | os.PathLike[str], fingerprint: dict[str, str] | None = None,
+                 state: WorldState | None = None) -> None:
+        """Save the state (or `state`, one save_state gave) to `path`, atomically: the file is
+        whole or untouched. `fingerprint` names what the state was made from (the game's data
+        files); restore checks it."""
+        saved = state or self.save_state()
+        arrays = self.state_arrays(saved)
+        owners = {tuple(key.split("/")[:2]) for key in arrays if key.startswith(("component/", "event/"))}
         meta = {
             "format": SNAPSHOT_FORMAT,
-            "seed": self.seed,
+            "seed": saved.seed,
             "dt": self.dt,
-            "rng": self.rng.bit_generator.state,
+            "rng": saved.rng,
             "fingerprint": dict(fingerprint or {}),
-            "schemas": {
-                **{s.component.schema_key(): s.component.describe() for s in self._stores.values() if s.count},
-                **{c.event.schema_key(): c.event.describe() for c in self._channels.values() if not c.is_empty()},
-            },
+            "schemas": {f"{kind}:{owner}": declared(f"{kind}:{owner}").describe() for kind, owner in sorted(owners)},
         }
-        arrays = dict(self._state_items())
         arrays["meta"] = np.frombuffer(json.dumps(meta, sort_keys=True).encode(), np.uint8)
         named: dict[str, Any] = {k.replace("/", "~"): v for k, v in arrays.items()}  # npz names hold no "/"
         with atomic_path(path) as tmp, open(tmp, "wb") as f:
@@ -269,13 +273,47 @@ class World:
 
     def save_state(self) -> WorldState:
         """The whole state, copied, in memory: what a snapshot holds, for a rollback."""
-        return WorldState(arrays={name: np.array(arr, copy=True) for name, arr in self._state_items()},
-                          rng=copy.deepcopy(dict(self.rng.bit_generator.state)), seed=self.seed)
+        return WorldState(tick=self.tick, seed=self.seed, rng=dict(self.rng.bit_generator.state),
+                          entities=self.entities.save(),
+                          stores={c: store.save() for c, store in self._stores.items()},
+                          channels={e: channel.save() for e, channel in self._channels.items()})
 
     def load_state(self, state: WorldState) -> None:
-        """Go back to a state save_state gave (of this world: not checked as a file is)."""
-        grouped, _ = _grouped(state.arrays)
-        self._replace_state(state.arrays, grouped, copy.deepcopy(state.rng), state.seed)
+        """Go back to a state save_state gave (of this world: not checked as a file is). A
+        store whose structure is the saved one keeps its cached queries valid."""
+        self.tick, self.seed = state.tick, state.seed
+        self.rng.bit_generator.state = state.rng
+        self.entities.restore(state.entities)
+        if len(self.commands):
+            self.commands = CommandBuffer(self)
+        for component, store in self._stores.items():
+            saved = state.stores.get(component)
+            if saved is None:
+                store.clear()   # a store made after the save
+            else:
+                store.restore(saved)
+        for event, channel in self._channels.items():
+            if event in state.channels:
+                channel.restore(state.channels[event])
+            else:
+                channel.load_state(_empty_event_state(event))
+
+    def state_arrays(self, state: WorldState) -> dict[str, np.ndarray]:
+        """A saved state's arrays, named and ordered as _state_items names the world's."""
+        out = {"tick": np.array([state.tick], np.int64)}
+        for name, arr in state.entities.state_arrays().items():
+            out["alloc/" + name] = arr
+        for component in sorted(state.stores, key=lambda c: c.__name__):
+            saved = state.stores[component]
+            if saved.rows:
+                for name, arr in self._stores[component].saved_arrays(saved).items():
+                    out[f"component/{component.__name__}/{name}"] = arr
+        for event in sorted(state.channels, key=lambda e: e.__name__):
+            cur, prev = state.channels[event]
+            if cur.rows or prev.rows:
+                for name, arr in self._channels[event].saved_arrays((cur, prev)).items():
+                    out[f"event/{event.__name__}/{name}"] = arr
+        return out
 
     def _replace_state(self, arrays: dict[str, np.ndarray], grouped: dict[str, dict[str, dict[str, np.ndarray]]],
                        rng: dict[str, Any], seed: int) -> None:

@@ -83,3 +83,40 @@ def test_push_checks_channel_fields_and_shape():
         q.push(Key, code=5)
     with pytest.raises(SchemaError, match=r"Key takes \['code'\], got \['cod'\]"):
         q.push(Key, cod=(1, 2))
+
+
+class SeatedKey(Input):   # Key, with a field declared after recordings of Key were made
+    code = Field(np.int32, (2,))
+    seat = Field(np.int64, default=3)
+
+
+def test_a_recording_made_before_a_defaulted_field_was_declared_loads_with_the_default(tmp_path):
+    path = tmp_path / "old.rec"
+    q = InputQueue((Key,))
+    q.record_to(path)
+    q.push(Key, tick=0, code=(4, 5))
+    q.drain(0)
+    q.close()
+    newer = InputQueue((SeatedKey,))
+    assert newer.load(_write(tmp_path / "k.rec", path)) == 1
+    got = newer.drain(0)[SeatedKey]
+    assert got["code"].tolist() == [[4, 5]] and got["seat"].tolist() == [3]
+    newer.push(SeatedKey, tick=1, code=(1, 2))      # a defaulted field may be left out ...
+    assert newer.drain(1)[SeatedKey]["seat"].tolist() == [3]
+    with pytest.raises(SchemaError, match="takes"):  # ... a field without one may not
+        newer.push(SeatedKey, tick=1, seat=1)
+
+
+def _write(to, source):
+    to.write_bytes(source.read_bytes().replace(b'"Key"', b'"SeatedKey"', 1))
+    return to
+
+
+def test_a_recording_says_what_it_is_about(tmp_path):
+    path = tmp_path / "about.rec"
+    q = InputQueue(CHANNELS)
+    q.record_to(path, {"seats": [0, 4]})
+    q.close()
+    replay = InputQueue(CHANNELS)
+    replay.load(path)
+    assert replay.about == {"seats": [0, 4]}

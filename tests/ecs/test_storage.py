@@ -61,3 +61,28 @@ def test_store_matches_a_dictionary_model(ops):
     q = world.query(Slot)
     assert sorted(q.entities.tolist()) == sorted(expected)
     assert np.array_equal(store.column("value")[q.rows[Slot]], np.array([expected[e] for e in q.entities.tolist()], np.int64).reshape(-1))
+
+
+def test_a_restored_store_answers_queries_as_it_did_when_saved():
+    """A rollback restores the arena in place and keeps the saved version, so a query cached
+    then is valid again; one whose structure or arena changed since is made anew."""
+    world = World()
+    ids = [world.spawn({Slot: {"value": v}}) for v in range(3)]
+    saved = world.save_state()
+    before = world.query(Slot)
+    world.despawn(ids[0])
+    for v in range(40):                      # past the capacity: a new arena
+        world.spawn({Slot: {"value": 100 + v}, Pair: {"a": (v, v), "flag": True}})
+    assert len(world.query(Slot)) == 42
+    world.load_state(saved)
+    after = world.query(Slot)
+    assert after.entities.tolist() == before.entities.tolist() == ids
+    assert world.store(Slot).column("value").tolist() == [0, 1, 2] and len(world.query(Pair)) == 0
+    world.spawn({Slot: {"value": 7}})        # and it goes on from there
+    assert sorted(world.store(Slot).column("value").tolist()) == [0, 1, 2, 7]
+    world.load_state(saved)                  # the same state twice: it is not used up
+    assert world.store(Slot).column("value").tolist() == [0, 1, 2]
+    cached, saved = world.query(Slot), world.save_state()
+    world.spawn({Slot: {"value": 8}})        # a structural change in the same arena, not queried ...
+    world.load_state(saved)
+    assert world.query(Slot) is cached       # ... so the query cached at the save is the answer again
