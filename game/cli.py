@@ -13,6 +13,7 @@ from typing import NoReturn
 
 from engine.ecs import EngineError
 from engine.ecs.rollback import DesyncError
+from engine.net.session import SessionDesync
 from game.config.sport import MAX_FLIGHT_SECONDS
 from game.errors import DataError, UsageError
 
@@ -110,6 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--snapshot-at", type=_nonnegative, metavar="K",
                      help="tick at which --snapshot is taken (default: the end)")
     _clips_option(sim)
+    _net_options(sim)
 
     play = sub.add_parser("play", help="open the game window")
     play.add_argument("--seed", type=_nonnegative, default=0)
@@ -124,6 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
     _clips_option(play)
     play.add_argument("--camera", choices=("broadcast", "orbit"), default="broadcast",
                       help="the camera it starts with (V switches): following the play, or the whole court")
+    _net_options(play)
 
     qa = sub.add_parser("qa", help="measure a scene's motion: skating, floor, pops, the ball in bodies, contacts")
     qa.add_argument("scene", nargs="?", metavar="SCENE_DIR",
@@ -226,6 +229,14 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _net_options(parser) -> None:
+    parser.add_argument("--net", metavar="SPEC", help="share the match: host[:PORT], join:HOST:PORT or watch:HOST:PORT")
+    parser.add_argument("--peers", type=_positive, metavar="N",
+                        help="with --net host: the players in the session, the host's own among them (default 2)")
+    parser.add_argument("--player", metavar="N|NAME",
+                        help="with --net: the player this peer drives (default: the teams file's peers)")
+
+
 def _clips_option(parser) -> None:
     parser.add_argument("--clips", nargs="?", const="", metavar="DIR",   # no folder: the user's library
                         help="join a clip library to the database (no DIR: $FOOTVOLLEY_CLIPS or "
@@ -241,12 +252,19 @@ def cmd_simulate(args) -> int:
     if sum(x is not None for x in (args.replay, args.user_motion, args.sensor)) > 1 or (
             args.no_user and (args.user_motion or args.sensor)):
         raise UsageError("give at most one of --replay, --user-motion, --sensor, --no-user")
+    if args.net:
+        return _simulate_net(args)
+    if args.peers is not None or args.player is not None:
+        raise UsageError("--peers and --player go with --net")
     match = Match(seed=args.seed, sport_file=args.sport, teams_file=args.teams, clips=library_arg(args.clips))
     if args.restore:
         match.restore(args.restore)
     user = None
     if args.replay:
         match.inputs.load(args.replay, from_tick=match.world.tick)
+        seats = match.inputs.about.get("seats")
+        if seats is not None and match.world.tick == 0:   # a network session's: every peer's player driven
+            match.drive(_recorded_seats(seats, len(match.players), args.replay))
     elif not args.no_user:
         user = UserInput(match, args.sensor, args.user_motion)
     if args.record:
@@ -305,6 +323,65 @@ def cmd_simulate(args) -> int:
         for k in match.user_kicks:
             print(f"  user kick ticks {k['start_tick']}..{k['end_tick']}: {k['foot']}, {k['v_max']:.1f} m/s "
                   f"-> {k['clip']} at {k['direction']:g} deg, D_m {k['D_m']:.3f}")
+    return 0
+
+
+def _recorded_seats(seats, players: int, where: str) -> tuple[int, ...]:
+    if not (isinstance(seats, list) and all(isinstance(p, int) and 0 <= p < players for p in seats)
+            and len(set(seats)) == len(seats)):
+        raise UsageError(f"--replay {where}: bad seats in its header: {seats!r}")
+    return tuple(seats)
+
+
+def _simulate_net(args) -> int:
+    """simulate --net: the run paced in real time, each peer's user input shared."""
+    from game.clips import library_arg
+    from game.match import Match
+    from game.net import open_session
+    from game.user_input import RealTime, UserInput
+
+    refused = [flag for flag, value in (("--restore", args.restore), ("--replay", args.replay), ("--export", args.export),
+                                        ("--sync-test", args.sync_test), ("--snapshot", args.snapshot),
+                                        ("--trace", args.trace)) if value]
+    if refused:
+        raise UsageError(f"--net does not go with {', '.join(refused)}")
+    session, match = open_session(args, lambda seed, seats: Match(seed=seed, sport_file=args.sport,
+                                                                  teams_file=args.teams, clips=library_arg(args.clips),
+                                                                  seats=seats))
+    watching = session.local_seat < 0
+    user = None if watching or args.no_user else UserInput(match, args.sensor, args.user_motion)
+    if args.record:   # the confirmed input of every seat: `simulate --replay` gives this run's state
+        match.inputs.record_to(args.record, {"seats": list(match.seats)})
+    pace = RealTime(match.world.dt)
+    frames = 0
+    try:
+        while not session.done(args.ticks):
+            now = pace.wait(frames)
+            frames += 1
+            if user is not None:
+                user.pump(now if user.live else None)
+            session.advance(args.ticks)
+        session.finish(args.ticks)
+    finally:
+        match.inputs.close()
+        if user is not None:
+            user.close()
+        session.endpoint.close()
+    score, rallies = match.score()
+    report = {"ticks": args.ticks, "seed": match.world.seed, "sport": match.sport.name, "start_tick": 0,
+              "tick": match.world.tick, "state_hash": match.world.state_hash(), "score": score, "rallies": rallies,
+              "passes": match.passes, "user_kicks": match.user_kicks, "net": session.report()}
+    if args.json:
+        print(json.dumps(report))
+    else:
+        net = report["net"]
+        print(f"{report['sport']}: ticks 0..{match.world.tick}, seed {report['seed']}, state {report['state_hash']}, "
+              f"score {score[0]}:{score[1]} after {rallies} rallies")
+        print(f"  net {net['role']}: rtt {net['rtt']} ms, {net['rollbacks']} rollbacks (at most {net['max_rollback']} "
+              f"ticks), waited {net['waits']} ticks, {net['resends']} input ticks sent again, "
+              f"{sum(net['bad_packets'].values())} bad datagrams")
+        for message in net["messages"]:
+            print(f"  {message}")
     return 0
 
 
@@ -589,6 +666,9 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING, format="footvolley: %(message)s")  # sensor losses and stalls
     try:
         return COMMANDS[args.command](args)
+    except SessionDesync as exc:   # two peers' confirmed states differ
+        print(f"footvolley: {exc}", file=sys.stderr)
+        return 1
     except DesyncError as exc:   # not bad input: the simulation broke its own determinism
         print(f"footvolley: sync test failed: {exc}", file=sys.stderr)
         return 1

@@ -49,6 +49,7 @@ PLOT_FRAMES = 240          # the live plot's window: 2 s of the user's stream at
 PLOT_BOX = (WIDTH - 430, 20, 410, 190)   # x, y, width, height in pixels
 USER_COLOUR, TAKEN_COLOUR = (255, 230, 160, 255), (120, 255, 140, 255)   # your kick's line; lit when it is taken
 TAKEN_CUE_TICKS = 180      # how long it stays lit (1.5 s)
+NO_END = 1 << 62           # a window's session runs until it is closed
 HELP = """keys
   space / P    pause
   R            restart the match
@@ -414,7 +415,8 @@ class Game:
         self.batch = pyglet.graphics.Batch()
         label = lambda y, colour=(255, 255, 255, 255): pyglet.text.Label(  # noqa: E731
             "", x=12, y=HEIGHT - y, color=colour, batch=self.batch, font_size=12)
-        self.lines = [label(24), label(46), label(68, (200, 220, 255, 255)), label(90, USER_COLOUR)]
+        self.lines = [label(24), label(46), label(68, (200, 220, 255, 255)), label(90, USER_COLOUR),
+                      label(112, (200, 220, 255, 255))]   # the last: a network session's peers
         self.plot_label = pyglet.text.Label("", x=PLOT_BOX[0], y=PLOT_BOX[1] + PLOT_BOX[3] + 10, font_size=10,
                                             batch=self.batch)
         self.axis_labels = [pyglet.text.Label("", font_size=8, anchor_x="right", anchor_y="center", batch=self.batch,
@@ -433,14 +435,22 @@ class Game:
         args = self.args
         if hasattr(self, "user"):  # a restart: the last match's input goes first
             self.user.close()
-        self.match = Match(seed=args.seed, sport_file=args.sport, teams_file=args.teams, matches=self.matches,
-                           clips=library_arg(args.clips))
+        self.session = None
+        if getattr(args, "net", None):   # a shared match: the session runs its ticks
+            from game.net import open_session
+
+            self.session, self.match = open_session(args, lambda seed, seats: Match(
+                seed=seed, sport_file=args.sport, teams_file=args.teams, clips=library_arg(args.clips), seats=seats))
+        else:
+            self.match = Match(seed=args.seed, sport_file=args.sport, teams_file=args.teams, matches=self.matches,
+                               clips=library_arg(args.clips))
         self.user = UserInput(self.match, args.sensor)
         self.orbit_camera = getattr(self, "orbit_camera", None) or default_camera(self.match)
         self.broadcast = broadcast_camera(self.match)
         self.trail: list[np.ndarray] = []
         self.court = court_geometry(self.match)
-        self.controlled = self.match.user_player
+        self.controlled = self.match.seats[self.session.local_seat] if self.session is not None and \
+            self.session.local_seat >= 0 else self.match.user_player
         self.clock = FixedStepClock(self.match.engine.clock.tick_hz, self.match.engine.clock.max_frame_seconds,
                                     self.match.engine.clock.max_steps_per_frame)
         self.before = self.after = snapshot_of(self.match)
@@ -455,12 +465,17 @@ class Game:
         for _ in range(0 if self.paused or not self.shown else steps):
             self.before = self.after
             self.user.pump(time.monotonic() - self.started)
-            self.match.step()
+            if self.session is None:
+                self.match.step()
+            else:
+                self.session.advance(NO_END)
             self.after = snapshot_of(self.match)
             self.trail = (self.trail + [self.after["ball"]])[-TRAIL_TICKS:]
             self.broadcast.frame(framed_points(self.match), self.match.world.dt, WIDTH / HEIGHT)
 
     def push(self, channel: type[Input], **values) -> None:
+        if self.session is not None and self.session.local_seat < 0:
+            return   # a spectator's keys drive nobody
         self.match.inputs.push(channel, tick=self.match.world.tick, **values)
 
     # -- drawing --------------------------------------------------------------------
@@ -513,6 +528,10 @@ class Game:
         taken = m.world.tick - self.taken_tick < TAKEN_CUE_TICKS
         lines = hud_lines(m, HudState(controlled=self.controlled, kick_class=self.kick_class,
                                       kick_direction=self.kick_direction, paused=self.paused, debug=self.debug))
+        if self.session is not None:
+            from game.net import net_lines
+
+            lines = lines + net_lines(self.session.report())
         for label, text in zip(self.lines, lines[:2] + [sensor_line(self.user)] + lines[2:]):
             label.text = text
         self.lines[3].color = TAKEN_COLOUR if taken else USER_COLOUR
@@ -527,6 +546,8 @@ class Game:
         k = self.pyglet.window.key
         if symbol in (k.ESCAPE, k.Q):
             return False
+        if self.session is not None and symbol in (k.SPACE, k.P, k.R):
+            return True   # the others' match neither pauses nor restarts for one peer
         actions = {
             k.SPACE: lambda: setattr(self, "paused", not self.paused), k.P: lambda: setattr(self, "paused", not self.paused),
             k.R: self.restart, k.T: lambda: setattr(self, "show_flight", not self.show_flight),
@@ -605,6 +626,8 @@ def play(args) -> int:
         pyglet.app.run(1 / 60)
     finally:
         game.user.close()
+        if game.session is not None:
+            game.session.leave()
     return 0
 
 
@@ -630,6 +653,8 @@ def _headless(pyglet, window, game: Game, args) -> int:
     finally:
         window.close()
         game.user.close()
+        if game.session is not None:
+            game.session.leave()
     return 0
 
 

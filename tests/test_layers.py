@@ -19,6 +19,7 @@ ALLOWED = {
     "engine.ball": ("engine.ecs", "engine.linalg", "engine.ball", "engine.motion.placement"),
     "engine.sensors": ("engine.ecs", "engine.linalg", "engine.sensors"),
     "engine.render": ("engine.linalg", "engine.render"),
+    "engine.net": ("engine.ecs", "engine.net"),
     "engine": (),
     "components": ("engine.ecs", "components"),
     "systems": ("engine", "components"),

@@ -8,6 +8,7 @@
     teams    data/teams/*.toml          teams and the user's player
     skeletons data/skeletons/*.toml     BVH conventions' joint names, the units a BVH may be in, body trackers' joints
     qa       data/qa.toml               how `footvolley qa` measures a scene
+    net      data/net.toml              network sessions
 
 A bad file raises one DataError naming the file, the key and what was expected. Each
 loader checks every key it knows and refuses keys it does not, so a typo in a data file
@@ -65,8 +66,13 @@ def check_file(path: str | Path) -> str:
     if p.name == "qa.toml":
         load_qa(p)
         return "qa measures"
+    if p.name == "net.toml":
+        from game.config.net import load_net
+
+        load_net(p)
+        return "network sessions"
     if p.name == "engine.toml":
         load_engine(p)
         return "engine"
     raise DataError(f"{p}: not a data file this game knows (sports/, teams/, motions/, skeletons/, engine.toml, "
-                    f"sensors.toml, qa.toml or a .bvh)")
+                    f"sensors.toml, qa.toml, net.toml or a .bvh)")

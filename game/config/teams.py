@@ -1,4 +1,5 @@
-"""data/teams/*.toml: team names, colours, player names and the player the user drives."""
+"""data/teams/*.toml: team names, colours, player names, the player the user drives and
+the players a network session's peers drive."""
 
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ class TeamsConfig:
     path: Path
     teams: tuple[TeamSpec, ...]
     user: str                       # the name of the player the user drives
+    peers: tuple[str, ...] = ()     # a network session's players, by seat (the host's first)
 
     def names_for(self, sport: SportConfig) -> list[str]:
         """Each of the sport's players' name: the k-th player of team t is teams[t].players[k]."""
@@ -49,8 +51,14 @@ def load_teams(path: str | Path = TEAMS_FILE, sport: SportConfig | None = None) 
     user = root.string("user")
     if user not in names:
         raise root.error("user", f"expected one of the players ({', '.join(names)}), got {user!r}")
+    peers = tuple(root.strings("peers")) if "peers" in root.values else ()
+    for name in peers:
+        if name not in names:
+            raise root.error("peers", f"expected players of these teams ({', '.join(names)}), got {name!r}")
+    if len(set(peers)) != len(peers):
+        raise root.error("peers", "a player is driven by one peer at most")
     root.done()
-    config = TeamsConfig(Path(path), tuple(teams), user)
+    config = TeamsConfig(Path(path), tuple(teams), user, peers)
     if sport is not None:
         for team in sorted({p.team for p in sport.players}):
             need = sum(1 for p in sport.players if p.team == team)

@@ -36,7 +36,7 @@ def test_every_sport_plays_2000_ticks(path):
     assert np.isfinite(joints).all()
 
 
-@pytest.mark.parametrize("path", SPORTS + TEAMS + [DATA_DIR / "engine.toml", DATA_DIR / "sensors.toml"],
+@pytest.mark.parametrize("path", SPORTS + TEAMS + [DATA_DIR / "engine.toml", DATA_DIR / "sensors.toml", DATA_DIR / "net.toml"],
                          ids=lambda p: p.name)
 def test_every_shipped_data_file_validates(path):
     assert check_file(path)

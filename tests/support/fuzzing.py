@@ -253,7 +253,7 @@ def _file_targets() -> tuple[FileTarget, ...]:
         FileTarget("capture", _capture, "c.fvcap", read_capture, RecordingError),
         FileTarget("snapshot", _snapshot, "s.snap", _restore, SnapshotError),
         *(FileTarget(f"TOML {rel}", _data_file(rel), rel, _check, DataError)
-          for rel in ("engine.toml", "sensors.toml", "sports/footvolley.toml", "motions/footvolley.toml",
+          for rel in ("engine.toml", "sensors.toml", "net.toml", "sports/footvolley.toml", "motions/footvolley.toml",
                       "teams/default.toml")),
     )
 
