@@ -295,10 +295,7 @@ def cmd_simulate(args) -> int:
         sensor = user.status.as_dict() if user is not None and user.status is not None else None
         if user is not None:
             user.close()
-    score, rallies = match.score()
-    report = {"ticks": args.ticks, "seed": match.world.seed, "sport": match.sport.name, "start_tick": start,
-              "tick": match.world.tick, "state_hash": match.world.state_hash(), "score": score, "rallies": rallies,
-              "passes": match.passes, "user_kicks": match.user_kicks}
+    report = _run_report(match, args.ticks, start)
     if sensor is not None:
         report["sensor"] = sensor
     if sync is not None:
@@ -310,20 +307,32 @@ def cmd_simulate(args) -> int:
     if args.json:
         print(json.dumps(report))
     else:
-        print(f"{report['sport']}: ticks {start}..{match.world.tick}, seed {report['seed']}, "
-              f"state {report['state_hash']}, score {report['score'][0]}:{report['score'][1]} "
-              f"after {report['rallies']} rallies")
-        for p in match.passes:
-            err = "in flight" if p["contact_error"] is None else f"contact {p['contact_error'] * 100:+.2f} cm"
-            if p["point_to"] is not None:
-                err = f"a winner: point to team {p['point_to']}"
-            who = "user" if p["D_m"] is not None else "tactics"
-            print(f"  pass {p['passer']} -> {p['receiver']}: {p['clip']} ({p['foot']}, {p['class']}, {who}), "
-                  f"ticks {p['launch_tick']}..{p['arrival_tick']}, {p['bounces']} bounce(s), {err}")
-        for k in match.user_kicks:
-            print(f"  user kick ticks {k['start_tick']}..{k['end_tick']}: {k['foot']}, {k['v_max']:.1f} m/s "
-                  f"-> {k['clip']} at {k['direction']:g} deg, D_m {k['D_m']:.3f}")
+        _print_run(report)
     return 0
+
+
+def _run_report(match, ticks: int, start: int) -> dict:
+    """What `simulate --json` says of a run, whatever ran it."""
+    score, rallies = match.score()
+    return {"ticks": ticks, "seed": match.world.seed, "sport": match.sport.name, "start_tick": start,
+            "tick": match.world.tick, "state_hash": match.world.state_hash(), "score": score, "rallies": rallies,
+            "passes": match.passes, "user_kicks": match.user_kicks}
+
+
+def _print_run(report: dict) -> None:
+    print(f"{report['sport']}: ticks {report['start_tick']}..{report['tick']}, seed {report['seed']}, "
+          f"state {report['state_hash']}, score {report['score'][0]}:{report['score'][1]} "
+          f"after {report['rallies']} rallies")
+    for p in report["passes"]:
+        err = "in flight" if p["contact_error"] is None else f"contact {p['contact_error'] * 100:+.2f} cm"
+        if p["point_to"] is not None:
+            err = f"a winner: point to team {p['point_to']}"
+        who = "user" if p["D_m"] is not None else "tactics"
+        print(f"  pass {p['passer']} -> {p['receiver']}: {p['clip']} ({p['foot']}, {p['class']}, {who}), "
+              f"ticks {p['launch_tick']}..{p['arrival_tick']}, {p['bounces']} bounce(s), {err}")
+    for k in report["user_kicks"]:
+        print(f"  user kick ticks {k['start_tick']}..{k['end_tick']}: {k['foot']}, {k['v_max']:.1f} m/s "
+              f"-> {k['clip']} at {k['direction']:g} deg, D_m {k['D_m']:.3f}")
 
 
 def _recorded_seats(seats, players: int, where: str) -> tuple[int, ...]:
@@ -367,16 +376,12 @@ def _simulate_net(args) -> int:
         if user is not None:
             user.close()
         session.endpoint.close()
-    score, rallies = match.score()
-    report = {"ticks": args.ticks, "seed": match.world.seed, "sport": match.sport.name, "start_tick": 0,
-              "tick": match.world.tick, "state_hash": match.world.state_hash(), "score": score, "rallies": rallies,
-              "passes": match.passes, "user_kicks": match.user_kicks, "net": session.report()}
+    report = dict(_run_report(match, args.ticks, 0), net=session.report())
     if args.json:
         print(json.dumps(report))
     else:
         net = report["net"]
-        print(f"{report['sport']}: ticks 0..{match.world.tick}, seed {report['seed']}, state {report['state_hash']}, "
-              f"score {score[0]}:{score[1]} after {rallies} rallies")
+        _print_run(report)
         print(f"  net {net['role']}: rtt {net['rtt']} ms, {net['rollbacks']} rollbacks (at most {net['max_rollback']} "
               f"ticks), waited {net['waits']} ticks, {net['resends']} input ticks sent again, "
               f"{sum(net['bad_packets'].values())} bad datagrams")

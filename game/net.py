@@ -1,9 +1,9 @@
 """`--net`: a match shared with other peers (engine/net/session.py does the rollback).
 
     --net host[:PORT]        take seat 0 and wait for --peers players in all
-    --net join:HOST:PORT     drive a player: --player N (a number or a name), else the teams
-                             file's `peers` entry for the seat the host gives, else the first
-                             player nobody drives
+    --net join:HOST:PORT     drive a player: --player N (a number or a name), else the first
+                             of the teams file's `peers` nobody drives, else the first player
+                             nobody drives
     --net watch:HOST:PORT    a spectator: the confirmed match, no input
 
 A peer is admitted only if its protocol version, data files (engine, sport, motions,
@@ -158,11 +158,11 @@ def open_session(args, build) -> tuple[Session, Match]:
         endpoint = Endpoint((spec.host, spec.port))
         session = Session(Role.HOST, endpoint, net.session, match.world.dt, clock)
         ours, files = fingerprint(match), source_files(match)
+        wanted = [match.names.index(n) for n in match.teams.peers if n in match.names]
         own = player_number(args.player, match)
-        own = match.user_player if own is None else own
+        own = (wanted[0] if wanted else match.user_player) if own is None else own
         if own < 0:
             raise UsageError("--net host: the sport has no user player: give --player")
-        wanted = list(match.teams.peers)
 
         def admit(hello: dict[str, Any], seats: list[SeatInfo]) -> dict[str, Any] | str:
             if hello.get("version") != protocol.VERSION:
@@ -176,8 +176,7 @@ def open_session(args, build) -> tuple[Session, Match]:
             asked = hello.get("player")
             if isinstance(asked, int) and 0 <= asked < len(match.names):
                 return {"player": asked, "name": match.names[asked]}
-            by_file = [match.names.index(n) for n in wanted[len(seats):] if n in match.names]
-            free = [p for p in by_file + list(range(len(match.names))) if p not in taken]
+            free = [p for p in wanted + list(range(len(match.names))) if p not in taken]   # the teams file's first
             if not free:
                 return "every player is driven"
             return {"player": free[0], "name": match.names[free[0]]}

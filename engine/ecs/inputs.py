@@ -109,6 +109,10 @@ class InputQueue:
             out[channel] = np.stack(rows) if rows else self._empty[channel]
         return out
 
+    @property
+    def recording(self) -> bool:
+        return self._recording is not None
+
     def write(self, tick: int, records: list[tuple[int, np.ndarray]]) -> None:
         """Append a tick's records to the recording, if one is being made."""
         if self._recording is None or not records:

@@ -30,7 +30,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from engine.ecs import InputQueue, World
+from engine.ecs import Input, InputQueue, World
 from engine.ecs.rollback import DesyncError
 from engine.ecs.world import WorldState
 from engine.net import protocol as wire
@@ -77,7 +77,7 @@ class Simulation(Protocol):
     world: World
     inputs: InputQueue
 
-    def run_inputs(self, inputs: dict) -> None: ...
+    def run_inputs(self, inputs: dict[type[Input], np.ndarray]) -> None: ...
     def rewound(self, tick: int) -> None: ...
     def state_bytes(self, state: WorldState) -> bytes: ...
     def load_state_bytes(self, data: bytes) -> None: ...
@@ -150,6 +150,7 @@ class Session:
         self._welcome_extra: dict[str, Any] = {}
         self.own_from = 0                      # a returning joiner: the first tick of its stream it sends
         self.players_wanted = 1                # the host's lobby: seats it waits for
+        self.received: list[int] = []          # per seat (attach): every tick up to this is known
 
     # -- time -------------------------------------------------------------------------
     def _ms(self) -> int:
@@ -212,7 +213,7 @@ class Session:
         self.sim = sim
         n = len(self.seats)
         self.stream: list[dict[int, Records]] = [{} for _ in range(n)]
-        self.received = [-1] * n                 # per seat: every tick up to this is known
+        self.received = [-1] * n
         self.source_from = [0] * n               # host: the first tick a seat's own peer sends
         self.fill_until = [-1] * n               # host: it writes a seat's empty ticks up to this (a dropped peer's)
         self._ring: dict[int, WorldState] = {}
@@ -260,7 +261,6 @@ class Session:
         """One frame: read the network, roll back if a remote input proved a prediction
         wrong, run the ticks time synchronisation allows (none past `last_tick`), send.
         Returns the ticks run forward."""
-        assert self.sim is not None
         self._poll()
         self._drop_silent()
         self._fill_for_host()
@@ -292,7 +292,6 @@ class Session:
 
     def done(self, last_tick: int) -> bool:
         """`last_tick` reached, and every tick before it confirmed (no rollback can come)."""
-        assert self.sim is not None
         return self.simulation.world.tick >= last_tick and self.confirmed >= last_tick - 1 and self._rollback_to is None
 
     def finish(self, last_tick: int) -> None:
@@ -307,11 +306,19 @@ class Session:
             self._poll()
             self._fill_for_host()
             self._send_all()
+        self._goodbye()
+        self.finished = True
+
+    def leave(self) -> None:
+        """Say goodbye (a window closed): the host gives this peer's player to the tactics at once."""
+        self._goodbye()
+        self.endpoint.close()
+
+    def _goodbye(self) -> None:
         for link in self.links.values():
             if link.connected:
-                for _ in range(3):
+                for _ in range(3):   # three: one lost costs the others only the disconnect wait
                     self._send(link, wire.header_bytes(self._header(link, Kind.BYE)))
-        self.finished = True
 
     @property
     def simulation(self) -> Simulation:
@@ -363,7 +370,7 @@ class Session:
             packed.append((number, record.tobytes()))
         self._store(self.local_seat, at, tuple(packed))
 
-    def _inputs_of(self, tick: int) -> dict:
+    def _inputs_of(self, tick: int) -> dict[type[Input], np.ndarray]:
         records = [(number, np.frombuffer(raw, self._dtypes[number]).reshape(()))
                    for s in range(len(self.seats)) for number, raw in self.stream[s].get(tick, ())]
         return self.simulation.inputs.pack(records)
@@ -407,10 +414,11 @@ class Session:
         """Write newly confirmed ticks to the recording, trade their hashes, forget old ones."""
         w = self.simulation.world
         upto = min(self.confirmed, w.tick - 1)
+        queue = self.simulation.inputs
         for t in range(self.recorded + 1, upto + 1):
-            records = [(number, np.frombuffer(raw, self._dtypes[number]).reshape(()).copy())
-                       for s in range(len(self.seats)) for number, raw in self.stream[s].get(t, ())]
-            self.simulation.inputs.write(t, records)
+            if queue.recording:
+                queue.write(t, [(number, np.frombuffer(raw, self._dtypes[number]).reshape(()))
+                                for s in range(len(self.seats)) for number, raw in self.stream[s].get(t, ())])
             if (t + 1) % self.config.hash_every == 0 and t + 1 in self._hashes:
                 digest = self._hashes[t + 1]
                 self._confirmed_hash[t + 1] = digest
@@ -421,7 +429,7 @@ class Session:
                 self._check_hash(t + 1)
         self.recorded = max(self.recorded, upto)
         keep = self.recorded - self.config.ring_ticks
-        for table in (self._hashes, self._hash_states, self._confirmed_hash):
+        for table in (self._hashes, self._hash_states, self._confirmed_hash, self._remote_hash):
             for t in [t for t in table if t < keep - 4 * self.config.hash_every]:
                 del table[t]
         oldest = min([keep] + [min(link.acked.values(), default=keep) for link in self.links.values()
@@ -479,15 +487,15 @@ class Session:
         for link in self.links.values():
             patience = self.config.disconnect_seconds if link.started else self.config.handshake_seconds
             if link.connected and now - link.last_heard > patience:
-                self._drop(link, f"{link.name} is not answering ({self.config.disconnect_seconds:g} s)")
+                self._drop(link, f"{link.name} is not answering ({patience:g} s)")
 
-    def _drop(self, link: _Link, why: str) -> None:
+    def _drop(self, link: _Link, why: str, goodbye: bool = False) -> None:
         link.connected = False
         link.transfer = None
         if self.role is Role.HOST and link.seat >= 0:
             self.fill_until[link.seat] = FOREVER
             self.messages.append(f"{why}: {self.seats[link.seat].name} follows the tactics")
-        elif self.role is not Role.HOST:
+        elif self.role is not Role.HOST and not goodbye:
             self.messages.append(f"{why}: the match goes on here alone, the others' players follow the tactics")
         else:
             self.messages.append(f"{why}")
@@ -501,7 +509,7 @@ class Session:
             return None
         return next(iter(self.links.values()), None)
 
-    def _welcome_peer(self, hello: dict[str, Any], address: Address, h: Header) -> None:
+    def _welcome_peer(self, hello: dict[str, Any], address: Address) -> None:
         assert self._admit is not None
         link = self.links.get(address)
         if link is not None and link.connected:   # its WELCOME was lost
@@ -534,6 +542,9 @@ class Session:
                     return
             elif self.started:
                 self._refuse(address, "the match has started: only a dropped peer's player can be taken back")
+                return
+            elif len(self.seats) >= self.players_wanted:
+                self._refuse(address, f"the session is full ({self.players_wanted} players)")
                 return
             else:
                 self.seats.append(SeatInfo(player, name))
@@ -646,14 +657,6 @@ class Session:
                 self._send(link, wire.encode_chunk(self._header(link, Kind.STATE),
                                                    StateChunk(transfer.tick, i, len(transfer.chunks), chunk)))
 
-    def leave(self) -> None:
-        """Say goodbye (a window closed): the host gives this peer's player to the tactics at once."""
-        for link in self.links.values():
-            if link.connected:
-                for _ in range(3):
-                    self._send(link, wire.header_bytes(self._header(link, Kind.BYE)))
-        self.endpoint.close()
-
     def _bad(self, reason: str) -> None:
         self.bad_packets[reason] = self.bad_packets.get(reason, 0) + 1
 
@@ -679,7 +682,7 @@ class Session:
         if h.kind is Kind.HELLO:
             if self.role is not Role.HOST:
                 raise PacketError("unexpected message")
-            self._welcome_peer(wire.decode_json(reader), address, h)
+            self._welcome_peer(wire.decode_json(reader), address)
             return
         if link is None:
             raise PacketError("unknown peer")
@@ -734,7 +737,7 @@ class Session:
             raise SessionDesync(f"desync at tick {tick}: {link.name} found its state differs from this peer's "
                                 f"({ours}); this peer's snapshot of tick {tick} is {path}, the other peer wrote its own")
         elif h.kind is Kind.BYE:
-            self._drop(link, f"{link.name} left")
+            self._drop(link, f"{link.name} left", goodbye=True)
 
     def _sizes_or_none(self) -> tuple[int, ...]:
         if self.sim is None:

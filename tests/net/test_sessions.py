@@ -81,6 +81,8 @@ def test_two_peers_through_a_lossy_proxy_end_as_the_merged_record_replays(tmp_pa
     with UdpProxy(("127.0.0.1", port), delay=0.05, jitter=0.02, loss=0.05, seed=2) as proxy:
         joiner = peer("--ticks", TICKS, "--seed", 5, "--net", f"join:127.0.0.1:{proxy.port}", "--user-motion", BVH_USER)
         sent = junk(port)
+        wait_for_line(joiner, "the match starts")
+        proxy.blackout(1.0)   # shorter than disconnect_seconds: both wait, then go on as if nothing happened
         a, b = finished(host), finished(joiner)
         assert proxy.dropped > 0 and proxy.forwarded > 0
     assert a["state_hash"] == b["state_hash"] and a["tick"] == b["tick"] == TICKS
@@ -89,6 +91,8 @@ def test_two_peers_through_a_lossy_proxy_end_as_the_merged_record_replays(tmp_pa
     bad = a["net"]["bad_packets"]
     assert bad.get("wrong version", 0) >= 1 and bad.get("truncated", 0) >= 1 and sum(bad.values()) == sent, bad
     assert a["net"]["desyncs"] == b["net"]["desyncs"] == 0
+    assert not any("not answering" in m for m in a["net"]["messages"] + b["net"]["messages"])
+    assert a["net"]["waits"] > 0 and b["net"]["waits"] > 0
     counts = seat_records(merged)
     assert counts.get(0, 0) > 0 and counts.get(1, 0) > 0   # both peers' sensors are in the record
     replay = run_cli("simulate", "--ticks", TICKS, "--seed", 5, "--replay", merged, "--json", timeout=TIMEOUT)
@@ -107,7 +111,7 @@ def test_three_peers_and_a_spectator_agree(tmp_path):
         watcher = peer("--ticks", TICKS, "--seed", 7, "--net", f"watch:127.0.0.1:{proxy.port}")
         reports = [finished(p) for p in (host, first, second, watcher)]
     assert len({r["state_hash"] for r in reports}) == 1, [r["state_hash"] for r in reports]
-    assert [p["name"] for p in reports[0]["net"]["peers"]] == ["Marta", "Bia", "Caio"]
+    assert sorted(p["name"] for p in reports[0]["net"]["peers"]) == ["Bia", "Caio", "Marta"]   # in the order they came
     assert sum(r["net"]["rollbacks"] for r in reports[:3]) > 0
     assert reports[3]["net"]["rollbacks"] == 0   # a spectator runs confirmed ticks only
     counts = seat_records(merged)

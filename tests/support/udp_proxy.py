@@ -1,6 +1,7 @@
 """A UDP proxy for the network tests: every datagram between the peers in front of it and
 the one behind it is delayed (mean `delay` seconds, uniform `jitter` either side: later
-datagrams overtake earlier ones), and a fraction `loss` is dropped. Its random draws come
+datagrams overtake earlier ones), and a fraction `loss` is dropped (all of them during a
+`blackout`). Its random draws come
 from `seed`, so a run's losses are the same every time it is given the same datagrams.
 
     with UdpProxy(target=("127.0.0.1", host_port), delay=0.05, jitter=0.02, loss=0.05) as proxy:
@@ -29,6 +30,7 @@ class UdpProxy:
         self._due: list[tuple[float, int, socket.socket, bytes, tuple[str, int]]] = []
         self._count = 0
         self.forwarded = self.dropped = 0
+        self._dark_until = 0.0
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
 
@@ -42,8 +44,12 @@ class UdpProxy:
         for s in [self.front, *self._upstream.values()]:
             s.close()
 
+    def blackout(self, seconds: float) -> None:
+        """From now on, for `seconds`, every datagram is lost (a cable pulled and put back)."""
+        self._dark_until = time.monotonic() + seconds
+
     def _later(self, out: socket.socket, data: bytes, to: tuple[str, int]) -> None:
-        if self.random.random() < self.loss:
+        if self.random.random() < self.loss or time.monotonic() < self._dark_until:
             self.dropped += 1
             return
         at = time.monotonic() + max(0.0, self.delay + self.random.uniform(-self.jitter, self.jitter))
