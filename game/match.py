@@ -195,6 +195,7 @@ class Match:
         for i in range(kicks["tick"].shape[0]):
             hit = int(kicks["hit"][i])
             self.user_kicks.append({
+                "player": self.players.index(int(kicks["player"][i])) if int(kicks["player"][i]) in self.players else None,
                 "start_tick": int(kicks["first_frame"][i]), "end_tick": int(kicks["last_frame"][i]),
                 "detected_tick": int(kicks["tick"][i]), "v_max": float(kicks["v_max"][i]),
                 "foot": "left" if kicks["foot"][i] == 0 else "right",

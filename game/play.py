@@ -347,6 +347,7 @@ class HudState:
     kick_direction: float
     paused: bool
     debug: bool              # clip ids, D_m and ticks too
+    watching: bool = False   # a network session's spectator: nobody to drive
 
 
 def hud_lines(m: Match, hud: HudState) -> list[str]:
@@ -371,8 +372,11 @@ def hud_lines(m: Match, hud: HudState) -> list[str]:
     klass = m.db.class_names[hud.kick_class]
     you = f"You play {names[hud.controlled]}.   Keys: {klass} aimed {hud.kick_direction:+.0f} deg " \
           f"(J / L kick, [ ] aim, 1 2 3 class)   H: help"
-    yours = [p for p in m.passes if p["aim"] is not None]
-    kick = m.user_kicks[-1] if m.user_kicks else None
+    if hud.watching:
+        return [head + "   " + ball, "You watch.   H: help", ""]
+    yours = [p for p in m.passes if p["aim"] is not None and p["passer"] == hud.controlled]   # not another peer's
+    mine = [k for k in m.user_kicks if k["player"] == hud.controlled]
+    kick = mine[-1] if mine else None
     if yours and (kick is None or kick["detected_tick"] <= yours[-1]["planned_tick"]):
         p = yours[-1]
         said = f"Your {p['foot']}-foot {p['class']} -> {names[p['receiver']]}"
@@ -522,12 +526,13 @@ class Game:
 
     def update_hud(self, curves: PlotCurves | None) -> None:
         m = self.match
-        mine = sum(1 for p in m.passes if p["aim"] is not None)
+        mine = sum(1 for p in m.passes if p["aim"] is not None and p["passer"] == self.controlled)
         if mine > self.user_passes_seen:   # a kick of the user's was just taken: the cue lights up
             self.user_passes_seen, self.taken_tick = mine, m.world.tick
         taken = m.world.tick - self.taken_tick < TAKEN_CUE_TICKS
         lines = hud_lines(m, HudState(controlled=self.controlled, kick_class=self.kick_class,
-                                      kick_direction=self.kick_direction, paused=self.paused, debug=self.debug))
+                                      kick_direction=self.kick_direction, paused=self.paused, debug=self.debug,
+                                      watching=self.session is not None and self.session.local_seat < 0))
         if self.session is not None:
             from game.net import net_lines
 

@@ -485,7 +485,8 @@ class Session:
     def _drop_silent(self) -> None:
         now = self.clock()
         for link in self.links.values():
-            patience = self.config.disconnect_seconds if link.started else self.config.handshake_seconds
+            playing = link.started or self.role is not Role.HOST and self.started   # a joiner's host: since START
+            patience = self.config.disconnect_seconds if playing else self.config.handshake_seconds
             if link.connected and now - link.last_heard > patience:
                 self._drop(link, f"{link.name} is not answering ({patience:g} s)")
 

@@ -166,6 +166,9 @@ def test_the_hud_speaks_in_words_and_keeps_clip_ids_for_the_debug_overlay():
     match.step()
     assert hud_lines(match, hud)[2].startswith("Your right-foot attack (") and "waits for your next touch" in \
         hud_lines(match, hud)[2]
+    other = HudState(**{**hud.__dict__, "controlled": served["receiver"]})   # another peer's view of the same match
+    assert hud_lines(match, other)[2] == "Kick in front of the sensor, or press J / L"
+    assert hud_lines(match, HudState(**{**hud.__dict__, "watching": True}))[1:] == ["You watch.   H: help", ""]
 
 
 def test_the_broadcast_camera_shows_the_player_about_to_touch_the_ball_tall_enough_to_read():

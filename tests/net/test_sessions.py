@@ -155,6 +155,21 @@ def test_a_killed_peer_leaves_its_player_to_the_tactics_and_comes_back(tmp_path)
     assert json.loads(replay.stdout)["state_hash"] == a["state_hash"]
 
 
+def test_a_joiner_that_loses_the_host_goes_on_alone():
+    port = free_port()
+    host = peer("--ticks", TICKS, "--net", f"host:{port}")
+    wait_for_line(host, "hosting on")
+    joiner = peer("--ticks", TICKS, "--net", f"join:127.0.0.1:{port}", "--user-motion", BVH_USER)
+    wait_for_line(joiner, "the match starts")
+    host.send_signal(signal.SIGKILL)
+    host.communicate()
+    alone = finished(joiner)
+    assert alone["tick"] == TICKS
+    assert alone["net"]["messages"] == ["host is not answering (2 s): the match goes on here alone, "
+                                        "the others' players follow the tactics"]
+    assert [p["connected"] for p in alone["net"]["peers"]] == [False, True]
+
+
 def test_net_flags_are_checked_before_any_work():
     for args, text in ((("--net", "join:nowhere"), "expected host[:PORT]"),
                        (("--net", "host", "--export", "x"), "--net does not go with --export"),
