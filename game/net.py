@@ -24,7 +24,7 @@ from typing import Any
 
 from engine.ecs.world import WorldState
 from engine.net import protocol
-from engine.net.endpoint import Endpoint, resolve
+from engine.net.endpoint import Endpoint, NetError, resolve
 from engine.net.session import Role, SeatInfo, Session
 from game.config.net import load_net
 from game.errors import UsageError
@@ -150,6 +150,7 @@ def open_session(args, build) -> tuple[Session, Match]:
     if spec.role is not Role.HOST and args.peers is not None:
         raise UsageError("--peers is the host's: how many players its session waits for")
     clock = time.monotonic
+
     def say(text: str) -> None:   # progress on stderr (the JSON, if asked for, is stdout's)
         print(f"net: {text}", file=sys.stderr, flush=True)
 
@@ -193,14 +194,19 @@ def open_session(args, build) -> tuple[Session, Match]:
         hello = {"version": protocol.VERSION, "fingerprint": fingerprint(probe), "files": source_files(probe),
                  "player": player_number(args.player, probe)}
         welcome = session.handshake(resolve(spec.host, spec.port), hello)
-        seed = int(welcome.get("seed", probe.world.seed))
+        seed = welcome.get("seed")
+        players = [s.player for s in session.seats]
+        if not (isinstance(seed, int) and seed >= 0 and len(set(players)) == len(players)
+                and all(0 <= p < len(probe.names) for p in players)):
+            raise NetError(f"the host {spec.host}:{spec.port} sent a welcome this peer cannot play: seed {seed!r}, "
+                           f"players {players}")
         match = probe if seed == probe.world.seed else build(seed, ())
         match.drive(tuple(s.player for s in session.seats))   # the host's seats: a restored state is checked against them
         where = "watching" if spec.role is Role.SPECTATOR else f"playing {session.seats[session.local_seat].name}"
         say(f"joined {spec.host}:{spec.port}, {where}")
     session.attach(NetMatch(match))
     session.start()
-    say(f"the match starts at tick {match.world.tick}" if session.started else "the match starts")
+    say(f"the match starts at tick {match.world.tick}")
     return session, match
 
 

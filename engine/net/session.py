@@ -39,6 +39,7 @@ from engine.net.protocol import Header, InputBlock, Inputs, Kind, PacketError, S
 
 Records = tuple[tuple[int, bytes], ...]   # one tick of one seat: (channel number, packed record)
 FOREVER = 1 << 62
+HASHES_AHEAD = 100   # a peer's hashes kept while this one catches up: 100 x hash_every_ticks ahead at most
 
 
 class Role(enum.Enum):
@@ -727,14 +728,20 @@ class Session:
                     link.transfer = None
         elif h.kind is Kind.HASH:
             tick, digest = wire.decode_hash(reader)
+            if self.sim is None:
+                raise PacketError("unexpected message")
+            ahead = tick - self.simulation.world.tick
+            if tick <= 0 or tick % self.config.hash_every or ahead > HASHES_AHEAD * self.config.hash_every:
+                raise PacketError("bad tick")   # not a hashed tick, or beyond any peer's reach: kept, it would pile up
             self._remote_hash[tick] = (digest.hex(), link)
-            if self.sim is not None:
-                self._check_hash(tick)
+            self._check_hash(tick)
         elif h.kind is Kind.DESYNC:
             tick = wire.decode_tick(reader)
+            if self.sim is None or tick not in self._confirmed_hash:
+                raise PacketError("bad tick")   # only a hash this peer sent can be found to differ
             self.desyncs += 1
             path = self._write_desync_snapshot(tick)
-            ours = self._confirmed_hash.get(tick, "unknown")
+            ours = self._confirmed_hash[tick]
             raise SessionDesync(f"desync at tick {tick}: {link.name} found its state differs from this peer's "
                                 f"({ours}); this peer's snapshot of tick {tick} is {path}, the other peer wrote its own")
         elif h.kind is Kind.BYE:
@@ -859,7 +866,9 @@ class Session:
 
 def _valid_welcome(body: dict[str, Any]) -> bool:
     try:
-        int(body["session"]), int(body["seat"])
-        return isinstance(body["full"], bool) and all(len(s) == 2 for s in body["seats"])
-    except (KeyError, TypeError, ValueError):
+        seats = body["seats"]
+        return (isinstance(body["session"], int) and isinstance(body["seat"], int) and isinstance(body["full"], bool)
+                and isinstance(seats, list) and -1 <= body["seat"] < len(seats)
+                and all(isinstance(s, list) and len(s) == 2 and isinstance(s[0], int) for s in seats))
+    except (KeyError, TypeError):
         return False
