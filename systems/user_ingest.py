@@ -26,18 +26,19 @@ def user_ingest(ctx):
         user = ctx.find(UserStream.seat, seat)
         if user is None:
             continue  # nobody is driven from this seat: the samples are recorded and ignored
+        state = ctx.row_copy(UserStream, user)   # read often per sample: plain attributes, stored back below
         detector = OnlineHitDetector(k.spec.hit, 1.0 / ctx.dt, k.spec.motion_samples, k.leg_length,
-                                     k.spec.matching.calibration_seconds, k.spec.facing_seconds,
-                                     ctx.row_view(UserStream, user))
+                                     k.spec.matching.calibration_seconds, k.spec.facing_seconds, state)
         mine = samples[samples["seat"] == seat]
-        for t, joints in zip(mine["t"].tolist(), mine["joints"]):
-            for kick in detector.push(t, joints):
-                m = match_kick(k.db, kick.features, k.spec.matching, k.spec.mirror_prefixes)
-                if m is None:
-                    continue
-                choice = ctx.row_view(KickChoice, user)
-                choice.hit, choice.d_m, choice.aim = m.hit, m.D_m, m.aim
-                ctx.events(UserKickDetected).emit(
-                    player=user, tick=ctx.tick, first_frame=kick.first_frame, last_frame=kick.last_frame,
-                    foot=0 if kick.foot == "left" else 1, v_max=kick.v_max, hit=m.hit, variant=m.variant,
-                    d_m=m.D_m, aim=m.aim)
+        kicks = [kick for t, joints in zip(mine["t"].tolist(), mine["joints"]) for kick in detector.push(t, joints)]
+        state.write_back()
+        for kick in kicks:
+            m = match_kick(k.db, kick.features, k.spec.matching, k.spec.mirror_prefixes)
+            if m is None:
+                continue
+            choice = ctx.row_view(KickChoice, user)
+            choice.hit, choice.d_m, choice.aim = m.hit, m.D_m, m.aim
+            ctx.events(UserKickDetected).emit(
+                player=user, tick=ctx.tick, first_frame=kick.first_frame, last_frame=kick.last_frame,
+                foot=0 if kick.foot == "left" else 1, v_max=kick.v_max, hit=m.hit, variant=m.variant,
+                d_m=m.D_m, aim=m.aim)

@@ -32,6 +32,7 @@ import numpy as np
 from engine.ecs.entity import INDEX_MASK, describe, ids_alive
 from engine.ecs.errors import SchemaError, StaleEntityError
 from engine.ecs.schema import Component, Event, Field, Input
+from engine.ecs.storage import RowCopy
 
 R = TypeVar("R")
 
@@ -202,6 +203,12 @@ class SystemContext:
         """One entity's row of a written component as attributes (see engine.ecs.storage.RowView)."""
         row = int(self.rows_of(component, np.array([entity], np.int64))[0])
         return self.store(component).row_view(row)
+
+    def row_copy(self, component: type[Component], entity: int) -> Any:
+        """One entity's row of a written component as plain attributes, stored back by its
+        `write_back()` (see engine.ecs.storage.RowCopy)."""
+        row = int(self.rows_of(component, np.array([entity], np.int64))[0])
+        return RowCopy(self.store(component), row)
 
     def store(self, component: type[Component]) -> Any:
         """The whole store, for systems that write entity ids or rows (writes only)."""

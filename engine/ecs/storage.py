@@ -246,3 +246,31 @@ class RowView:
         if col is None:
             raise SchemaError(f"{self._store.component.__name__} has no field {name!r}")
         col[self._row] = value
+
+
+class RowCopy:
+    """One component row as plain attributes, for Python logic that reads them often (the
+    online hit detector reads its state some forty times a sample): array fields are views
+    (writes go to the store), scalar fields copies, stored back by `write_back`."""
+
+    _where: tuple[ComponentStore, int]
+
+    def __init__(self, store: ComponentStore, row: int):
+        self.__dict__["_where"] = (store, row)
+        for name, col in store.columns.items():
+            self.__dict__[name] = col[row] if col.ndim > 1 else col[row].item()
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name not in self.__dict__:
+            store, _ = self._where
+            raise SchemaError(f"{store.component.__name__} has no field {name!r}")
+        self.__dict__[name] = value
+
+    def write_back(self) -> None:
+        store, row = self._where
+        for name, col in store.columns.items():
+            if col.ndim == 1:
+                col[row] = self.__dict__[name]
+            elif self.__dict__[name] is not col[row] and not np.shares_memory(self.__dict__[name], col[row]):
+                col[row] = self.__dict__[name]   # an array field given a new value, not written in place
+

@@ -1,8 +1,10 @@
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from engine.ecs import World
+from engine.ecs import SchemaError, World, id_index
+from engine.ecs.storage import RowCopy
 from tests.support.declarations import Pair, Slot
 
 
@@ -86,3 +88,18 @@ def test_a_restored_store_answers_queries_as_it_did_when_saved():
     world.spawn({Slot: {"value": 8}})        # a structural change in the same arena, not queried ...
     world.load_state(saved)
     assert world.query(Slot) is cached       # ... so the query cached at the save is the answer again
+
+
+def test_a_row_copy_reads_plain_values_and_stores_them_back():
+    world = World()
+    e = world.spawn({Pair: {"a": (1.0, 2.0), "flag": False}})
+    store = world.store(Pair)
+    copy = RowCopy(store, store.row(id_index(e)))
+    copy.flag = True                       # a scalar: stored back only by write_back
+    copy.a[0] = 5.0                        # an array field is a view: written at once
+    assert world.get(e, Pair.a).tolist() == [5.0, 2.0] and not bool(world.get(e, Pair.flag))
+    copy.a = np.array([7.0, 8.0])          # a new array for an array field: stored back too
+    copy.write_back()
+    assert world.get(e, Pair.a).tolist() == [7.0, 8.0] and bool(world.get(e, Pair.flag))
+    with pytest.raises(SchemaError, match="Pair has no field 'b'"):
+        copy.b = 1
