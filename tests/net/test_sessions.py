@@ -54,12 +54,12 @@ def junk(port: int) -> int:
     """Datagrams that are not the protocol's, at the host: returns how many were sent."""
     rng = np.random.default_rng(1)
     good = protocol.header_bytes(protocol.Header(protocol.Kind.INPUTS, 0, 0, 1, 0, 0, 0, 0))
-    bad = [good[:10], good[:3] + bytes([9]) + good[4:], b"FVN", struct.pack("<I", 7) * 5]
-    bad += [rng.bytes(int(n)) for n in rng.integers(1, 1400, 3000)]   # a flood of random bytes
+    crafted = [good[:10], good[:3] + bytes([9]) + good[4:], b"FVN", struct.pack("<I", 7) * 5]
+    flood = [rng.bytes(int(n)) for n in rng.integers(1, 1400, 3000)]   # random bytes, faster than a frame reads
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        for data in bad:
+        for data in crafted + flood:
             s.sendto(data, ("127.0.0.1", port))
-    return len(bad)
+    return len(crafted) + len(flood)
 
 
 def seat_records(path) -> dict[int, int]:
@@ -88,8 +88,8 @@ def test_two_peers_through_a_lossy_proxy_end_as_the_merged_record_replays(tmp_pa
     assert a["state_hash"] == b["state_hash"] and a["tick"] == b["tick"] == TICKS
     assert a["net"]["rollbacks"] + b["net"]["rollbacks"] > 0
     assert b["net"]["rtt"] >= 60   # two proxied legs of 50 +- 20 ms
-    bad = a["net"]["bad_packets"]
-    assert bad.get("wrong version", 0) >= 1 and bad.get("truncated", 0) >= 1 and sum(bad.values()) == sent, bad
+    bad = a["net"]["bad_packets"]   # the kernel's buffer may lose some of a flood before the peer reads it
+    assert bad.get("wrong version", 0) >= 1 and bad.get("truncated", 0) >= 2 and 100 < sum(bad.values()) <= sent, bad
     assert a["net"]["desyncs"] == b["net"]["desyncs"] == 0
     assert not any("not answering" in m for m in a["net"]["messages"] + b["net"]["messages"])
     assert a["net"]["waits"] > 0 and b["net"]["waits"] > 0
