@@ -15,18 +15,9 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from engine.ecs.arena import Layout, arena_bytes, arena_views
 from engine.ecs.errors import SchemaError
 from engine.ecs.schema import Event
-
-
-def _arena_bytes(event: type[Event], capacity: int) -> int:
-    at = 0
-    for f in event.fields:
-        at = -(-at // _ALIGN) * _ALIGN + capacity * int(np.prod(f.shape, dtype=np.int64)) * f.dtype.itemsize
-    return at
-
-
-_ALIGN = 16
 
 
 class BufferState(NamedTuple):
@@ -40,18 +31,13 @@ class _Buffer:
     is saved and restored as one copy."""
 
     def __init__(self, event: type[Event], capacity: int):
-        self.event = event
+        self.layout: Layout = [(f.name, f.dtype, f.shape) for f in event.fields]
         self.count = np.zeros(1, np.int64)
-        self._use(capacity, np.zeros(_arena_bytes(event, capacity), np.uint8))
+        self._use(capacity, np.zeros(arena_bytes(self.layout, capacity), np.uint8))
 
     def _use(self, capacity: int, arena: np.ndarray) -> None:
         self.capacity, self.arena = capacity, arena
-        self.columns, at = {}, 0
-        for f in self.event.fields:
-            at = -(-at // _ALIGN) * _ALIGN
-            n = capacity * int(np.prod(f.shape, dtype=np.int64)) * f.dtype.itemsize
-            self.columns[f.name] = arena[at:at + n].view(f.dtype).reshape((capacity,) + f.shape)
-            at += n
+        self.columns = arena_views(arena, self.layout, capacity)
 
     def grow_to(self, needed: int) -> None:
         if needed <= self.capacity:
@@ -60,7 +46,7 @@ class _Buffer:
         while cap < needed:
             cap *= 2
         old = self.columns
-        self._use(cap, np.zeros(_arena_bytes(self.event, cap), np.uint8))
+        self._use(cap, np.zeros(arena_bytes(self.layout, cap), np.uint8))
         for name, col in old.items():
             self.columns[name][: col.shape[0]] = col
 
@@ -138,13 +124,12 @@ class EventChannel:
     def saved_arrays(self, saved: tuple[BufferState, BufferState]) -> dict[str, np.ndarray]:
         """What state_arrays gives, of a saved state."""
         out: dict[str, np.ndarray] = {}
+        layout = self._current.layout
         for tag, buf in zip(("cur", "prev"), saved):
             out[f"{tag}#count"] = np.array([buf.rows], np.int64)
-            view = _Buffer(self.event, 1)
-            if buf.arena is not None:
-                view._use(buf.capacity, buf.arena)
-            for f in self.event.fields:
-                out[f"{tag}.{f.name}"] = view.columns[f.name][:buf.rows]
+            capacity, arena = (buf.capacity, buf.arena) if buf.arena is not None else (0, np.zeros(0, np.uint8))
+            for name, col in arena_views(arena, layout, capacity).items():
+                out[f"{tag}.{name}"] = col[:buf.rows]
         return out
 
     def state_arrays(self) -> dict[str, np.ndarray]:

@@ -5,7 +5,7 @@ This is a sparse set (EnTT style): `entities[row]` is the id stored in a dense r
 one numpy array whose first axis is the row. Rows stay dense: removing a row moves the
 last row into the hole, so a column's first `count` rows are always the live data.
 
-The columns (and `entities`) are contiguous blocks of one byte arena, so the store's
+The columns (and `entities`) are contiguous blocks of one byte arena (engine.ecs.arena), so the store's
 whole state is one copy (`save`) and one copy back (`restore`): a rollback saves every
 tick. `version` is a number no other structure of any store has had: a cached query
 or column is valid while the version it was made at is the store's.
@@ -18,12 +18,12 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from engine.ecs.arena import Layout, arena_bytes, arena_views
 from engine.ecs.entity import INDEX_MASK
 from engine.ecs.errors import SchemaError
 from engine.ecs.schema import Component
 
 _NUMBERS = itertools.count(1)   # versions and arenas, unique in the process
-_ALIGN = 16
 FIRST_ARENA_BYTES = 1 << 14
 
 
@@ -41,9 +41,10 @@ class ComponentStore:
     def __init__(self, component: type[Component], capacity: int | None = None):
         self.component = component
         self.count = 0
-        self._layout = [("entities", np.dtype(np.int64), ())] + [(f.name, f.dtype, f.shape) for f in component.fields]
+        self._layout: Layout = [("entities", np.dtype(np.int64), ())] + [(f.name, f.dtype, f.shape)
+                                                                          for f in component.fields]
         if capacity is None:   # 16 rows, fewer of a big component (a user's stream): a save copies the arena
-            capacity = max(1, min(16, FIRST_ARENA_BYTES // self._arena_bytes(1)))
+            capacity = max(1, min(16, FIRST_ARENA_BYTES // arena_bytes(self._layout, 1)))
         self.row_of = np.full(capacity, -1, np.int32)
         self._use_arena(capacity, None)
         self.entities[:] = -1
@@ -53,27 +54,11 @@ class ComponentStore:
     def capacity(self) -> int:
         return self._capacity
 
-    def views(self, arena: np.ndarray, capacity: int) -> dict[str, np.ndarray]:
-        """`entities` and each column as views of an arena laid out for `capacity` rows."""
-        out, at = {}, 0
-        for name, dtype, shape in self._layout:
-            at = -(-at // _ALIGN) * _ALIGN
-            n = capacity * int(np.prod(shape, dtype=np.int64))
-            out[name] = arena[at:at + n * dtype.itemsize].view(dtype).reshape((capacity,) + shape)
-            at += n * dtype.itemsize
-        return out
-
-    def _arena_bytes(self, capacity: int) -> int:
-        at = 0
-        for _, dtype, shape in self._layout:
-            at = -(-at // _ALIGN) * _ALIGN + capacity * int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
-        return at
-
     def _use_arena(self, capacity: int, arena: np.ndarray | None) -> None:
-        self.arena = np.zeros(self._arena_bytes(capacity), np.uint8) if arena is None else arena
+        self.arena = np.zeros(arena_bytes(self._layout, capacity), np.uint8) if arena is None else arena
         self._arena_id = next(_NUMBERS)
         self._capacity = capacity
-        views = self.views(self.arena, capacity)
+        views = arena_views(self.arena, self._layout, capacity)
         self.entities = views.pop("entities")
         self.columns = views
 
@@ -196,7 +181,7 @@ class ComponentStore:
 
     def saved_arrays(self, state: StoreState) -> dict[str, np.ndarray]:
         """What state_arrays gives, of a saved state."""
-        views = self.views(state.arena, state.capacity)
+        views = arena_views(state.arena, self._layout, state.capacity)
         return {"entities": views["entities"][: state.rows],
                 **{"f." + f.name: views[f.name][: state.rows] for f in self.component.fields}}
 

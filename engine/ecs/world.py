@@ -7,11 +7,12 @@ it, `snapshot()` saves all of it, and nothing else may influence a tick.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
 import zipfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
@@ -211,17 +212,9 @@ class World:
     # -- state -----------------------------------------------------------------------
     def _state_items(self) -> Iterator[tuple[str, np.ndarray]]:
         """(name, array) pairs of the whole simulation state in a fixed order."""
-        yield "tick", np.array([self.tick], np.int64)
-        for name, arr in self.entities.state_arrays().items():
-            yield "alloc/" + name, arr
-        for store in sorted(self._stores.values(), key=lambda s: s.component.__name__):
-            if store.count:
-                for name, arr in store.state_arrays().items():
-                    yield f"component/{store.component.__name__}/{name}", arr
-        for channel in sorted(self._channels.values(), key=lambda c: c.event.__name__):
-            if not channel.is_empty():
-                for name, arr in channel.state_arrays().items():
-                    yield f"event/{channel.event.__name__}/{name}", arr
+        return _named_state(self.tick, self.entities.state_arrays(),
+                            [(s.component.__name__, s.state_arrays) for s in self._stores.values() if s.count],
+                            [(c.event.__name__, c.state_arrays) for c in self._channels.values() if not c.is_empty()])
 
     def _rng_state(self) -> str:
         return json.dumps(self.rng.bit_generator.state, sort_keys=True)
@@ -300,20 +293,12 @@ class World:
 
     def state_arrays(self, state: WorldState) -> dict[str, np.ndarray]:
         """A saved state's arrays, named and ordered as _state_items names the world's."""
-        out = {"tick": np.array([state.tick], np.int64)}
-        for name, arr in state.entities.state_arrays().items():
-            out["alloc/" + name] = arr
-        for component in sorted(state.stores, key=lambda c: c.__name__):
-            saved = state.stores[component]
-            if saved.rows:
-                for name, arr in self._stores[component].saved_arrays(saved).items():
-                    out[f"component/{component.__name__}/{name}"] = arr
-        for event in sorted(state.channels, key=lambda e: e.__name__):
-            cur, prev = state.channels[event]
-            if cur.rows or prev.rows:
-                for name, arr in self._channels[event].saved_arrays((cur, prev)).items():
-                    out[f"event/{event.__name__}/{name}"] = arr
-        return out
+        return dict(_named_state(
+            state.tick, state.entities.state_arrays(),
+            [(c.__name__, functools.partial(self._stores[c].saved_arrays, saved))
+             for c, saved in state.stores.items() if saved.rows],
+            [(e.__name__, functools.partial(self._channels[e].saved_arrays, saved))
+             for e, saved in state.channels.items() if saved[0].rows or saved[1].rows]))
 
     def _replace_state(self, arrays: dict[str, np.ndarray], grouped: dict[str, dict[str, dict[str, np.ndarray]]],
                        rng: dict[str, Any], seed: int) -> None:
@@ -338,6 +323,21 @@ class World:
 MAX_SNAPSHOT_SLOTS = 1 << 22          # entity slots a snapshot may hold
 MAX_SNAPSHOT_ELEMENTS = 1 << 27       # values in any one array of a snapshot (1 GiB of float64)
 MAX_SNAPSHOT_ARRAYS = 10_000
+
+
+def _named_state(tick: int, alloc: dict[str, np.ndarray],
+                 components: list[tuple[str, Callable[[], dict[str, np.ndarray]]]],
+                 events: list[tuple[str, Callable[[], dict[str, np.ndarray]]]]) -> Iterator[tuple[str, np.ndarray]]:
+    """The state's (name, array) pairs in their one order: the tick, the allocator, then each
+    component and each event by name (those given: the ones holding anything), each owner's
+    arrays as `arrays()` gives them."""
+    yield "tick", np.array([tick], np.int64)
+    for name, arr in alloc.items():
+        yield "alloc/" + name, arr
+    for kind, owners in (("component", components), ("event", events)):
+        for owner, arrays in sorted(owners, key=lambda item: item[0]):
+            for name, arr in arrays().items():
+                yield f"{kind}/{owner}/{name}", arr
 
 
 def _read_snapshot(where: str) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
