@@ -162,6 +162,8 @@ class Match:
     def _note_events(self) -> None:
         """The report of what happened; read after the tick, never by the simulation."""
         db, w = self.db, self.world
+        if not (len(w.events(PassPlanned)) or len(w.events(BallArrived)) or len(w.events(UserKickDetected))):
+            return   # most ticks
         planned = w.events(PassPlanned).current()
         for i in range(planned["pending_pass"].shape[0]):
             hit = int(planned["hit"][i])

@@ -1,6 +1,5 @@
 """Plan phase: a pending pass whose launch tick has come puts its ball on p0 with v0."""
 
-import numpy as np
 
 from components.ball import Ball, PassLaunched
 from components.body import Position, Velocity
@@ -12,7 +11,7 @@ from engine.ecs import system
 def launch_passes(ctx):
     q = ctx.query(PendingPass)
     rows = q.rows[PendingPass]
-    due = np.flatnonzero(ctx.column(PendingPass.launch_tick)[rows] == ctx.tick)
+    due = ctx.where(q, PendingPass.launch_tick, ctx.tick)
     if not due.shape[0]:
         return
     balls = ctx.column(PendingPass.ball)[rows[due]]

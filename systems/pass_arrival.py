@@ -20,7 +20,7 @@ from engine.ecs import system
 def pass_arrival(ctx):
     q = ctx.query(PendingPass)
     rows = q.rows[PendingPass]
-    done = np.flatnonzero(ctx.column(PendingPass.arrival_tick)[rows] == ctx.tick + 1)
+    done = ctx.where(q, PendingPass.arrival_tick, ctx.tick + 1)
     if not done.shape[0]:
         return
     balls = ctx.column(PendingPass.ball)[rows[done]]

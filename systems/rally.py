@@ -35,6 +35,7 @@ from engine.ball.ballistics import BallPhysics, sample_path
 from engine.ball.pass_planning import ContactModel, ball_centre, choose, plan_pass, solve_nearest_time
 from engine.ball.trajectory import FlightChoice, SolveFailure
 from engine.ecs import system
+from engine.ecs.jit import kernel
 from engine.motion.foot_ik import FootTables
 from engine.motion.motion_tables import MotionTables
 from engine.motion.motion_warp import lift_pops, reachable_lift
@@ -49,7 +50,7 @@ class _Match:
     def __init__(self, ctx, match: int):
         q = ctx.query(PlayerNumber, Player, DrawnPose, HitPlan, PoseState, KickLift)
         rows = q.rows[PlayerNumber]
-        mine = np.flatnonzero(ctx.column(PlayerNumber.match)[rows] == match)  # one match of many
+        mine = ctx.where(q, PlayerNumber.match, match)  # one match of many
         nums = ctx.column(PlayerNumber.number)[rows[mine]].tolist()
         self.entity = dict(zip(nums, q.entities[mine].tolist()))
         self._player_row = dict(zip(nums, q.rows[Player][mine].tolist()))
@@ -335,17 +336,34 @@ def rally(ctx):
     q = ctx.query(Rally)
     if not len(q):
         return
-    rows = q.rows[Rally]
-    state, pending = ctx.column(Rally.state)[rows], ctx.column(Rally.pending)[rows]
-    serving = (state == SERVE) & (ctx.column(Rally.serve_tick)[rows] == ctx.tick)
-    passing = (state == PLAY) & np.isin(pending, ctx.read(PassLaunched)["pending_pass"])
-    for i in np.flatnonzero(serving | passing).tolist():  # only the matches with a kick to plan
+    launched = np.sort(ctx.read(PassLaunched)["pending_pass"])
+    plans = kicks_to_plan(q.rows[Rally], ctx.column(Rally.state), ctx.column(Rally.serve_tick), ctx.column(Rally.pending),
+                          launched, ctx.tick)
+    for i, serving in zip(plans[0].tolist(), plans[1].tolist()):  # only the matches with a kick to plan
         match = int(q.entities[i])
         r = ctx.row_view(Rally, match)
-        if serving[i]:
+        if serving:
             _serve(ctx, match, r)
         else:
             _next_pass(ctx, match, r)
+
+
+@kernel
+def kicks_to_plan(rows, state, serve_tick, pending, launched, tick):
+    """The matches (positions in rows, ascending) with a kick to plan on this tick, and
+    whether each is a serve (its serve tick has come) or else a pass (its pending pass,
+    one of `launched`, sorted, has just left)."""
+    which = np.empty(rows.shape[0], np.int64)
+    serving = np.empty(rows.shape[0], np.bool_)
+    n = 0
+    for i in range(rows.shape[0]):
+        r = rows[i]
+        serve = state[r] == SERVE and serve_tick[r] == tick
+        k = np.searchsorted(launched, pending[r])
+        if serve or (state[r] == PLAY and k < launched.shape[0] and launched[k] == pending[r]):
+            which[n], serving[n] = i, serve
+            n += 1
+    return which[:n], serving[:n]
 
 
 def _window(ctx, kick_class: KickClass) -> tuple[int, int, tuple[float, float]]:

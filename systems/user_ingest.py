@@ -8,7 +8,6 @@ right hip, left foot and right foot positions (x, y, z) in metres, Y up, and the
 the user whose sensor sent it (the player with that UserStream seat plays its kicks).
 """
 
-import numpy as np
 
 from components.user import KickChoice, UserJoints, UserKickDetected, UserStream
 from engine.ecs import system
@@ -22,14 +21,15 @@ def user_ingest(ctx):
     if not samples.shape[0]:
         return
     k = ctx.resource(KickMatcher)
-    for seat in np.unique(samples["seat"]).tolist():   # each user's samples, seats in order
+    seats = samples["seat"]
+    for seat in sorted(set(seats.tolist())):   # each user's samples, seats in order
         user = ctx.find(UserStream.seat, seat)
         if user is None:
             continue  # nobody is driven from this seat: the samples are recorded and ignored
         state = ctx.row_copy(UserStream, user)   # read often per sample: plain attributes, stored back below
         detector = OnlineHitDetector(k.spec.hit, 1.0 / ctx.dt, k.spec.motion_samples, k.leg_length,
                                      k.spec.matching.calibration_seconds, k.spec.facing_seconds, state)
-        mine = samples[samples["seat"] == seat]
+        mine = samples[seats == seat]
         kicks = [kick for t, joints in zip(mine["t"].tolist(), mine["joints"]) for kick in detector.push(t, joints)]
         state.write_back()
         for kick in kicks:

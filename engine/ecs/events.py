@@ -11,6 +11,8 @@ one-element count array that the kernel advances; plain Python uses `emit(...)`.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -38,6 +40,8 @@ class _Buffer:
     def _use(self, capacity: int, arena: np.ndarray) -> None:
         self.capacity, self.arena = capacity, arena
         self.columns = arena_views(arena, self.layout, capacity)
+        self._empty = BufferState(0, capacity, None)
+        self._viewed: tuple[int, Mapping[str, np.ndarray]] = (-1, {})   # the last view(): (its count, it)
 
     def grow_to(self, needed: int) -> None:
         if needed <= self.capacity:
@@ -52,7 +56,9 @@ class _Buffer:
 
     def save(self) -> BufferState:
         n = int(self.count[0])
-        return BufferState(n, self.capacity, self.arena.copy() if n else None)
+        if not n:
+            return self._empty   # (immutable: one serves every save of an empty buffer)
+        return BufferState(n, self.capacity, self.arena.copy())
 
     def restore(self, saved: BufferState) -> None:
         if saved.arena is not None:
@@ -62,9 +68,12 @@ class _Buffer:
                 self._use(saved.capacity, saved.arena.copy())
         self.count[0] = saved.rows
 
-    def view(self) -> dict[str, np.ndarray]:
+    def view(self) -> Mapping[str, np.ndarray]:
+        """The records, a column per field (read-only: handed out again while the count is the same)."""
         n = int(self.count[0])
-        return {name: col[:n] for name, col in self.columns.items()}
+        if self._viewed[0] != n:
+            self._viewed = (n, MappingProxyType({name: col[:n] for name, col in self.columns.items()}))
+        return self._viewed[1]
 
 
 class EventChannel:
@@ -78,10 +87,10 @@ class EventChannel:
         self._previous, self._current = self._current, self._previous
         self._current.count[0] = 0
 
-    def current(self) -> dict[str, np.ndarray]:
+    def current(self) -> Mapping[str, np.ndarray]:
         return self._current.view()
 
-    def previous(self) -> dict[str, np.ndarray]:
+    def previous(self) -> Mapping[str, np.ndarray]:
         return self._previous.view()
 
     def __len__(self) -> int:

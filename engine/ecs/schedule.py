@@ -23,7 +23,7 @@ the schedule resolves, once at bind time, which buffer that is.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
@@ -32,7 +32,8 @@ import numpy as np
 from engine.ecs.entity import INDEX_MASK, describe, ids_alive
 from engine.ecs.errors import SchemaError, StaleEntityError
 from engine.ecs.schema import Component, Event, Field, Input
-from engine.ecs.storage import RowCopy
+from engine.ecs.select import positions_equal
+from engine.ecs.storage import STRUCTURE, RowCopy
 
 R = TypeVar("R")
 
@@ -92,7 +93,7 @@ class Plugin:
 class SystemContext:
     """What one system may see of the world during a tick."""
 
-    __slots__ = ("world", "system", "_inputs", "_components", "_columns", "_read_current")
+    __slots__ = ("world", "system", "_inputs", "_components", "_columns", "_read_current", "_handed", "_stamp")
 
     def __init__(self, world: Any, system: System):
         self.world = world
@@ -101,6 +102,10 @@ class SystemContext:
         self._components = system.reads | system.writes
         # field -> (store, its version, the column): valid until a structural change
         self._columns: dict[Field, tuple[Any, int, np.ndarray]] = {}
+        # queries, columns and column tuples as handed out, while no store anywhere has changed
+        # structure since (STRUCTURE.changes == _stamp): one comparison instead of one per store
+        self._handed: dict[Any, Any] = {}
+        self._stamp = -1
         # per listened event: are its unread events in the current buffer (else the previous)?
         self._read_current: dict[type[Event], bool] = {}
 
@@ -132,10 +137,22 @@ class SystemContext:
         value: R = self.world.resource(kind)
         return value
 
+    def _handed_out(self, key: Any) -> Any:
+        """What this context handed out for `key`, if no structure has changed since; else None."""
+        if self._stamp != STRUCTURE.changes:
+            self._handed.clear()
+            self._stamp = STRUCTURE.changes
+            return None
+        return self._handed.get(key)
+
     def query(self, *components: type[Component], without: tuple[type[Component], ...] = ()) -> Any:
-        for c in components + tuple(without):
-            self._check(c)
-        return self.world.query(*components, without=without)
+        key = (components, without)
+        q = self._handed_out(key)
+        if q is None:
+            for c in components + tuple(without):
+                self._check(c)
+            q = self._handed[key] = self.world.query(*components, without=without)
+        return q
 
     def single(self, *components: type[Component]) -> int | None:
         """The one entity that has all `components`, or None if none has; more than one is
@@ -153,11 +170,22 @@ class SystemContext:
         if not (isinstance(component, type) and issubclass(component, Component)):
             raise SchemaError(f"{field!r} is not a component's field")
         q = self.query(component)
-        hits = np.flatnonzero(self.column(field)[q.rows[component]] == value)
+        hits = self.where(q, field, value)
         return int(q.entities[hits[0]]) if hits.shape[0] else None
+
+    def where(self, q: Any, field: Field, value: int) -> np.ndarray:
+        """The positions in query `q` (ascending) of the entities whose `field` equals `value`:
+        `ctx.where(q, PendingPass.launch_tick, ctx.tick)`."""
+        return positions_equal(q.rows[field.owner], self.column(field), value)
 
     def column(self, field: Field) -> np.ndarray:
         """A field's live column (`ctx.column(PendingPass.launch_tick)`); read-only unless written."""
+        col: np.ndarray | None = self._handed_out(field)
+        if col is None:
+            col = self._handed[field] = self._live_column(field)
+        return col
+
+    def _live_column(self, field: Field) -> np.ndarray:
         cached = self._columns.get(field)
         if cached is not None and cached[1] == cached[0].version:
             return cached[2]
@@ -176,7 +204,10 @@ class SystemContext:
     def columns(self, component: type[Component]) -> tuple[np.ndarray, ...]:
         """Every column of a component, in its declared field order (a kernel unpacks them by
         those names: tests/test_kernel_columns.py checks that the order is kept)."""
-        return tuple(self.column(f) for f in component.fields)
+        cols: tuple[np.ndarray, ...] | None = self._handed_out(component)
+        if cols is None:
+            cols = self._handed[component] = tuple(self._live_column(f) for f in component.fields)
+        return cols
 
     def rows_of(self, component: type[Component], ids: np.ndarray) -> np.ndarray:
         """Rows of `component` for entity ids held in some field (a pass's ball, say).
@@ -201,14 +232,22 @@ class SystemContext:
 
     def row_view(self, component: type[Component], entity: int) -> Any:
         """One entity's row of a written component as attributes (see engine.ecs.storage.RowView)."""
-        row = int(self.rows_of(component, np.array([entity], np.int64))[0])
-        return self.store(component).row_view(row)
+        return self.store(component).row_view(self._row_of(component, entity))
 
     def row_copy(self, component: type[Component], entity: int) -> Any:
         """One entity's row of a written component as plain attributes, stored back by its
         `write_back()` (see engine.ecs.storage.RowCopy)."""
-        row = int(self.rows_of(component, np.array([entity], np.int64))[0])
-        return RowCopy(self.store(component), row)
+        return RowCopy(self.store(component), self._row_of(component, entity))
+
+    def _row_of(self, component: type[Component], entity: int) -> int:
+        """rows_of for one entity, without the arrays."""
+        self._check(component)
+        store = self.world.store(component)
+        slot = int(entity) & INDEX_MASK
+        row = store.row(slot) if self.world.entities.is_alive(entity) else -1
+        if row < 0:
+            return int(self.rows_of(component, np.array([entity], np.int64))[0])   # raises, naming it
+        return row
 
     def store(self, component: type[Component]) -> Any:
         """The whole store, for systems that write entity ids or rows (writes only)."""
@@ -222,13 +261,13 @@ class SystemContext:
             raise SchemaError(f"system {self.system.name} emits {event.__name__} without declaring it")
         return self.world.events(event)
 
-    def read(self, event: type[Event]) -> dict[str, np.ndarray]:
+    def read(self, event: type[Event]) -> Mapping[str, np.ndarray]:
         """The `event` records this system has not seen yet (declared in listens): each
         event is read exactly once, whichever side of its emitter the system runs on."""
         if event not in self.system.listens:
             raise SchemaError(f"system {self.system.name} reads {event.__name__} without declaring it")
         channel = self.world.events(event)
-        views: dict[str, np.ndarray] = channel.current() if self._read_current[event] else channel.previous()
+        views: Mapping[str, np.ndarray] = channel.current() if self._read_current[event] else channel.previous()
         return views
 
     def inputs(self, channel: type[Input]) -> np.ndarray:

@@ -8,7 +8,9 @@ last row into the hole, so a column's first `count` rows are always the live dat
 The columns (and `entities`) are contiguous blocks of one byte arena (engine.ecs.arena), so the store's
 whole state is one copy (`save`) and one copy back (`restore`): a rollback saves every
 tick. `version` is a number no other structure of any store has had: a cached query
-or column is valid while the version it was made at is the store's.
+or column is valid while the version it was made at is the store's. `STRUCTURE.changes`
+moves whenever any store's version does, so a cache of many queries and columns (a
+system's) is checked in one comparison.
 """
 
 from __future__ import annotations
@@ -24,6 +26,14 @@ from engine.ecs.errors import SchemaError
 from engine.ecs.schema import Component
 
 _NUMBERS = itertools.count(1)   # versions and arenas, unique in the process
+
+
+class _Structure:
+    """The count of structural changes of every store in the process (see the module's doc)."""
+    changes = 0
+
+
+STRUCTURE = _Structure()
 FIRST_ARENA_BYTES = 1 << 14
 
 
@@ -48,7 +58,19 @@ class ComponentStore:
         self.row_of = np.full(capacity, -1, np.int32)
         self._use_arena(capacity, None)
         self.entities[:] = -1
+        self._version = 0
+        self._saved_row_of: tuple[int, np.ndarray] = (0, self.row_of)   # (its version, a copy of row_of): see save
         self.version = next(_NUMBERS)  # a new number on every structural change; queries cache against it
+
+    @property
+    def version(self) -> int:
+        return self._version
+
+    @version.setter
+    def version(self, version: int) -> None:
+        if version != self._version:
+            self._version = version
+            STRUCTURE.changes += 1
 
     @property
     def capacity(self) -> int:
@@ -161,8 +183,10 @@ class ComponentStore:
         return out
 
     def save(self) -> StoreState:
-        return StoreState(capacity=self._capacity, rows=self.count, arena=self.arena.copy(), row_of=self.row_of.copy(),
-                          version=self.version, arena_id=self._arena_id)
+        if self._saved_row_of[0] != self._version:   # row_of changes only with the version: one copy serves
+            self._saved_row_of = (self._version, self.row_of.copy())
+        return StoreState(self._capacity, self.count, self.arena.copy(), self._saved_row_of[1], self._version,
+                          self._arena_id)   # (positional: a rollback session saves every store every tick)
 
     def restore(self, state: StoreState) -> None:
         """Back to a state `save` gave. Into the same arena it keeps the saved version (the
@@ -239,11 +263,16 @@ class RowCopy:
     (writes go to the store), scalar fields copies, stored back by `write_back`."""
 
     _where: tuple[ComponentStore, int]
+    _views: dict[str, np.ndarray]   # the array fields' views as handed out
 
     def __init__(self, store: ComponentStore, row: int):
         self.__dict__["_where"] = (store, row)
+        views = self.__dict__["_views"] = {}
         for name, col in store.columns.items():
-            self.__dict__[name] = col[row] if col.ndim > 1 else col[row].item()
+            if col.ndim > 1:
+                self.__dict__[name] = views[name] = col[row]
+            else:
+                self.__dict__[name] = col.item(row)
 
     def __setattr__(self, name: str, value: Any) -> None:
         if name not in self.__dict__:
@@ -256,6 +285,6 @@ class RowCopy:
         for name, col in store.columns.items():
             if col.ndim == 1:
                 col[row] = self.__dict__[name]
-            elif self.__dict__[name] is not col[row] and not np.shares_memory(self.__dict__[name], col[row]):
+            elif self.__dict__[name] is not self._views[name]:
                 col[row] = self.__dict__[name]   # an array field given a new value, not written in place
 

@@ -22,6 +22,7 @@ motion as measured, so a small user's slow step, scaled up, is no kick.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -85,38 +86,43 @@ class OnlineHitDetector:
         """One sample: joints (5, 3) in metres, Y up, in JOINTS order. Returns kicks now final."""
         s = self.s
         joints = np.asarray(joints, np.float64)
-        if (joints.shape != (len(JOINTS), 3) or not np.all(np.isfinite(joints)) or not np.isfinite(t)
-                or np.abs(joints).max() > MAX_COORDINATE):
+        if (joints.shape != (len(JOINTS), 3) or not math.isfinite(t)
+                or not np.abs(joints).max() <= MAX_COORDINATE):   # (false for a NaN or an infinity too)
             s.rejected += 1
             return []
         if not s.has_last:
             s.start_time, s.last_time, s.last_joints, s.has_last = t, t, joints, True
-            self._append(joints)
+            self._append(joints[None])
             return self._calibrate_and_detect()
         t0, j0 = s.last_time, np.array(s.last_joints)
         if t <= t0:
             s.rejected += 1
             return []
-        added = False
-        while True:  # every grid time in (t0, t]
-            g = s.start_time + (s.base + s.count) / self.fps
-            if g > t + 1e-12:
-                break
-            w = (g - t0) / (t - t0)
-            self._append(j0 + (joints - j0) * w)
-            added = True
+        weights = []   # of every grid time in (t0, t]
+        k = s.base + s.count   # the next grid frame (sliding keeps base + count)
+        while (g := s.start_time + k / self.fps) <= t + 1e-12:
+            weights.append((g - t0) / (t - t0))
+            k += 1
         s.last_time, s.last_joints = t, joints
-        return self._calibrate_and_detect() if added else []
+        if not weights:
+            return []
+        self._append(j0 + (joints - j0) * np.array(weights)[:, None, None])
+        return self._calibrate_and_detect()
 
-    def _append(self, frame: np.ndarray) -> None:
+    def _append(self, frames: np.ndarray) -> None:
+        """Frames (n, joints, 3) onto the window; a full window first drops its older half."""
         s = self.s
-        if s.count == self.capacity:
-            keep = self.capacity // 2  # slide: drop the older half
-            s.frames[:keep] = s.frames[s.count - keep:s.count]
-            s.base += s.count - keep
-            s.count = keep
-        s.frames[s.count] = frame
-        s.count += 1
+        done = 0
+        while done < frames.shape[0]:
+            if s.count == self.capacity:
+                keep = self.capacity // 2  # slide: drop the older half
+                s.frames[:keep] = s.frames[s.count - keep:s.count]
+                s.base += s.count - keep
+                s.count = keep
+            n = min(frames.shape[0] - done, self.capacity - s.count)
+            s.frames[s.count:s.count + n] = frames[done:done + n]
+            s.count += n
+            done += n
 
     def _calibrate_and_detect(self) -> list[UserKick]:
         s = self.s
@@ -136,7 +142,21 @@ class OnlineHitDetector:
                                                                    stance[:, RIGHT_HIP]).mean(axis=0)))
                 s.forward_known = True
             s.reported_left = s.reported_right = s.base + s.count - 1  # nothing from the stance
-        return self._detect()
+        return self._detect() if self._may_have_new_hit() else []
+
+    def _may_have_new_hit(self) -> bool:
+        """Whether some foot may have a hit not reported yet, cheaply, so the analysis runs
+        only then (most samples come between kicks): a new hit's first F_H comes after the
+        foot's reported frame, and as a smoothed height it is at least height_threshold, so
+        some frame within half the smoothing window of it is that high."""
+        s, p = self.s, self.params
+        half = p.height_smoothing_frames // 2
+        lo = max(0, s.count - self.capacity // 2)   # where _detect's window starts
+        for joint, reported in ((LEFT_FOOT, s.reported_left), (RIGHT_FOOT, s.reported_right)):
+            since = max(lo, reported + 1 - half - s.base)
+            if since < s.count and s.frames[since:s.count, joint, 1].max() * s.scale >= p.height_threshold:
+                return True
+        return False
 
     def _detect(self) -> list[UserKick]:
         s = self.s

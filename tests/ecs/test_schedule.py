@@ -192,3 +192,47 @@ def test_a_field_handle_names_its_component():
     world.spawn({Position: {"value": (0, 0, 0)}, Velocity: {"value": (0, 0, 0)}})
     with pytest.raises(SchemaError, match="wrong touches Velocity without declaring it"):
         Schedule(("p",)).add("p", wrong).bind(world).run_tick()
+
+
+def test_a_context_hands_out_the_structure_as_it_is_after_changes_and_restores():
+    """A context keeps the queries and columns it handed out while no store changes
+    structure: spawns between ticks, a despawn, and a restore of an older state are all
+    seen on the next tick, with the values the rows hold then."""
+    seen = []
+
+    @system(reads=(Slot,))
+    def looks(ctx):
+        q = ctx.query(Slot)
+        seen.append(sorted(ctx.column(Slot.value)[q.rows[Slot]].tolist()))
+
+    world = World()
+    bound = Schedule(("p",)).add("p", looks).bind(world)
+    first = world.spawn({Slot: {"value": 1}})
+    bound.run_tick()
+    saved = world.save_state()
+    second = world.spawn({Slot: {"value": 2}})
+    bound.run_tick()
+    world.despawn(first)
+    bound.run_tick()
+    world.load_state(saved)
+    bound.run_tick()
+    world.column(Slot.value)[0] = 7   # a value written in place is seen too
+    bound.run_tick()
+    assert seen == [[1], [1, 2], [2], [1], [7]]
+    assert not world.entities.is_alive(second)
+
+
+def test_where_gives_the_positions_of_a_value_in_a_query():
+    got = []
+
+    @system(reads=(Slot,))
+    def finds(ctx):
+        q = ctx.query(Slot)
+        got.append((ctx.where(q, Slot.value, 3).tolist(), ctx.where(q, Slot.value, 9).tolist(),
+                    ctx.find(Slot.value, 3) == int(q.entities[ctx.where(q, Slot.value, 3)[0]])))
+
+    world = World()
+    for v in (3, 5, 3, 4):
+        world.spawn({Slot: {"value": v}})
+    Schedule(("p",)).add("p", finds).bind(world).run_tick()
+    assert got == [([0, 2], [], True)]

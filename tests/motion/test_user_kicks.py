@@ -180,3 +180,33 @@ def test_a_kick_is_matched_within_4_ticks_of_its_foot_coming_down(setup, rate):
         for t, j in zip(*stream_of(db, clip, rate=rate)):
             ready += [round(t * 120.0) - own_end for _ in det.push(t, j)]
         assert len(ready) == 1 and 0 <= ready[0] <= 4, (clip, ready)
+
+
+def test_the_analysis_runs_only_while_a_new_kick_may_be_there_and_cuts_the_same_kicks(setup, monkeypatch):
+    """The detector skips its analysis when no foot has been high enough since its last
+    reported kick (OnlineHitDetector._may_have_new_hit): on every stance kick, jittery at
+    30 Hz, the kicks it reports are those of the analysis run on every sample, and the
+    analysis runs on fewer than half of the samples."""
+    spec, db = setup
+    runs = {"analysed": 0}
+    detect_every_sample = OnlineHitDetector._detect
+
+    def counted(self):
+        runs["analysed"] += 1
+        return detect_every_sample(self)
+
+    for clip in ALL_STANCE_KICKS:
+        times, joints = stream_of(db, clip, rate=30.0)
+        joints = joints + np.random.default_rng(3).normal(0.0, 0.01, joints.shape)
+        with monkeypatch.context() as m:
+            m.setattr(OnlineHitDetector, "_may_have_new_hit", lambda self: True)
+            _, always = detect(spec, db, times, joints)
+        runs["analysed"] = 0
+        with monkeypatch.context() as m:
+            m.setattr(OnlineHitDetector, "_detect", counted)
+            _, gated = detect(spec, db, times, joints)
+        assert [(k.foot, k.first_frame, k.last_frame, k.final_frame, k.v_max) for k in gated] == \
+            [(k.foot, k.first_frame, k.last_frame, k.final_frame, k.v_max) for k in always], clip
+        assert all(np.array_equal(a.features.motion, b.features.motion) for a, b in zip(gated, always))
+        assert len(always) == 1
+        assert runs["analysed"] < 0.5 * len(times), (clip, runs["analysed"], len(times))

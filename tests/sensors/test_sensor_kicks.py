@@ -20,7 +20,7 @@ from tests.support.devices import (
     FakeClock,
     FakeDualShock,
     FakeJoyCon,
-    Firmware,
+    PacedFirmware,
     hid_info,
     joycon_counts,
     pieces,
@@ -177,11 +177,11 @@ def test_serial_imu_kick_end_to_end(tracks, pty_pair):
         cobs_encode(encode_imf1(1, k, int(round(t[k * per_frame] * 1e6)), 2048, 16, raw[k * per_frame:(k + 1) * per_frame]))
         + b"\x00" for k in range(t.size // per_frame))
     frames = t.size // per_frame
-    firmware = Firmware(master, pieces(wire, 97))
+    firmware = PacedFirmware(master, pieces(wire, 97), 230400)
 
     def power_on(now):  # once the port is open (pyserial flushes what came before)
-        if now > 0 and not firmware.is_alive() and firmware.ident is None:
-            firmware.start()
+        if now > 0:
+            firmware.pump(now)
 
     # The samples carry the device's clock, so when the bytes arrive does not change the kick.
     match, user = run_match(f"imu-serial:{port}@230400", 0.5, power_on, until=lambda u: u.status.frames >= frames)
@@ -221,11 +221,11 @@ def test_skeleton_over_serial_end_to_end(pty_pair, clip, frames, mirrored, layou
         wire += payload if text else cobs_encode(bytes(payload)) + b"\x00"
         if k % 23 == 7:
             wire += rng.integers(1, 256, 30).astype(np.uint8).tobytes() + (b"\r\n" if text else b"\x00")   # line noise, then a delimiter
-    firmware = Firmware(master, pieces(bytes(wire), 97))
+    firmware = PacedFirmware(master, pieces(bytes(wire), 97), 115200)
 
-    def power_on(now):
-        if now > 0 and firmware.ident is None:
-            firmware.start()
+    def power_on(now):  # once the port is open (pyserial flushes what came before)
+        if now > 0:
+            firmware.pump(now)
 
     good = len(sent) - len(range(5, len(sent), 17))
     match, user = run_match(f"skf1-serial:{port}", 1.0, power_on, until=lambda u: u.status.frames >= good)

@@ -157,6 +157,32 @@ class Firmware(threading.Thread):
             os.write(self.master, c)
 
 
+class PacedFirmware:
+    """Fake serial firmware on the simulation's clock: `pump(now)`, called every tick, writes
+    (one os.write each) the chunks a link of `baud` (10 bits a byte) has sent since the
+    first pump. So frames reach the port split wherever the chunks end, at a real serial
+    rate, and when they arrive depends on the simulated time alone, never on how a thread
+    is scheduled (a writer thread starves while the game's thread holds the GIL)."""
+
+    def __init__(self, master: int, chunks: list[bytes], baud: int):
+        self.master, self.chunks, self.bytes_per_second = master, chunks, baud / 10.0
+        self.start: float | None = None
+        self.sent = self.written = 0
+
+    def pump(self, now: float) -> None:
+        if self.start is None:
+            self.start = now
+        due = (now - self.start) * self.bytes_per_second
+        while self.sent < len(self.chunks) and self.written + len(self.chunks[self.sent]) <= due:
+            os.write(self.master, self.chunks[self.sent])
+            self.written += len(self.chunks[self.sent])
+            self.sent += 1
+
+    @property
+    def done(self) -> bool:
+        return self.sent == len(self.chunks)
+
+
 def pieces(data: bytes, size: int) -> list[bytes]:
     return [data[i:i + size] for i in range(0, len(data), size)]
 
