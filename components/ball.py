@@ -6,7 +6,8 @@ from engine.ecs import Component, Event, Field
 
 
 class Ball(Component):
-    in_flight = Field(np.bool_)  # False while a player holds it (or before the first launch)
+    in_flight = Field(np.bool_)  # False while a player holds it (or before the first launch), or it lies dead
+    dead = Field(np.bool_)       # a winner past its receiver: where it first lands it lies, until the next serve
 
 
 class BallBounced(Event):

@@ -19,4 +19,5 @@ def launch_passes(ctx):
     ctx.column(Position.value)[pos_rows] = ctx.column(PendingPass.p0)[rows[due]]
     ctx.column(Velocity.value)[vel_rows] = ctx.column(PendingPass.v0)[rows[due]]
     ctx.column(Ball.in_flight)[ball_rows] = True
+    ctx.column(Ball.dead)[ball_rows] = False
     ctx.events(PassLaunched).emit_many(pending_pass=q.entities[due], ball=balls, tick=ctx.tick)

@@ -2,12 +2,12 @@
 
 After tick t's ball phase the world is at time (t + 1) dt, so a pass with arrival tick A
 arrives in tick A - 1: BallArrived reports the miss distance and the pass is despawned
-through the command buffer.
+through the command buffer. A winner's ball (nobody plays it) is dead from then on.
 """
 
 import numpy as np
 
-from components.ball import BallArrived
+from components.ball import Ball, BallArrived
 from components.body import Position
 from components.passes import PendingPass
 from components.players import DrawnPose, PoseState
@@ -15,8 +15,8 @@ from engine.ball.ballistics import BallPhysics
 from engine.ecs import system
 
 
-@system(reads=(PendingPass, Position, DrawnPose, PoseState), emits=(BallArrived,), resources=(BallPhysics,),
-        commands=True)
+@system(reads=(PendingPass, Position, DrawnPose, PoseState), writes=(Ball,), emits=(BallArrived,),
+        resources=(BallPhysics,), commands=True)
 def pass_arrival(ctx):
     q = ctx.query(PendingPass)
     rows = q.rows[PendingPass]
@@ -32,6 +32,7 @@ def pass_arrival(ctx):
     receivers = ctx.column(PendingPass.receiver)[rows[done]]
     joints = ctx.column(PendingPass.receiver_joint)[rows[done]]
     has = np.flatnonzero(joints >= 0)
+    ctx.column(Ball.dead)[ctx.rows_of(Ball, balls[joints < 0])] = True   # a winner: nobody plays it
     if has.shape[0]:
         pose_rows = ctx.rows_of(DrawnPose, receivers[has])
         bones = ctx.column(DrawnPose.joints)[pose_rows, joints[has]]

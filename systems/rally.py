@@ -475,6 +475,7 @@ def _serve(ctx, match: int, r) -> None:
     _queue_hit(ctx, m, server.number, s.hit, s.facing, s.stand, launch, s_contact)
     ball = ctx.rows_of(Ball, np.array([r.ball]))[0]
     ctx.column(Ball.in_flight)[ball] = False  # held by the server's pending hit
+    ctx.column(Ball.dead)[ball] = False
     ctx.column(Position.value)[ctx.rows_of(Position, np.array([r.ball]))[0]] = plan.trajectory.p0
     ctx.column(Velocity.value)[ctx.rows_of(Velocity, np.array([r.ball]))[0]] = 0.0
     kick = PasserKick(hit=s.hit, variant=s.variant, kick_class=s.kick_class, d_m=s.d_m, aim=s.aim)

@@ -47,8 +47,16 @@ def turn_xz(x, z, c, s):
 def turn_about_y(d: np.ndarray, yaw: float) -> np.ndarray:
     """Vectors (n, 3) turned by R(yaw) about the vertical; heights kept."""
     a = np.deg2rad(yaw)
-    x, z = turn_xz(np.ascontiguousarray(d[:, 0]), np.ascontiguousarray(d[:, 2]), np.cos(a), np.sin(a))
-    return np.column_stack([x, d[:, 1], z])
+    return _turned_vectors(d, np.cos(a), np.sin(a))
+
+
+@kernel
+def _turned_vectors(d, c, s):
+    out = np.empty((d.shape[0], 3))
+    for i in range(d.shape[0]):
+        out[i, 0], out[i, 2] = turn_xz(d[i, 0], d[i, 2], c, s)
+        out[i, 1] = d[i, 1]
+    return out
 
 
 def turn_on_ground(d: np.ndarray, yaw: float) -> np.ndarray:

@@ -60,7 +60,8 @@ def long_rally():
         prev, prev_frame = now.copy(), frame.copy()
         in_flight = bool(w.get(match.ball, Ball.in_flight))
         held = any(t > w.tick - 1 for t in w.column(PendingPass.launch_tick).tolist())
-        if not (in_flight or held):
+        lying = bool(w.get(match.ball, Ball.dead))   # a winner, down until the next serve
+        if not (in_flight or held or lying):
             loose.append(w.tick)
     return match, worst, link_step, loose, finite, {k: np.array(v) for k, v in slide.items()}, stray
 
@@ -169,3 +170,28 @@ def test_a_winner_is_aimed_beside_the_receiver_not_through_it():
     aimed = _beside(body, foot, 1.0)
     assert np.allclose(aimed, [1.3 + 0.6, 0.4, 2.4 + 0.8])  # a metre further out, at the same height
     assert np.allclose(_beside(body, body + [0.0, 0.5, 0.0], 1.0), body + [1.0, 0.5, 0.0])   # straight above: +x
+
+
+def test_a_winner_lies_where_it_lands_until_the_next_serve():
+    """After a winner passes its receiver the ball comes down once and lies on the sand
+    (out of flight, still) until the next serve takes it, instead of bouncing on among the
+    players."""
+    from components.ball import BallBounced
+
+    match = Match(seed=7)
+    w = match.world
+    radius = match.sport.physics.radius
+    track, bounces = [], []
+    while not any(p["point_to"] is not None and p.get("arrived_tick", 1 << 30) + 1.0 * 120 < w.tick
+                  for p in match.passes):
+        assert w.tick < 20_000, "no winner"
+        match.step()
+        track.append((w.tick, w.get(match.ball, Position.value).copy(), bool(w.get(match.ball, Ball.in_flight))))
+        bounces += w.events(BallBounced).current()["tick"].tolist()
+    winner = next(p for p in match.passes if p["point_to"] is not None)
+    after = [(t, p, f) for t, p, f in track if t > winner["arrival_tick"] and t < winner["arrival_tick"] + 1.4 * 120]
+    lying = [k for k, (_, _, f) in enumerate(after) if not f]
+    assert lying and lying == list(range(lying[0], len(after)))     # down once, then out of flight for good
+    rest = np.array([p for _, p, _ in after[lying[0]:]])
+    assert np.allclose(rest, rest[0]) and rest[0][1] == pytest.approx(radius)
+    assert len([t for t in bounces if winner["arrival_tick"] <= t <= after[-1][0]]) == 1
