@@ -2,7 +2,8 @@
 
 Issue 15's figures: the in-memory snapshot and restore of one footvolley match (2 v 2) (World.save_state
 and load_state: what a rollback saves every tick and loads once), a 10-tick rollback (the
-restore and ten ticks simulated again, each saved, as the session does), and `play` as the
+restore and ten ticks simulated again: each saved, the worst case, and as two peers 100 ms
+apart have it, where only the ticks past the confirmed one are saved), and `play` as the
 host of a session whose peer is 100 ms away (a `simulate --net join` process through a
 proxy adding 50 ms each way): frames per second with the session's rollbacks, at 1280x720
 on this machine's software renderer.
@@ -21,6 +22,9 @@ from tests.support import ROOT, cli_command, cli_env
 from tests.support.udp_proxy import UdpProxy
 
 FRAMES = 600
+# A peer 50 ms away sends its input 6 ticks late: the datagram that makes a 10-tick rollback
+# also confirms its first 6 ticks (two peers), whose states the session does not save again.
+CONFIRMED_BY_THE_LATE_INPUT = 6
 
 
 def snapshot_figures() -> None:
@@ -37,24 +41,29 @@ def snapshot_figures() -> None:
         saves.append(t1 - t0)
         loads.append(time.perf_counter() - t1)
     ring: list[tuple[object, dict]] = []   # the last 10 ticks' states and inputs, as a session keeps them
+    confirming = []
     for tick in range(900, 4500):
         inputs = m.inputs.drain(w.tick)
         ring = (ring + [(w.save_state(), inputs)])[-10:]
         m.run_inputs(inputs)
-        if tick % 60 == 0:   # the last 10 ticks simulated again, saved as they go
+        if tick % 60 == 0:   # the last 10 ticks simulated again, alternately saving all and the last four
+            confirmed = 0 if tick % 120 == 0 else CONFIRMED_BY_THE_LATE_INPUT
             t0 = time.perf_counter()
             w.load_state(ring[0][0])
-            for _, again in ring:
-                w.save_state()
+            for k, (_, again) in enumerate(ring):
+                if k >= confirmed:   # the session saves only ticks past the confirmed one
+                    w.save_state()
                 m.run_inputs(again)
-            rollbacks.append(time.perf_counter() - t0)
+            (rollbacks if confirmed == 0 else confirming).append(time.perf_counter() - t0)
     size = sum(s.arena.nbytes for s in state.stores.values())
     figure(f"net: snapshot of one footvolley match in memory ({len(state.stores)} stores, {size / 1024:.0f} KiB)",
            f"median {statistics.median(saves) * 1e6:.0f} us", "50 us")
     figure("net: restore of it", f"median {statistics.median(loads) * 1e6:.0f} us", "50 us")
-    figure(f"net: a 10-tick rollback (restore, ten ticks saved and simulated again), {len(rollbacks)} across a match",
-           f"median {statistics.median(rollbacks) * 1e3:.2f} ms, p90 {sorted(rollbacks)[int(0.9 * len(rollbacks))] * 1e3:.2f} ms",
-           "1.5 ms")
+    for name, times in (("ten ticks saved and simulated again", rollbacks),
+                        (f"ten simulated again, the late input confirming the first {CONFIRMED_BY_THE_LATE_INPUT}", confirming)):
+        figure(f"net: a 10-tick rollback (restore, {name}), {len(times)} across a match",
+               f"median {statistics.median(times) * 1e3:.2f} ms, p90 {sorted(times)[int(0.9 * len(times))] * 1e3:.2f} ms",
+               "1.5 ms")
 
 
 def free_port() -> int:

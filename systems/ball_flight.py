@@ -7,6 +7,8 @@ receiver) lies where it first lands: the sand holds it until the next serve, ins
 it bouncing on among the players.
 """
 
+from functools import partial
+
 import numpy as np
 
 from components.ball import Ball, BallBounced
@@ -72,14 +74,15 @@ def lie_down(p, v, landing, in_flight, b):
 
 @system(writes=(Ball, Position, Velocity), emits=(BallBounced,), resources=(BallPhysics,))
 def ball_flight(ctx):
-    phys = ctx.resource(BallPhysics)
     q = ctx.query(Ball, Position, Velocity)
-    hit_match = np.empty(len(q), np.int64)
-    hit_count = np.empty(len(q), np.int64)
-    pos = ctx.column(Position.value)
-    m = ball_flight_kernel(q.rows[Ball], q.rows[Position], q.rows[Velocity], ctx.column(Ball.in_flight),
-                           ctx.column(Ball.dead), pos, ctx.column(Velocity.value), phys, ctx.dt, q.aligned, hit_match, hit_count)
+    hit_match, hit_count = ctx.cached("bounces", lambda: (np.empty(len(q), np.int64), np.empty(len(q), np.int64)))
+    run = ctx.cached("kernel", lambda: partial(   # every argument, bound until a structural change
+        ball_flight_kernel, q.rows[Ball], q.rows[Position], q.rows[Velocity], ctx.column(Ball.in_flight),
+        ctx.column(Ball.dead), ctx.column(Position.value), ctx.column(Velocity.value), ctx.resource(BallPhysics),
+        ctx.dt, q.aligned, hit_match, hit_count))
+    m = run()
     if m:
+        pos = ctx.column(Position.value)
         which = np.repeat(hit_match[:m], hit_count[:m])  # one event per bounce
         ctx.events(BallBounced).emit_many(ball=q.entities[which], tick=ctx.tick,
                                           position=pos[q.rows[Position][which]])

@@ -4,6 +4,7 @@ and turns them to their next hit moves the whole body; without this it would dra
 planted foot along. A foot kick_warp is lifting is not planted, whatever the clip has: the
 lock would pull it back down against the lift, and the knee would snap when it let go."""
 
+from functools import partial
 
 import numpy as np
 
@@ -34,8 +35,9 @@ def foot_lock(ctx):
     if not len(q):
         return
     t = ctx.resource(FootTables)
-    foot_lock_kernel(q.rows[PoseState], q.rows[DrawnPose], q.rows[FootLock], q.rows[KickLift],
-                     ctx.column(PoseState.frame), ctx.column(DrawnPose.joints), *ctx.columns(FootLock),
-                     *ctx.columns(KickLift), t.planted, t.legs,
-                     t.moves_with_ankle, ctx.dt / t.params.blend_seconds, t.params.max_reach, t.params.max_slip,
-                     t.params.floor, ctx.tick)
+    run = ctx.cached("kernel", lambda: partial(   # every argument but the tick, bound until a structural change
+        foot_lock_kernel, q.rows[PoseState], q.rows[DrawnPose], q.rows[FootLock], q.rows[KickLift],
+        ctx.column(PoseState.frame), ctx.column(DrawnPose.joints), *ctx.columns(FootLock), *ctx.columns(KickLift),
+        t.planted, t.legs, t.moves_with_ankle, ctx.dt / t.params.blend_seconds, t.params.max_reach,
+        t.params.max_slip, t.params.floor))
+    run(ctx.tick)

@@ -3,6 +3,8 @@ in the air lifts its kicking leg (engine.motion.motion_warp): the displacement m
 weight on this tick times the lift of the hit started (KickLift), by IK on the shown pose. The map is in ticks,
 so the leg comes down smoothly whatever is played after the hit."""
 
+from functools import partial
+
 from components.players import DrawnPose, KickLift
 from engine.ecs import system
 from engine.ecs.jit import kernel
@@ -27,5 +29,7 @@ def kick_warp(ctx):
     if not len(q):
         return
     t = ctx.resource(FootTables)
-    kick_warp_kernel(q.rows[KickLift], q.rows[DrawnPose], *ctx.columns(KickLift), ctx.column(DrawnPose.joints),
-                     t.legs, t.moves_with_ankle, t.params.max_reach, ctx.tick)
+    run = ctx.cached("kernel", lambda: partial(   # every argument but the tick, bound until a structural change
+        kick_warp_kernel, q.rows[KickLift], q.rows[DrawnPose], *ctx.columns(KickLift), ctx.column(DrawnPose.joints),
+        t.legs, t.moves_with_ankle, t.params.max_reach))
+    run(ctx.tick)

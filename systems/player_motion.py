@@ -41,6 +41,8 @@ Blending positions lets bones stretch a little while an offset decays: the pose 
 the pose played (DrawnPose.played), which the blends start from, is kept as blended.
 """
 
+from functools import partial
+
 import numpy as np
 
 from components.players import HIT, LINK, DrawnPose, FootLock, HitPlan, Inertialization, KickLift, Player, PoseState
@@ -424,17 +426,16 @@ def feet_allow(mx, mz, held_feet):
 @system(reads=(Player, FootLock), writes=(PoseState, HitPlan, KickLift, Inertialization, DrawnPose),
         resources=(MotionTables, FootTables))
 def player_motion(ctx):
-    t = ctx.resource(MotionTables)
-    feet = ctx.resource(FootTables)
     q = ctx.query(Player, PoseState, HitPlan, KickLift, Inertialization, DrawnPose, FootLock)
     if not len(q):
         return
-    rows = tuple(q.rows[c] for c in (Player, PoseState, HitPlan, KickLift, Inertialization, DrawnPose, FootLock))
-    player_motion_kernel(rows, ctx.columns(Player), ctx.columns(PoseState), ctx.columns(HitPlan), ctx.columns(KickLift),
-                         ctx.columns(Inertialization), ctx.columns(DrawnPose), ctx.columns(FootLock), t.kernel_tables,
-                         feet.feet_tables,
-                         _params(t.playback, feet, ctx.dt),
-                         ctx.tick, ctx.dt)
+    t, feet = ctx.resource(MotionTables), ctx.resource(FootTables)
+    rows = (Player, PoseState, HitPlan, KickLift, Inertialization, DrawnPose, FootLock)
+    run = ctx.cached("kernel", lambda: partial(   # every argument but the tick's, bound until a structural change
+        player_motion_kernel, tuple(q.rows[c] for c in rows), ctx.columns(Player), ctx.columns(PoseState),
+        ctx.columns(HitPlan), ctx.columns(KickLift), ctx.columns(Inertialization), ctx.columns(DrawnPose),
+        ctx.columns(FootLock), t.kernel_tables, feet.feet_tables, _params(t.playback, feet, ctx.dt)))
+    run(ctx.tick, ctx.dt)
 
 
 def _params(pb, feet: FootTables, dt: float) -> tuple:

@@ -1,8 +1,9 @@
 """A kernel takes a component's columns in the component's declared order (SystemContext.
 columns) and names them: as parameters (`*ctx.columns(FootLock)`) or by unpacking a tuple
-(`frame, mode, ... = pose_state`). Two same-typed arrays in the wrong order would animate
-wrongly without an error, so this reads every system module and checks that each name a
-column lands on is that column's field name (or ends with `_` + it; `_` skips one)."""
+(`frame, mode, ... = pose_state`), in a call or bound first by `partial(kernel, ...)`.
+Two same-typed arrays in the wrong order would animate wrongly without an error, so this
+reads every system module and checks that each name a column lands on is that column's
+field name (or ends with `_` + it; `_` skips one)."""
 
 import ast
 import importlib
@@ -28,12 +29,17 @@ def check_module(source: str, components: dict[str, type]) -> list[str]:
     problems = []
     for fn in kernels.values():
         for call in (n for n in ast.walk(fn) if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)):
-            kernel = kernels.get(call.func.id)
+            args = call.args
+            if call.func.id == "partial" and args and isinstance(args[0], ast.Name):   # its arguments bound first
+                call_name, args = args[0].id, args[1:]
+            else:
+                call_name = call.func.id
+            kernel = kernels.get(call_name)
             if kernel is None:
                 continue
             params = [a.arg for a in kernel.args.args]
             at = 0
-            for arg in call.args:
+            for arg in args:
                 starred = isinstance(arg, ast.Starred)
                 inner = arg.value if starred else arg
                 fields = _columns_of(inner, components)
@@ -102,6 +108,12 @@ def foot_lock(ctx):
     (GOOD.replace("target, weight, locked, shown", "target, locked, weight, shown"),
      "['target', 'locked', 'weight', 'shown'] do not follow ['target', 'weight', 'locked', 'shown']"),
     (GOOD.replace("    a, flag = lock\n", "    pass\n"), "<lock is never unpacked>"),
+    (GOOD.replace("kernel(rows, ctx.columns(Pair), *ctx.columns(FootLock))",
+                  "run = partial(kernel, rows, ctx.columns(Pair), *ctx.columns(FootLock))"), None),
+    (GOOD.replace("target, weight, locked, shown", "target, locked, weight, shown").replace(
+        "kernel(rows, ctx.columns(Pair), *ctx.columns(FootLock))",
+        "ctx.cached('k', lambda: partial(kernel, rows, ctx.columns(Pair), *ctx.columns(FootLock)))()"),
+     "['target', 'locked', 'weight', 'shown'] do not follow ['target', 'weight', 'locked', 'shown']"),
 ])
 def test_a_swapped_pair_of_columns_is_found(source, complaint):
     from components.players import FootLock

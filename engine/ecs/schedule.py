@@ -36,6 +36,7 @@ from engine.ecs.select import positions_equal
 from engine.ecs.storage import STRUCTURE, RowCopy
 
 R = TypeVar("R")
+T = TypeVar("T")
 
 
 @dataclass(frozen=True)
@@ -144,6 +145,14 @@ class SystemContext:
             self._stamp = STRUCTURE.changes
             return None
         return self._handed.get(key)
+
+    def cached(self, key: str, make: Callable[[], T]) -> T:
+        """`make()`, made again only after a structural change: for a kernel's arguments built
+        from queries, columns and resources (`ctx.cached("args", lambda: (...))`)."""
+        value: T | None = self._handed_out(key)
+        if value is None:
+            value = self._handed[key] = make()
+        return value
 
     def query(self, *components: type[Component], without: tuple[type[Component], ...] = ()) -> Any:
         key = (components, without)

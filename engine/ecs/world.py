@@ -13,8 +13,7 @@ import json
 import os
 import zipfile
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
-from typing import Any, TypeVar
+from typing import Any, NamedTuple, TypeVar
 
 import numpy as np
 
@@ -51,8 +50,7 @@ class Query:
         return int(self.entities.shape[0])
 
 
-@dataclass(frozen=True)
-class WorldState:
+class WorldState(NamedTuple):   # a tuple, not a dataclass: a rollback session makes one every tick
     """A world's whole state in memory (World.save_state): a snapshot without the file, each
     store, event buffer and the allocator as one copy (what a rollback saves every tick)."""
     tick: int

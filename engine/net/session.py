@@ -4,7 +4,8 @@ only input records cross the wire.
 Each peer's input stream is its seat's records per tick. Local input read at tick t is
 applied at t + input_delay; a remote seat's ticks not yet received are predicted to bring
 nothing new, and when they arrive bringing something, the world goes back to the first of
-them (World.load_state of the state saved before it) and simulates the ticks again. A
+them (World.load_state of the state saved before it) and simulates the ticks again;
+only ticks past the confirmed one (below) are saved: no rollback returns to the others. A
 peer runs at most max_prediction ticks past the last tick every seat's input is known
 for (the confirmed tick), and a peer that is ahead of another waits a tick (time
 synchronisation), one that is behind runs two.
@@ -378,7 +379,10 @@ class Session:
 
     def _run(self, tick: int) -> None:
         w = self.simulation.world
-        self._ring[tick] = w.save_state()
+        if tick > self.confirmed:
+            self._ring[tick] = w.save_state()
+        else:   # every input of it known: no rollback can return to it (nor a rejoin, which starts after it)
+            self._ring.pop(tick, None)
         self.simulation.run_inputs(self._inputs_of(tick))
         if w.tick % self.config.hash_every == 0:
             self._hashes[w.tick] = w.state_hash()
