@@ -197,6 +197,7 @@ def ticks_beside_a_tracker(rounds: int = 2) -> list[tuple[float, float]] | None:
 
     def track(stop: threading.Event, started: threading.Event) -> None:
         tracker = PoseTracker()   # made on its thread, as the camera's worker makes it
+        tracker.track(frame)      # its graph starts on the first frame (a second or so): not timed beside
         started.set()
         while not stop.is_set():
             tracker.track(frame)

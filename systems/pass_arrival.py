@@ -13,6 +13,28 @@ from components.passes import PendingPass
 from components.players import DrawnPose, PoseState
 from engine.ball.ballistics import BallPhysics
 from engine.ecs import system
+from engine.ecs.jit import kernel
+
+
+@kernel
+def measure_arrivals(done, pass_rows, target, receiver_joint, receiver_frame, ball_at, ball_rows, pose_rows, state_rows,
+                     joints, frame, dead, radius, error, contact, frame_error):
+    """For each arriving pass i (its row pass_rows[done[i]]; its ball's and receiver's rows
+    given): the ball's miss of the target, its contact error (the ball's surface to the
+    receiver's hit bone; NaN for a winner, whose ball is dead from now on) and the
+    receiver's frame error."""
+    for i in range(done.shape[0]):
+        r = pass_rows[done[i]]
+        p = ball_at[i]
+        error[i] = np.sqrt((p[0] - target[r, 0]) ** 2 + (p[1] - target[r, 1]) ** 2 + (p[2] - target[r, 2]) ** 2)
+        j = receiver_joint[r]
+        if j < 0:   # a winner: nobody plays it
+            dead[ball_rows[i]] = True
+            contact[i], frame_error[i] = np.nan, 0
+            continue
+        bone = joints[pose_rows[i], j]
+        contact[i] = np.sqrt((p[0] - bone[0]) ** 2 + (p[1] - bone[1]) ** 2 + (p[2] - bone[2]) ** 2) - radius
+        frame_error[i] = frame[state_rows[i]] - receiver_frame[r]
 
 
 @system(reads=(PendingPass, Position, DrawnPose, PoseState), writes=(Ball,), emits=(BallArrived,),
@@ -24,21 +46,17 @@ def pass_arrival(ctx):
     if not done.shape[0]:
         return
     balls = ctx.column(PendingPass.ball)[rows[done]]
-    ball_rows = ctx.rows_of(Position, balls)
-    ball_at = ctx.column(Position.value)[ball_rows]
-    error = np.linalg.norm(ball_at - ctx.column(PendingPass.target)[rows[done]], axis=1)
-    contact = np.full(done.shape[0], np.nan)
-    frame_error = np.zeros(done.shape[0], np.int64)
-    receivers = ctx.column(PendingPass.receiver)[rows[done]]
-    joints = ctx.column(PendingPass.receiver_joint)[rows[done]]
-    has = np.flatnonzero(joints >= 0)
-    ctx.column(Ball.dead)[ctx.rows_of(Ball, balls[joints < 0])] = True   # a winner: nobody plays it
-    if has.shape[0]:
-        pose_rows = ctx.rows_of(DrawnPose, receivers[has])
-        bones = ctx.column(DrawnPose.joints)[pose_rows, joints[has]]
-        contact[has] = np.linalg.norm(ball_at[has] - bones, axis=1) - ctx.resource(BallPhysics).radius
-        shown = ctx.column(PoseState.frame)[ctx.rows_of(PoseState, receivers[has])]
-        frame_error[has] = shown - ctx.column(PendingPass.receiver_frame)[rows[done[has]]]
+    played = ctx.column(PendingPass.receiver_joint)[rows[done]] >= 0   # a winner's receiver plays no hit
+    receivers = ctx.column(PendingPass.receiver)[rows[done]][played]
+    pose_rows, state_rows = np.full(done.shape[0], -1, np.int32), np.full(done.shape[0], -1, np.int32)
+    pose_rows[played], state_rows[played] = ctx.rows_of(DrawnPose, receivers), ctx.rows_of(PoseState, receivers)
+    ball_at = ctx.column(Position.value)[ctx.rows_of(Position, balls)]
+    error, contact = np.empty(done.shape[0]), np.empty(done.shape[0])
+    frame_error = np.empty(done.shape[0], np.int64)
+    measure_arrivals(done, rows, ctx.column(PendingPass.target), ctx.column(PendingPass.receiver_joint),
+                     ctx.column(PendingPass.receiver_frame), ball_at, ctx.rows_of(Ball, balls), pose_rows, state_rows,
+                     ctx.column(DrawnPose.joints), ctx.column(PoseState.frame), ctx.column(Ball.dead),
+                     ctx.resource(BallPhysics).radius, error, contact, frame_error)
     ctx.events(BallArrived).emit_many(pending_pass=q.entities[done], ball=balls, tick=ctx.tick + 1, error=error,
                                       contact_error=contact, frame_error=frame_error)
     ctx.commands.despawn(q.entities[done])

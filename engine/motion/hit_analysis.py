@@ -114,68 +114,91 @@ def descend(height, down, start, step, stop, epsilon):
 def foot_down(height: np.ndarray, speed: np.ndarray, p: HitParams) -> np.ndarray:
     """Frames at which the foot is down: low and slow (a ground kick's swing passes low but
     fast). Curves smoothed as find_hits smooths them."""
-    return (smooth(height, p.height_smoothing_frames) <= p.landed_height) & \
-        (smooth(speed, p.speed_smoothing_frames) <= p.landed_speed)
+    return down_frames(smooth(height, p.height_smoothing_frames), smooth(speed, p.speed_smoothing_frames),
+                       p.landed_height, p.landed_speed)
 
 
-def landing_counts(down: np.ndarray) -> np.ndarray:
+@kernel
+def down_frames(smooth_height, smooth_speed, landed_height, landed_speed):
+    return (smooth_height <= landed_height) & (smooth_speed <= landed_speed)
+
+
+@kernel
+def landing_counts(down):
     """(frames + 1,) how many frames before each one the foot is down: frames a <= b have no
     landing between them when counts[b + 1] == counts[a]."""
-    return np.concatenate([[0], np.cumsum(down)]).astype(np.int64)
-
-
-def height_peaks(height: np.ndarray, p: HitParams) -> np.ndarray:
-    """F_H."""
-    return local_maxima(smooth(height, p.height_smoothing_frames), p.height_threshold)
-
-
-def speed_peaks(speed: np.ndarray, landings: np.ndarray, p: HitParams) -> np.ndarray:
-    """F_S."""
-    s = smooth(speed, p.speed_smoothing_frames)
-    return merge_close_peaks(local_maxima(s, p.min_peak_speed), s, p.merge_peaks_frames, landings)
+    counts = np.zeros(down.shape[0] + 1, np.int64)
+    for i in range(down.shape[0]):
+        counts[i + 1] = counts[i] + down[i]
+    return counts
 
 
 def find_hits(height: np.ndarray, speed: np.ndarray, p: HitParams) -> tuple[np.ndarray, np.ndarray, list[Hit]]:
     """(F_H, F_S, hits) of one curve pair."""
-    h = smooth(height, p.height_smoothing_frames)
-    down = foot_down(height, speed, p)
+    fh, fs, owner, table, _ = hit_table(height, speed, *hit_numbers(p))
+    return fh, fs, [Hit((int(a), int(b)), (int(c), int(d)), tuple(int(f) for f in fh[owner == j]), int(fs[j]))
+                    for a, b, c, d, j in table]
+
+
+def hit_numbers(p: HitParams) -> tuple:
+    """HitParams in hit_table's order."""
+    return (p.height_smoothing_frames, p.speed_smoothing_frames, p.height_threshold, p.min_peak_speed,
+            p.merge_peaks_frames, p.max_hit_gap_frames, p.descent_epsilon, p.landed_height, p.landed_speed)
+
+
+# hit_table's rows: S_H's first and last frames, S_B's, and the row of its F_S in F_S
+SH_FIRST, SH_LAST, SB_FIRST, SB_LAST, FS_ROW = range(5)
+
+
+@kernel
+def hit_table(height, speed, height_smoothing, speed_smoothing, height_threshold, min_peak_speed, merge_frames,
+              max_gap, epsilon, landed_height, landed_speed):
+    """The analysis of one curve pair: (F_H, F_S, for each F_H the row in F_S of the speed
+    peak it belongs to (-1: none), the hits (n, 5) in time order (SH_FIRST ... FS_ROW), the
+    frames at which the foot is down).
+
+    Each F_H neighbours its nearest F_S in the same flight of the foot (ties: the earlier),
+    if that is within max_gap: what comes after the foot is back down is another strike,
+    so a hit is settled once its foot lands. A hit overlapping an earlier one is the weaker
+    reading and is dropped."""
+    h = smooth(height, height_smoothing)
+    s = smooth(speed, speed_smoothing)
+    down = down_frames(h, s, landed_height, landed_speed)
     landings = landing_counts(down)
-    fh = height_peaks(height, p)
-    fs = speed_peaks(speed, landings, p)
-    if fh.shape[0] == 0 or fs.shape[0] == 0:
-        return fh, fs, []
-    # Each F_H neighbours its nearest F_S in the same flight of the foot, if that is close
-    # enough: what comes after the foot is back down is another strike, so a hit is settled
-    # once its foot lands.
-    owner: dict[int, list[int]] = {}
-    for peak in fh.tolist():
-        airborne = [f for f in fs.tolist() if landings[max(f, peak) + 1] == landings[min(f, peak)]]
-        if not airborne:
+    fh = local_maxima(h, height_threshold)
+    fs = merge_close_peaks(local_maxima(s, min_peak_speed), s, merge_frames, landings)
+    owner = np.full(fh.shape[0], -1, np.int64)
+    for i in range(fh.shape[0]):
+        peak, best = fh[i], -1
+        for j in range(fs.shape[0]):
+            f = fs[j]
+            if landings[max(f, peak) + 1] == landings[min(f, peak)] and (
+                    best < 0 or abs(f - peak) < abs(fs[best] - peak)):
+                best = j
+        if best >= 0 and abs(fs[best] - peak) <= max_gap:
+            owner[i] = best
+    table = np.empty((fs.shape[0], 5), np.int64)
+    n, last = 0, h.shape[0]
+    for j in range(fs.shape[0]):
+        first_peak, last_peak, before = -1, -1, -1
+        for i in range(fh.shape[0]):
+            if owner[i] == j:
+                if first_peak < 0:
+                    first_peak = fh[i]
+                last_peak = fh[i]
+                if fh[i] <= fs[j]:
+                    before = fh[i]
+        if first_peak < 0:
             continue
-        nearest = min(airborne, key=lambda f: (abs(f - peak), f))
-        if abs(nearest - peak) <= p.max_hit_gap_frames:
-            owner.setdefault(nearest, []).append(peak)
-    hits = []
-    n = height.shape[0]
-    for f_s in sorted(owner):
-        peaks = sorted(owner[f_s])
-        before = [q for q in peaks if q <= f_s]
-        s_b = (before[-1], f_s) if before else (f_s, peaks[0])
-        lo = descend(h, down, peaks[0], -1, -1, p.descent_epsilon)
-        hi = descend(h, down, peaks[-1], 1, n, p.descent_epsilon)
-        s_h = (min(lo, s_b[0]), max(hi, s_b[1]))
-        hits.append(Hit(s_h, s_b, tuple(peaks), f_s))
-    return fh, fs, _drop_overlaps(hits)
-
-
-def _drop_overlaps(hits: list[Hit]) -> list[Hit]:
-    """Hits in time order; a hit overlapping an earlier kept one is the weaker reading."""
-    kept: list[Hit] = []
-    for hit in hits:
-        if kept and hit.S_H[0] <= kept[-1].S_H[1]:
+        b0, b1 = (before, fs[j]) if before >= 0 else (fs[j], first_peak)
+        lo = descend(h, down, first_peak, -1, -1, epsilon)
+        hi = descend(h, down, last_peak, 1, last, epsilon)
+        a, b = min(lo, b0), max(hi, b1)
+        if n and a <= table[n - 1, SH_LAST]:
             continue
-        kept.append(hit)
-    return kept
+        table[n, SH_FIRST], table[n, SH_LAST], table[n, SB_FIRST], table[n, SB_LAST], table[n, FS_ROW] = a, b, b0, b1, j
+        n += 1
+    return fh, fs, owner, table[:n], down
 
 
 def link_sections(first: int, last: int, hits: list[Hit], min_frames: int) -> list[tuple[int, int]]:

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from engine.motion.hit_analysis import HitParams, find_hits, foot_down
+from engine.motion.hit_analysis import SH_FIRST, SH_LAST, HitParams, hit_numbers, hit_table
 from engine.motion.kick_matching import KickFeatures, kick_features
 from engine.motion.kinematics import central_velocity
 from engine.motion.placement import yaw_degrees
@@ -81,6 +81,7 @@ class OnlineHitDetector:
         if self.capacity < 2 * self.calibration_frames:
             raise ValueError("the stream window must hold at least two calibration periods")
         self._lookahead = params.height_smoothing_frames // 2 + 1
+        self._hit_numbers = hit_numbers(params)
 
     def push(self, t: float, joints: np.ndarray) -> list[UserKick]:
         """One sample: joints (5, 3) in metres, Y up, in JOINTS order. Returns kicks now final."""
@@ -165,32 +166,29 @@ class OnlineHitDetector:
         lo = max(0, s.count - self.capacity // 2)
         buf = s.frames[lo:s.count] * s.scale   # at the database's body size: cut as its clips are
         newest = s.count - 1 - lo
-        found = []  # (foot, joint, hit, v_max at the database's size) of both feet
+        found = []  # (foot, joint, S_H, v_max at the database's size) of both feet
         p = self.params
         down = {}  # per foot joint: frames at which the foot is down
         for foot, joint in FEET:
             pos = np.ascontiguousarray(buf[:, joint])
             speed = np.linalg.norm(central_velocity(pos, self.fps), axis=1)
-            down[joint] = foot_down(pos[:, 1], speed, p)
-            for h in find_hits(pos[:, 1], speed, p)[2]:
-                a, b = h.S_H
+            _, _, _, hits, down[joint] = hit_table(pos[:, 1], speed, *self._hit_numbers)
+            for a, b in hits[:, SH_FIRST:SH_LAST + 1].tolist():
                 v_max = float(speed[a:b + 1].max())
                 # ... and a kick also as the user moved: a small user's slow step scaled up is none.
                 if v_max >= p.min_peak_speed * s.scale and pos[a:b + 1, 1].max() >= p.height_threshold * s.scale:
-                    found.append((foot, joint, h, v_max))
+                    found.append((foot, joint, (a, b), v_max))
         out = []
-        for foot, joint, h, v_max in found:
-            first, last = s.base + lo + h.S_H[0], s.base + lo + h.S_H[1]
+        for foot, joint, (a, b), v_max in found:
+            first, last = s.base + lo + a, s.base + lo + b
             other = RIGHT_FOOT if joint == LEFT_FOOT else LEFT_FOOT
-            settled = h.S_H[1] + self._lookahead <= newest and bool(down[other][h.S_H[1]:newest + 1].any())
+            settled = b + self._lookahead <= newest and bool(down[other][b:newest + 1].any())
             reported = f"reported_{foot}"
-            if first <= getattr(s, reported) or not settled or h.S_H[0] == 0:
+            if first <= getattr(s, reported) or not settled or a == 0:
                 continue  # already told, not final yet, or cut by the window's start
             setattr(s, reported, last)
-            if any(f != foot and g.S_H[0] <= h.S_H[1] and h.S_H[0] <= g.S_H[1] and v > v_max
-                   for f, _, g, v in found):
+            if any(f != foot and g0 <= b and a <= g1 and v > v_max for f, _, (g0, g1), v in found):
                 continue  # the other foot's overlapping section is faster: this is the plant step
-            a, b = h.S_H
             facing = held_facing(facing_from_hips(buf[:a + 1, LEFT_HIP], buf[:a + 1, RIGHT_HIP]), a, self.facing_frames)
             features = kick_features(foot, buf[a:b + 1, joint], buf[a:b + 1, ROOT], facing, self.fps,
                                      self.samples, 1.0, s.forward_yaw)
