@@ -79,63 +79,35 @@ def least_clearance(ball, ticks, positions, now_tick, first, last, start_tick, y
     max_reach, slack: FootTables', for the lift and the correction."""
     least = enough
     pose = np.zeros((positions.shape[1], 3))
+    c, s = np.empty(2), np.empty(2)
     placed = np.empty(3)
     for p in range(first.shape[0]):
+        for k in range(2):
+            c[k], s[k] = np.cos(np.deg2rad(yaw[p, k])), np.sin(np.deg2rad(yaw[p, k]))
         for i in range(ball.shape[0]):
             tick = ticks[i]
-            k, frame = placement(p, tick, positions, now_tick, first, last, start_tick, anchor, correction,
-                                 corrected_by, slack, placed)
-            c, s = np.cos(np.deg2rad(yaw[p, k])), np.sin(np.deg2rad(yaw[p, k]))
-            planned_joint(positions, frame, c, s, pivot[p, k], placed, root, pose[root])
+            k = QUEUED if 0 <= start_tick[p] <= tick else PLAYING
+            frame = min(first[p, k] + (tick - (start_tick[p] if k == QUEUED else now_tick)), last[p, k])
+            placed[:] = anchor[p, k]
+            if k == PLAYING and corrected_by[p] >= 0:
+                share = corrected_share(slack, first[p, PLAYING] - 1, frame, corrected_by[p])
+                placed[0] += share * correction[p, 0]
+                placed[2] += share * correction[p, 2]
+            planned_joint(positions, frame, c[k], s[k], pivot[p, k], placed, root, pose[root])
             d0, d1, d2 = ball[i, 0] - pose[root, 0], ball[i, 1] - pose[root, 1], ball[i, 2] - pose[root, 2]
             if np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - extent >= least:
                 continue   # no bone of this body can come nearer
-            posed(p, k, frame, tick, positions, c, s, pivot, placed, lift, lifted_leg, lift_ticks, legs,
-                  moves_with_ankle, max_reach, pose)
+            for j in range(positions.shape[1]):
+                planned_joint(positions, frame, c[k], s[k], pivot[p, k], placed, j, pose[j])
+            leg = lifted_leg[p, k]
+            w = lift_weight(tick, lift[p, k], leg, lift_ticks[p, k, 0], lift_ticks[p, k, 1], lift_ticks[p, k, 2])
+            if w > 0.0:   # kick_warp's displacement map
+                lift_leg(pose, legs[leg], moves_with_ankle[leg], w * lift[p, k], max_reach)
             skip = own_from[p] <= i < own_to[p]
             for j in bones:
                 if not (skip and own[p, j]):
                     least = min(least, segment_distance(ball[i], pose[parents[j]], pose[j]))
     return least
-
-
-@kernel
-def placement(p, tick, positions, now_tick, first, last, start_tick, anchor, correction, corrected_by, slack, placed):
-    """Player p on `tick`: (its segment, the database frame drawn), and the anchor that
-    frame is put on into placed (3,) (a PLAYING run-up's correction spread in)."""
-    k = QUEUED if 0 <= start_tick[p] <= tick else PLAYING
-    frame = min(first[p, k] + (tick - (start_tick[p] if k == QUEUED else now_tick)), last[p, k])
-    placed[:] = anchor[p, k]
-    if k == PLAYING and corrected_by[p] >= 0:
-        share = corrected_share(slack, first[p, PLAYING] - 1, frame, corrected_by[p])
-        placed[0] += share * correction[p, 0]
-        placed[2] += share * correction[p, 2]
-    return k, frame
-
-
-@kernel
-def posed(p, k, frame, tick, positions, c, s, pivot, placed, lift, lifted_leg, lift_ticks, legs, moves_with_ankle,
-          max_reach, pose):
-    """Every joint of player p's pose on `tick` into pose (joints, 3): `frame` placed (c, s:
-    its yaw's cosine and sine) and its leg lifted by kick_warp's displacement map."""
-    for j in range(positions.shape[1]):
-        planned_joint(positions, frame, c, s, pivot[p, k], placed, j, pose[j])
-    leg = lifted_leg[p, k]
-    w = lift_weight(tick, lift[p, k], leg, lift_ticks[p, k, 0], lift_ticks[p, k, 1], lift_ticks[p, k, 2])
-    if w > 0.0:
-        lift_leg(pose, legs[leg], moves_with_ankle[leg], w * lift[p, k], max_reach)
-
-
-def planned_pose(bodies: PlannedBodies, p: int, tick: int, positions: np.ndarray, feet: FootTables) -> np.ndarray:
-    """Player p's whole pose on `tick` as the body check foresees it (joints, 3): to measure
-    the foresight against what is drawn."""
-    placed, pose = np.empty(3), np.zeros((positions.shape[1], 3))
-    k, frame = placement(p, tick, positions, bodies.now_tick, bodies.first, bodies.last, bodies.start_tick,
-                         bodies.anchor, bodies.correction, bodies.corrected_by, feet.slack, placed)
-    a = np.deg2rad(bodies.yaw[p, k])
-    posed(p, k, frame, tick, positions, np.cos(a), np.sin(a), bodies.pivot, placed, bodies.lift, bodies.lift_leg,
-          bodies.lift_ticks, feet.legs, feet.moves_with_ankle, feet.params.max_reach, pose)
-    return pose
 
 
 def least_clearance_of(ball: np.ndarray, ticks: np.ndarray, positions: np.ndarray, bodies: PlannedBodies,
