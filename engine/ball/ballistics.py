@@ -216,28 +216,34 @@ def _advance(p: np.ndarray, v: np.ndarray, phys: BallPhysics, t: float) -> None:
     p[1], v[1] = fly_y(p[1], v[1], phys, t)
 
 
-APEX_STEP = 1.0 / 480.0  # s between flight_apex's samples: near the apex that misses it by at most 0.03 mm
-
-
 @kernel
 def flight_apex(p0: np.ndarray, v0: np.ndarray, T: float, phys: BallPhysics) -> float:
-    """The highest the ball's centre gets over T seconds from (p0, v0), bounces included, m
-    (a flight that lands is sampled every APEX_STEP; the net is not flown)."""
-    if time_to_height(p0[1], v0[1], phys, phys.radius, T) < 0.0:  # no bounce: the free arc's top, in closed form
-        if v0[1] <= 0.0:
-            return float(p0[1])
-        top, _ = fly_y(p0[1], v0[1], phys, min(T, apex_time(v0[1], phys)))
-        return float(top)
-    steps = max(1, int(np.ceil(T / APEX_STEP)))
-    dt = T / steps
-    p = p0.copy()
-    v = v0.copy()
-    decay, ph = np.exp(-phys.drag * dt), phi(phys.drag, dt)
-    top = p[1]
-    for _ in range(steps):
-        advance(p, v, phys, dt, decay, ph)
-        top = max(top, p[1])
+    """The highest the ball's centre gets over T seconds from (p0, v0), bounces included, m.
+
+    In closed form, arc by arc: the height's motion is the same whatever the horizontal
+    does (the drag is linear, and the net turns only the horizontal velocity), so each free
+    arc's top is fly_y at its apex_time, and a bounce starts the next arc as fly does."""
+    y, vy, left = p0[1], v0[1], T
+    top = y
+    for _ in range(APEX_ARCS):
+        if y <= phys.radius and abs(vy) < REST_SPEED:
+            break   # at rest: it rolls
+        t_ground = time_to_height(y, vy, phys, phys.radius, left)
+        arc = left if t_ground < 0.0 else t_ground
+        if vy > 0.0:
+            high, _ = fly_y(y, vy, phys, min(arc, apex_time(vy, phys)))
+            top = max(top, high)
+        if t_ground < 0.0:
+            break
+        _, vy = fly_y(y, vy, phys, t_ground)
+        y, vy = phys.radius, -phys.restitution * vy
+        left -= t_ground
+        if left <= 0.0:
+            break
     return float(top)
+
+
+APEX_ARCS = 64  # arcs followed: far more bounces than any flight has before it lies still
 
 
 @kernel

@@ -98,6 +98,14 @@ def test_a_flight_s_apex_in_closed_form_and_over_bounces():
     assert flight_apex(np.array([0.0, 0.5, 0.0]), np.array([1.0, 7.0, 0.0]), 3.0, free) == pytest.approx(0.5 + 49 / 19.6)
     assert flight_apex(np.array([0.0, 0.5, 0.0]), np.array([1.0, 7.0, 0.0]), 0.3, free) == pytest.approx(
         0.5 + 7.0 * 0.3 - 4.9 * 0.09)                              # still rising when the time is up
+    # Dropped from 2.11 m: it lands at 7 m/s and the bounce's arc rises (0.7 x 7)^2 / 2g above the
+    # ground contact; over the net plane on the way (the net turns only the horizontal) all the same.
+    dropped = np.array([-0.5, 2.11, 0.0]), np.array([0.0, 0.0, 0.0])
+    landed = np.sqrt(2 * 9.8 * 2.0)
+    for physics in (free, free._replace(net_height=3.0)):
+        assert flight_apex(*dropped, 5.0, physics) == pytest.approx(2.11)
+        late = np.array([-0.5, 0.11, 0.0]), np.array([0.4, -landed, 0.0])   # from the landing on
+        assert flight_apex(*late, 5.0, physics) == pytest.approx(0.11 + (0.7 * landed) ** 2 / 19.6)
     no_net = BallPhysics(gravity=9.8, drag=0.2, restitution=0.7, tangential_keep=0.75, radius=0.11,
                          net_x=0.0, net_height=0.0, net_restitution=0.2)
     for v0, T in (((2.0, 6.0, 1.0), 1.1), ((2.0, -6.0, 1.0), 2.0), ((0.5, 3.0, 0.0), 2.5)):  # free; a spike; two arcs
