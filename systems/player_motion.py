@@ -79,7 +79,8 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, kick_lift, inertial
     toes = legs[:, 3]
     (half_link, half_hit, return_speed, min_frames, turn_rate, approach_speed, spot_radius, face_hit_ticks,
      adjust_ratio, planted_turn_rate, home_distance, max_reach, goal_weight, max_gap,
-     contact_height, foot_weight, early_entry_frames, entry_rate, entry_turn, walk_turn_rate) = params
+     contact_height, foot_weight, early_entry_frames, entry_rate, entry_turn, walk_turn_rate,
+     correction_lead, correction_min) = params
     joints = positions.shape[1]
     raw = np.empty((joints, 3))
     down = np.empty(2, np.bool_)
@@ -113,7 +114,9 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, kick_lift, inertial
             correction[ps, 0], correction[ps, 2] = px - played[dp, root, 0], pz - played[dp, root, 2]
             anchor[ps, 0] -= correction[ps, 0]
             anchor[ps, 2] -= correction[ps, 2]
-            corrected_by[ps] = contact[ps] = hp_contact[hp]
+            contact[ps] = corrected_by[ps] = hp_contact[hp]
+            if hp_contact[hp] - correction_lead - hp_first[hp] >= correction_min:
+                corrected_by[ps] = hp_contact[hp] - correction_lead
             kl_height[kl], kl_leg[kl] = hp_lift[hp], hp_lift_leg[hp]   # its lift is now the one played
             kl_from_tick[kl], kl_peak_tick[kl], kl_to_tick[kl] = hp_lift_from_tick[hp], hp_lift_peak_tick[hp], hp_lift_to_tick[hp]
             hp_start_tick[hp] = -1
@@ -444,4 +447,4 @@ def _params(pb, feet: FootTables, dt: float) -> tuple:
             pb.approach_speed, pb.spot_radius, int(round(pb.face_hit_seconds / dt)), feet.params.adjust_ratio,
             pb.planted_turn_rate, pb.home_distance, feet.params.max_reach, pb.goal_weight,
             feet.params.max_gap, feet.params.contact_height, pb.foot_weight, pb.early_entry_frames, pb.entry_rate,
-            pb.entry_turn, pb.walk_turn_rate)
+            pb.entry_turn, pb.walk_turn_rate, pb.correction_lead_frames, pb.correction_min_frames)

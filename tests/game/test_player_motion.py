@@ -108,6 +108,45 @@ def test_a_queued_hit_meets_its_planned_contact_point(tables):
     assert world.get(ids[0], PoseState.mode) == LINK
 
 
+def test_a_long_run_up_is_corrected_before_the_ball_comes_near_a_short_one_on_its_contact(tables):
+    """Where a queued hit starts off its planned stand, the way there is spread over the run-up:
+    complete correction_lead_frames before the contact when the run-up leaves
+    correction_min_frames for it (the body is then where the planner foresaw it while the
+    ball comes near), else on the contact. Either way the contact lands where planned."""
+    db, pb = tables.db, tables.playback
+    hit = int(np.flatnonzero(db.hits.clip == db.clip_names.index("10_03"))[0])
+    clip = int(db.hits.clip[hit])
+    contact = int(db.hits.F_S[hit])
+    sb_first = int(db.hits.S_B_first[hit])
+    root_ground = db.positions[sb_first, tables.root] * np.array([1, 0, 1])
+    facing, stand = 60.0, (-4.3, -1.7)   # 40 cm off where the player stands
+    yaw = facing - float(db.clips.forward_yaw[clip])
+    short = max(int(db.clip_start[clip]), int(db.hits.first[hit]) - pb.hit_pre_roll_frames)
+    assert pb.correction_lead_frames > 0
+    long = contact - pb.correction_lead_frames - pb.correction_min_frames
+    assert long >= int(db.clip_start[clip]) and contact - pb.correction_lead_frames - short < pb.correction_min_frames
+    window = db.hit_window(hit, facing, stand)
+    for first, corrected_by in ((long, contact - pb.correction_lead_frames), (short, contact)):
+        world, ids, bound = six_players(tables)
+        for _ in range(50):
+            bound.run_tick()
+        start = world.tick + 10
+        world.insert(ids[0], HitPlan, start_tick=start, first=first, last=int(db.hits.last[hit]), contact=contact,
+                     yaw=yaw, facing=yaw + float(np.rad2deg(np.arctan2(*db.facing[first]))), pivot=root_ground,
+                     anchor=(stand[0], 0.0, stand[1]))
+        while world.tick <= start:
+            bound.run_tick()
+        assert world.get(ids[0], PoseState.corrected_by) == corrected_by
+        assert np.hypot(*world.get(ids[0], PoseState.correction)[[0, 2]]) > 0.1   # there is a way to go
+        while world.get(ids[0], PoseState.frame) < corrected_by:
+            bound.run_tick()
+        assert np.allclose(world.get(ids[0], PoseState.correction), 0.0)          # all of it gone by then
+        while world.get(ids[0], PoseState.frame) < contact:
+            bound.run_tick()
+        toe = world.get(ids[0], DrawnPose.joints)[int(db.hits.bone[hit])]
+        assert np.linalg.norm(toe - window.positions[contact - sb_first]) < 0.02
+
+
 def test_players_are_deterministic(tables):
     hashes = []
     for _ in range(2):
