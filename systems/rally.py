@@ -502,6 +502,10 @@ def _next_pass(ctx, match: int, r) -> None:
         if best is not None and (best[0] >= pb.body_margin or winner or not np.isnan(best[1].d_m)):  # (a user's kick
             # is kept; a winner is played by nobody)
             break
+    if best is not None and best[0] < pb.body_unplayable and not winner and _has_winners(ctx, m, passer.number, receiver):
+        # an attack no reception meets without the ball going through the receiver: it is a winner
+        winner = True
+        best = _reception(ctx, m, r, passer, receiver, kick_class, winner) or best
     if best is None:
         r.state = SERVE  # a dead ball: the next serve is the receiver's
         r.turn = _position_after(order, passer.position, receiver)
@@ -513,7 +517,12 @@ def _next_pass(ctx, match: int, r) -> None:
 
 def _winner(ctx, m: _Match, passer: int, receiver: int) -> bool:
     """Whether this kick is a winner: an attack the receiver does not return."""
-    return m.team(receiver) != m.team(passer) and ctx.rng.random() < ctx.resource(RallyRules).winner_chance
+    return _has_winners(ctx, m, passer, receiver) and ctx.rng.random() < ctx.resource(RallyRules).winner_chance
+
+
+def _has_winners(ctx, m: _Match, passer: int, receiver: int) -> bool:
+    """Whether a kick from `passer` to `receiver` may be a winner: an attack, in a sport that has them."""
+    return m.team(receiver) != m.team(passer) and ctx.resource(RallyRules).winner_chance > 0.0
 
 
 def _reception(ctx, m: _Match, r, passer: Touch, receiver: int, kick_class: KickClass, winner: bool):

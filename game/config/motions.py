@@ -124,6 +124,7 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
                         foot_weight=pb.number("foot_weight", 0, 1e6),
                         early_entry_frames=pb.integer("early_entry_frames", 0, 100_000),
                         entry_rate=pb.number("entry_rate", 0, 10),
+                        body_unplayable=pb.number("body_unplayable", -1, 1),
                         correction_lead_frames=pb.integer("correction_lead_frames", 0, 1_000),
                         correction_min_frames=pb.integer("correction_min_frames", 0, 10_000),
                         entry_turn=pb.number("entry_turn", 0, 180),

@@ -195,3 +195,29 @@ def test_a_winner_lies_where_it_lands_until_the_next_serve():
     rest = np.array([p for _, p, _ in after[lying[0]:]])
     assert np.allclose(rest, rest[0]) and rest[0][1] == pytest.approx(radius)
     assert len([t for t in bounces if winner["arrival_tick"] <= t <= after[-1][0]]) == 1
+
+
+def test_an_attack_no_reception_meets_clear_of_the_receiver_is_a_winner(monkeypatch):
+    """When every flight the planner tries would take the ball through somebody (the body
+    check made to say so), an attack becomes a winner, aimed beside the receiver (who lets
+    it pass); in the paper's scenes, which have no winners, every pass is still played."""
+    import systems.rally as rally
+    from game.config import DATA_DIR
+
+    real = rally._clearest
+
+    def through_somebody(ctx, m, sides, launch, found, solve_at):
+        gap, flight = real(ctx, m, sides, launch, found, solve_at)
+        return (gap if sides[2] == -1 else -0.05), flight   # (sides[2]: the receiver; -1 for a winner)
+
+    monkeypatch.setattr(rally, "_clearest", through_somebody)
+    for sport, winners in ((None, True), (DATA_DIR / "sports" / "paper_six.toml", False)):
+        match = Match(seed=7, sport_file=sport)
+        match.run(4000)
+        teams = [p.team for p in match.sport.players]
+        arrivals = {p["arrival_tick"] for p in match.passes}
+        attacks = [p for p in match.passes if p["launch_tick"] in arrivals   # not the serves (planned unchecked)
+                   and teams[p["passer"]] != teams[p["receiver"]] and "arrived_tick" in p]
+        assert len(attacks) >= 3
+        assert all((p["point_to"] == teams[p["passer"]]) if winners else p["contact_error"] is not None
+                   for p in attacks), sport
