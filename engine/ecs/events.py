@@ -132,22 +132,12 @@ class EventChannel:
 
     def saved_arrays(self, saved: tuple[BufferState, BufferState]) -> dict[str, np.ndarray]:
         """What state_arrays gives, of a saved state."""
-        out: dict[str, np.ndarray] = {}
-        layout = self._current.layout
-        for tag, buf in zip(("cur", "prev"), saved):
-            out[f"{tag}#count"] = np.array([buf.rows], np.int64)
-            capacity, arena = (buf.capacity, buf.arena) if buf.arena is not None else (0, np.zeros(0, np.uint8))
-            for name, col in arena_views(arena, layout, capacity).items():
-                out[f"{tag}.{name}"] = col[:buf.rows]
-        return out
+        layout, nothing = self._current.layout, np.zeros(0, np.uint8)
+        return _named([(buf.rows, arena_views(nothing, layout, 0) if buf.arena is None else
+                        arena_views(buf.arena, layout, buf.capacity)) for buf in saved])
 
     def state_arrays(self) -> dict[str, np.ndarray]:
-        out = {}
-        for tag, buf in (("cur", self._current), ("prev", self._previous)):
-            out[f"{tag}#count"] = buf.count.copy()
-            for name, col in buf.view().items():
-                out[f"{tag}.{name}"] = col
-        return out
+        return _named([(int(buf.count[0]), buf.columns) for buf in (self._current, self._previous)])
 
     def load_state(self, arrays: dict[str, np.ndarray]) -> None:
         for tag, buf in (("cur", self._current), ("prev", self._previous)):
@@ -159,3 +149,14 @@ class EventChannel:
 
     def is_empty(self) -> bool:
         return bool(self._current.count[0] == 0 and self._previous.count[0] == 0)
+
+
+def _named(buffers: list[tuple[int, dict[str, np.ndarray]]]) -> dict[str, np.ndarray]:
+    """The current and the previous buffer's count and first `count` rows of each column, named
+    as a snapshot names them."""
+    out: dict[str, np.ndarray] = {}
+    for tag, (rows, columns) in zip(("cur", "prev"), buffers):
+        out[f"{tag}#count"] = np.array([rows], np.int64)
+        for name, col in columns.items():
+            out[f"{tag}.{name}"] = col[:rows]
+    return out

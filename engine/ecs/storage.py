@@ -177,10 +177,7 @@ class ComponentStore:
 
     # -- state for hashing and snapshots -------------------------------------------
     def state_arrays(self) -> dict[str, np.ndarray]:
-        out = {"entities": self.entities[: self.count]}
-        for f in self.component.fields:
-            out["f." + f.name] = self.columns[f.name][: self.count]
-        return out
+        return self._named(self.entities, self.columns, self.count)
 
     def save(self) -> StoreState:
         if self._saved_row_of[0] != self._version:   # row_of changes only with the version: one copy serves
@@ -206,8 +203,11 @@ class ComponentStore:
     def saved_arrays(self, state: StoreState) -> dict[str, np.ndarray]:
         """What state_arrays gives, of a saved state."""
         views = arena_views(state.arena, self._layout, state.capacity)
-        return {"entities": views["entities"][: state.rows],
-                **{"f." + f.name: views[f.name][: state.rows] for f in self.component.fields}}
+        return self._named(views["entities"], views, state.rows)
+
+    def _named(self, entities: np.ndarray, columns: dict[str, np.ndarray], rows: int) -> dict[str, np.ndarray]:
+        """The first `rows` of the entities and of each field's column, named as a snapshot names them."""
+        return {"entities": entities[:rows], **{"f." + f.name: columns[f.name][:rows] for f in self.component.fields}}
 
     def clear(self) -> None:
         self.row_of[:] = -1

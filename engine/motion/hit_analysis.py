@@ -111,15 +111,10 @@ def descend(height, down, start, step, stop, epsilon):
     return f
 
 
-def foot_down(height: np.ndarray, speed: np.ndarray, p: HitParams) -> np.ndarray:
-    """Frames at which the foot is down: low and slow (a ground kick's swing passes low but
-    fast). Curves smoothed as find_hits smooths them."""
-    return down_frames(smooth(height, p.height_smoothing_frames), smooth(speed, p.speed_smoothing_frames),
-                       p.landed_height, p.landed_speed)
-
-
 @kernel
 def down_frames(smooth_height, smooth_speed, landed_height, landed_speed):
+    """Frames at which the foot is down: low and slow (a ground kick's swing passes low but
+    fast), on the smoothed curves."""
     return (smooth_height <= landed_height) & (smooth_speed <= landed_speed)
 
 

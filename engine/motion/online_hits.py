@@ -152,18 +152,22 @@ class OnlineHitDetector:
         some frame within half the smoothing window of it is that high."""
         s, p = self.s, self.params
         half = p.height_smoothing_frames // 2
-        lo = max(0, s.count - self.capacity // 2)   # where _detect's window starts
+        lo = self._analysed_from()
         for joint, reported in ((LEFT_FOOT, s.reported_left), (RIGHT_FOOT, s.reported_right)):
             since = max(lo, reported + 1 - half - s.base)
             if since < s.count and s.frames[since:s.count, joint, 1].max() * s.scale >= p.height_threshold:
                 return True
         return False
 
+    def _analysed_from(self) -> int:
+        """The buffer row the analysis starts at. Only the newest half of the window is
+        analysed: it is what the buffer keeps after sliding (two seconds at 120 Hz), and a
+        kick with its settling time is well under one."""
+        return max(0, self.s.count - self.capacity // 2)
+
     def _detect(self) -> list[UserKick]:
         s = self.s
-        # Only the newest half of the window is analysed: it is what the buffer keeps after
-        # sliding (two seconds at 120 Hz), and a kick with its settling time is well under one.
-        lo = max(0, s.count - self.capacity // 2)
+        lo = self._analysed_from()
         buf = s.frames[lo:s.count] * s.scale   # at the database's body size: cut as its clips are
         newest = s.count - 1 - lo
         found = []  # (foot, joint, S_H, v_max at the database's size) of both feet
