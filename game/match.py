@@ -16,6 +16,7 @@ from components.rally import SERVE, PassPlanned, PlayerNumber, Rally
 from components.user import KickChoice, UserKickDetected, UserStream
 from engine.ecs import NULL, InputQueue, World
 from engine.ecs.rollback import SyncTest
+from engine.ecs.world import WorldState
 from engine.motion import motion_db
 from engine.motion.foot_ik import FootTables
 from engine.motion.motion_db import side_of
@@ -88,7 +89,7 @@ class Match:
             comps[PlayerNumber] = {"match": match, "number": i}
             comps[KickChoice] = {"hit": -1, "d_m": float("nan"), "aim": float("nan")}
             if k == 0 and i in self.seats:
-                comps[UserStream] = {"reported_left": -1, "reported_right": -1, "seat": self.seats.index(i)}
+                comps[UserStream] = _new_stream(self.seats.index(i))
             players.append(w.spawn(comps))
         w.insert(match, Rally, ball=ball, state=SERVE, pending=NULL, next_hit=-1, next_dm=float("nan"),
                  next_aim=float("nan"), next_receiver=-1,
@@ -112,13 +113,12 @@ class Match:
             w.remove(entity, UserStream)
         self.seats = seats
         for seat, number in enumerate(seats):
-            w.insert(self.players[number], UserStream, reported_left=-1, reported_right=-1, seat=seat)
+            w.insert(self.players[number], UserStream, **_new_stream(seat))
 
     def rewound(self, tick: int) -> None:
         """The world went back to `tick` (a rollback): forget what the report says happened
         from then on; simulating the ticks again says it anew."""
-        for entry in [e for e in self.passes if e["planned_tick"] >= tick]:
-            self._by_pass = {k: v for k, v in self._by_pass.items() if v is not entry}
+        self._by_pass = {k: v for k, v in self._by_pass.items() if v["planned_tick"] < tick}
         self.passes = [e for e in self.passes if e["planned_tick"] < tick]
         for entry in self.passes:
             if entry.get("arrived_tick", -1) >= tick:
@@ -148,8 +148,9 @@ class Match:
         return {"engine": digest(ENGINE_FILE), "sport": digest(self.sport.path), "motions": self.spec.fingerprint(),
                 "teams": digest(self.teams.path), "user_player": ",".join(map(str, self.seats)) or "-1"}
 
-    def snapshot(self, path) -> None:
-        self.world.snapshot(path, self.fingerprint())
+    def snapshot(self, path, state: WorldState | None = None) -> None:
+        """The world (or `state`, one it saved) as a snapshot file, with this match's fingerprint."""
+        self.world.snapshot(path, self.fingerprint(), state)
 
     def restore(self, path) -> None:
         self.world.restore(path, self.fingerprint())
@@ -205,3 +206,8 @@ class Match:
                 "direction": float(db.variants.direction[int(kicks["variant"][i])]), "D_m": float(kicks["d_m"][i]),
                 "aim": float(kicks["aim"][i]),
             })
+
+
+def _new_stream(seat: int) -> dict[str, int]:
+    """A user's UserStream, nothing heard yet, driven from `seat`."""
+    return {"reported_left": -1, "reported_right": -1, "seat": seat}

@@ -128,7 +128,7 @@ class NetMatch:
     def state_bytes(self, state: WorldState) -> bytes:
         with tempfile.TemporaryDirectory() as folder:
             path = Path(folder) / "state.snapshot"
-            self.world.snapshot(path, self.match.fingerprint(), state)
+            self.match.snapshot(path, state)
             return path.read_bytes()
 
     def load_state_bytes(self, data: bytes) -> None:
@@ -138,7 +138,7 @@ class NetMatch:
             self.match.restore(path)
 
     def write_snapshot(self, state: WorldState, path: str) -> None:
-        self.world.snapshot(path, self.match.fingerprint(), state)
+        self.match.snapshot(path, state)
 
 
 def open_session(args, build) -> tuple[Session, Match]:

@@ -429,16 +429,21 @@ def feet_allow(mx, mz, held_feet):
 @system(reads=(Player, FootLock), writes=(PoseState, HitPlan, KickLift, Inertialization, DrawnPose),
         resources=(MotionTables, FootTables))
 def player_motion(ctx):
-    q = ctx.query(Player, PoseState, HitPlan, KickLift, Inertialization, DrawnPose, FootLock)
+    q = ctx.query(*PLAYED)
     if not len(q):
         return
+    ctx.cached("kernel", lambda: _bound_kernel(ctx, q))(ctx.tick, ctx.dt)
+
+
+PLAYED = (Player, PoseState, HitPlan, KickLift, Inertialization, DrawnPose, FootLock)   # the kernel's rows, in order
+
+
+def _bound_kernel(ctx, q):
+    """The kernel with every argument but the tick's bound: the same until a structural change."""
     t, feet = ctx.resource(MotionTables), ctx.resource(FootTables)
-    rows = (Player, PoseState, HitPlan, KickLift, Inertialization, DrawnPose, FootLock)
-    run = ctx.cached("kernel", lambda: partial(   # every argument but the tick's, bound until a structural change
-        player_motion_kernel, tuple(q.rows[c] for c in rows), ctx.columns(Player), ctx.columns(PoseState),
-        ctx.columns(HitPlan), ctx.columns(KickLift), ctx.columns(Inertialization), ctx.columns(DrawnPose),
-        ctx.columns(FootLock), t.kernel_tables, feet.feet_tables, _params(t.playback, feet, ctx.dt)))
-    run(ctx.tick, ctx.dt)
+    return partial(player_motion_kernel, tuple(q.rows[c] for c in PLAYED), ctx.columns(Player), ctx.columns(PoseState),
+                   ctx.columns(HitPlan), ctx.columns(KickLift), ctx.columns(Inertialization), ctx.columns(DrawnPose),
+                   ctx.columns(FootLock), t.kernel_tables, feet.feet_tables, _params(t.playback, feet, ctx.dt))
 
 
 def _params(pb, feet: FootTables, dt: float) -> tuple:

@@ -44,13 +44,18 @@ class Extra(Input):
     value = Field(np.float64)
 
 
-def test_bad_recordings_are_named_errors(tmp_path):
-    path = tmp_path / "r.rec"
+def recorded_key(path, code):
+    """A recording of one Key record on tick 0."""
     q = InputQueue((Key,))
     q.record_to(path)
-    q.push(Key, tick=0, code=(1, 1))
+    q.push(Key, tick=0, code=code)
     q.drain(0)
     q.close()
+    return path
+
+
+def test_bad_recordings_are_named_errors(tmp_path):
+    path = recorded_key(tmp_path / "r.rec", (1, 1))
     data = path.read_bytes()
     (tmp_path / "cut.rec").write_bytes(data[:-3])
     with pytest.raises(RecordingError, match="cut.rec: record at byte .* bad length"):
@@ -91,12 +96,7 @@ class SeatedKey(Input):   # Key, with a field declared after recordings of Key w
 
 
 def test_a_recording_made_before_a_defaulted_field_was_declared_loads_with_the_default(tmp_path):
-    path = tmp_path / "old.rec"
-    q = InputQueue((Key,))
-    q.record_to(path)
-    q.push(Key, tick=0, code=(4, 5))
-    q.drain(0)
-    q.close()
+    path = recorded_key(tmp_path / "old.rec", (4, 5))
     newer = InputQueue((SeatedKey,))
     assert newer.load(_write(tmp_path / "k.rec", path)) == 1
     got = newer.drain(0)[SeatedKey]
