@@ -42,8 +42,8 @@ class UserStream(Component):
     scale = Field(np.float64)          # database leg / user leg; 0 until calibrated
     forward_yaw = Field(np.float64)
     forward_known = Field(np.bool_)    # given by the caller, else calibrated from the stance
-    reported_left = Field(np.int64)    # last S_H frame reported per foot
-    reported_right = Field(np.int64)
+    reported_left = Field(np.int64, default=-1)    # last S_H frame reported per foot (-1: none yet)
+    reported_right = Field(np.int64, default=-1)
     rejected = Field(np.int64)         # samples dropped: out of order or not finite
     seat = Field(np.int64)             # the user's: the inputs stamped with it drive this player
 

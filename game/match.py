@@ -89,7 +89,7 @@ class Match:
             comps[PlayerNumber] = {"match": match, "number": i}
             comps[KickChoice] = {"hit": -1, "d_m": float("nan"), "aim": float("nan")}
             if k == 0 and i in self.seats:
-                comps[UserStream] = _new_stream(self.seats.index(i))
+                comps[UserStream] = {"seat": self.seats.index(i)}
             players.append(w.spawn(comps))
         w.insert(match, Rally, ball=ball, state=SERVE, pending=NULL, next_hit=-1, next_dm=float("nan"),
                  next_aim=float("nan"), next_receiver=-1,
@@ -113,7 +113,7 @@ class Match:
             w.remove(entity, UserStream)
         self.seats = seats
         for seat, number in enumerate(seats):
-            w.insert(self.players[number], UserStream, **_new_stream(seat))
+            w.insert(self.players[number], UserStream, seat=seat)
 
     def rewound(self, tick: int) -> None:
         """The world went back to `tick` (a rollback): forget what the report says happened
@@ -206,8 +206,3 @@ class Match:
                 "direction": float(db.variants.direction[int(kicks["variant"][i])]), "D_m": float(kicks["d_m"][i]),
                 "aim": float(kicks["aim"][i]),
             })
-
-
-def _new_stream(seat: int) -> dict[str, int]:
-    """A user's UserStream, nothing heard yet, driven from `seat`."""
-    return {"reported_left": -1, "reported_right": -1, "seat": seat}

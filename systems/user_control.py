@@ -31,6 +31,6 @@ def user_control(ctx):
         target = int(players.entities[np.flatnonzero(mine)[0]])
         if target not in driven:   # a player another seat drives stays theirs
             ctx.commands.remove(current, UserStream)
-            ctx.commands.insert(target, UserStream, reported_left=-1, reported_right=-1, seat=seat)
+            ctx.commands.insert(target, UserStream, seat=seat)
             driven.discard(current)
             driven.add(target)

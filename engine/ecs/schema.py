@@ -28,7 +28,8 @@ class Field:
 
     def __init__(self, dtype: npt.DTypeLike, shape: tuple[int, ...] = (), default: float | None = None):
         self.dtype = np.dtype(dtype)
-        self.default = default  # an input field's value in recordings made before it was declared
+        # when no value is given: a new component row's (else 0), an input field's in recordings made before it was declared
+        self.default = default
         if self.dtype.kind not in _ALLOWED_KINDS:
             raise TypeError(f"field dtype {self.dtype} is not a bool, integer or float type")
         self.shape = tuple(int(s) for s in shape)

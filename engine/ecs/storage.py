@@ -105,8 +105,7 @@ class ComponentStore:
             self.count += 1
             self.entities[row] = entity
             self.row_of[slot] = row
-            for col in self.columns.values():
-                col[row] = 0
+            self._fresh(row)
             self.version = next(_NUMBERS)
         if values:
             self._assign(row, values)
@@ -123,8 +122,7 @@ class ComponentStore:
         rows = np.arange(self.count, self.count + n, dtype=np.int32)
         self.entities[rows] = entities
         self.row_of[slots] = rows
-        for col in self.columns.values():
-            col[rows] = 0
+        self._fresh(rows)
         self.count += n
         self.version = next(_NUMBERS)
         return rows
@@ -146,6 +144,11 @@ class ComponentStore:
         self.count = last
         self.version = next(_NUMBERS)
         return True
+
+    def _fresh(self, rows: int | np.ndarray) -> None:
+        """New rows: each field's default (Field.default), else 0."""
+        for f in self.component.fields:
+            self.columns[f.name][rows] = 0 if f.default is None else f.default
 
     def _assign(self, row: int, values: dict[str, Any]) -> None:
         for name, value in values.items():

@@ -3,7 +3,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from engine.ecs import SchemaError, World, id_index
+from engine.ecs import Component, Field, SchemaError, World, id_index
 from engine.ecs.storage import RowCopy
 from tests.support.declarations import Pair, Slot
 
@@ -103,3 +103,21 @@ def test_a_row_copy_reads_plain_values_and_stores_them_back():
     assert world.get(e, Pair.a).tolist() == [7.0, 8.0] and bool(world.get(e, Pair.flag))
     with pytest.raises(SchemaError, match="Pair has no field 'b'"):
         copy.b = 1
+
+
+class Heard(Component):
+    last = Field(np.int64, default=-1)   # nothing heard yet
+    count = Field(np.int64)
+
+
+def test_a_new_row_starts_at_its_fields_defaults_else_zero():
+    world = World()
+    one = world.spawn({Heard: {}})
+    two = world.spawn({Heard: {"last": 7}})
+    many = world.spawn_batch(3, {Heard: {"count": np.array([1, 2, 3])}})
+    assert world.get(one, Heard.last) == -1 and world.get(one, Heard.count) == 0
+    assert world.get(two, Heard.last) == 7
+    assert [int(world.get(e, Heard.last)) for e in many] == [-1, -1, -1]
+    world.despawn(one)
+    again = world.spawn({Heard: {"count": 5}})   # a reused row is fresh too
+    assert world.get(again, Heard.last) == -1
