@@ -453,8 +453,9 @@ class Game:
         self.broadcast = broadcast_camera(self.match)
         self.trail: list[np.ndarray] = []
         self.court = court_geometry(self.match)
+        self.watching = self.session is not None and self.session.local_seat < 0   # a spectator: nobody to drive
         self.controlled = self.match.seats[self.session.local_seat] if self.session is not None and \
-            self.session.local_seat >= 0 else self.match.user_player
+            not self.watching else self.match.user_player
         self.clock = FixedStepClock(self.match.engine.clock.tick_hz, self.match.engine.clock.max_frame_seconds,
                                     self.match.engine.clock.max_steps_per_frame)
         self.before = self.after = snapshot_of(self.match)
@@ -477,8 +478,14 @@ class Game:
             self.trail = (self.trail + [self.after["ball"]])[-TRAIL_TICKS:]
             self.broadcast.frame(framed_points(self.match), self.match.world.dt, WIDTH / HEIGHT)
 
+    def close(self) -> None:
+        """The sensor closed and, in a session, the others told this peer leaves."""
+        self.user.close()
+        if self.session is not None:
+            self.session.leave()
+
     def push(self, channel: type[Input], **values) -> None:
-        if self.session is not None and self.session.local_seat < 0:
+        if self.watching:
             return   # a spectator's keys drive nobody
         self.match.inputs.push(channel, tick=self.match.world.tick, **values)
 
@@ -532,7 +539,7 @@ class Game:
         taken = m.world.tick - self.taken_tick < TAKEN_CUE_TICKS
         lines = hud_lines(m, HudState(controlled=self.controlled, kick_class=self.kick_class,
                                       kick_direction=self.kick_direction, paused=self.paused, debug=self.debug,
-                                      watching=self.session is not None and self.session.local_seat < 0))
+                                      watching=self.watching))
         if self.session is not None:
             from game.net import net_lines
 
@@ -630,9 +637,7 @@ def play(args) -> int:
     try:
         pyglet.app.run(1 / 60)
     finally:
-        game.user.close()
-        if game.session is not None:
-            game.session.leave()
+        game.close()
     return 0
 
 
@@ -657,9 +662,7 @@ def _headless(pyglet, window, game: Game, args) -> int:
             _save(pyglet, args.screenshot)
     finally:
         window.close()
-        game.user.close()
-        if game.session is not None:
-            game.session.leave()
+        game.close()
     return 0
 
 
