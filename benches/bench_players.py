@@ -13,7 +13,7 @@ from engine.ecs import Schedule, World
 from engine.motion import motion_db
 from engine.motion.foot_ik import FootTables
 from engine.motion.motion_tables import MotionTables
-from game.config import load_motions
+from game.config import load_engine, load_motions
 from game.players import player_components
 from systems.player_motion import player_motion
 
@@ -28,6 +28,7 @@ def per_tick(matches: int, ticks: int) -> tuple[float, float]:
     world = World()
     world.insert_resource(tables)
     world.insert_resource(feet)
+    world.insert_resource(load_engine().cores)
     for m in range(matches):
         for i, s in enumerate(SPOTS):
             world.spawn(player_components(tables, feet, i % 2, np.array(s) + (30.0 * m, 0.0), 90.0 if s[0] < 0 else -90.0))

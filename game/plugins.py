@@ -9,6 +9,7 @@ from __future__ import annotations
 from components.players import MAX_JOINTS
 from components.user import Control, KeyKick, UserJoints
 from engine.ecs import Plugin
+from engine.ecs.jit import Cores
 from engine.motion.foot_ik import FootTables
 from engine.motion.kick_matching import KickMatcher
 from engine.motion.motion_db import MotionDatabase, MotionSpec
@@ -44,11 +45,12 @@ def passes_plugin() -> Plugin:
     return Plugin("passes", systems=(launch_passes, pass_arrival))
 
 
-def players_plugin(db: MotionDatabase, spec: MotionSpec) -> Plugin:
-    """Players: link sections, transitions, queued hits, inertialization, lifted kicks, foot locks."""
+def players_plugin(db: MotionDatabase, spec: MotionSpec, cores: Cores) -> Plugin:
+    """Players: link sections, transitions, queued hits, inertialization, lifted kicks, foot
+    locks; on every core in a big world (cores)."""
     return Plugin("players", systems=(player_motion, kick_warp, foot_lock),
                   resources=(MotionTables(db, spec.playback, spec.transition, MAX_JOINTS),
-                             FootTables(db, spec.foot_lock, float(db.clips.fps[0]))))
+                             FootTables(db, spec.foot_lock, float(db.clips.fps[0])), cores))
 
 
 def ball_plugin(sport: SportConfig) -> Plugin:
@@ -56,6 +58,6 @@ def ball_plugin(sport: SportConfig) -> Plugin:
     return Plugin("ball", systems=(ball_flight,), resources=(sport.physics,))
 
 
-def match_plugins(sport: SportConfig, db: MotionDatabase, spec: MotionSpec) -> tuple[Plugin, ...]:
-    return (user_plugin(db, spec), rally_plugin(sport), passes_plugin(), players_plugin(db, spec),
+def match_plugins(sport: SportConfig, db: MotionDatabase, spec: MotionSpec, cores: Cores) -> tuple[Plugin, ...]:
+    return (user_plugin(db, spec), rally_plugin(sport), passes_plugin(), players_plugin(db, spec, cores),
             ball_plugin(sport))

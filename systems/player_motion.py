@@ -43,11 +43,12 @@ the pose played (DrawnPose.played), which the blends start from, is kept as blen
 
 from functools import partial
 
+import numba
 import numpy as np
 
 from components.players import HIT, LINK, DrawnPose, FootLock, HitPlan, Inertialization, KickLift, Player, PoseState
 from engine.ecs import system
-from engine.ecs.jit import kernel
+from engine.ecs.jit import Cores, chunk, kernel, on_cores, parallel_kernel
 from engine.motion.foot_ik import FootTables, move_ankle
 from engine.motion.inertialization import inertialize_transition, inertialize_update
 from engine.motion.kinematics import keep_bone_lengths
@@ -426,8 +427,19 @@ def feet_allow(mx, mz, held_feet):
     return k
 
 
+@parallel_kernel
+def player_motion_in_chunks(chunks, rows, player, pose_state, hit_plan, kick_lift, inertialization, drawn_pose,
+                            foot_lock, tables, feet, params, tick, dt):
+    """player_motion_kernel on every core, over `chunks` chunks of the rows (Cores)."""
+    for c in numba.prange(chunks):
+        lo, hi = chunk(c, chunks, rows[0].shape[0])
+        player_motion_kernel((rows[0][lo:hi], rows[1][lo:hi], rows[2][lo:hi], rows[3][lo:hi], rows[4][lo:hi],
+                              rows[5][lo:hi], rows[6][lo:hi]), player, pose_state, hit_plan, kick_lift,
+                             inertialization, drawn_pose, foot_lock, tables, feet, params, tick, dt)
+
+
 @system(reads=(Player, FootLock), writes=(PoseState, HitPlan, KickLift, Inertialization, DrawnPose),
-        resources=(MotionTables, FootTables))
+        resources=(MotionTables, FootTables, Cores))
 def player_motion(ctx):
     q = ctx.query(*PLAYED)
     if not len(q):
@@ -439,11 +451,14 @@ PLAYED = (Player, PoseState, HitPlan, KickLift, Inertialization, DrawnPose, Foot
 
 
 def _bound_kernel(ctx, q):
-    """The kernel with every argument but the tick's bound: the same until a structural change."""
+    """The kernel with every argument but the tick's bound (on every core in a big world): the
+    same until a structural change."""
     t, feet = ctx.resource(MotionTables), ctx.resource(FootTables)
-    return partial(player_motion_kernel, tuple(q.rows[c] for c in PLAYED), ctx.columns(Player), ctx.columns(PoseState),
-                   ctx.columns(HitPlan), ctx.columns(KickLift), ctx.columns(Inertialization), ctx.columns(DrawnPose),
-                   ctx.columns(FootLock), t.kernel_tables, feet.feet_tables, _params(t.playback, feet, ctx.dt))
+    serial = partial(player_motion_kernel, tuple(q.rows[c] for c in PLAYED), ctx.columns(Player),
+                     ctx.columns(PoseState), ctx.columns(HitPlan), ctx.columns(KickLift), ctx.columns(Inertialization),
+                     ctx.columns(DrawnPose), ctx.columns(FootLock), t.kernel_tables, feet.feet_tables,
+                     _params(t.playback, feet, ctx.dt))
+    return on_cores(ctx.resource(Cores), len(q), serial, player_motion_in_chunks)
 
 
 def _params(pb, feet: FootTables, dt: float) -> tuple:

@@ -1,10 +1,11 @@
-"""data/engine.toml: the clock, the broadcast camera and how `generate` makes scenes."""
+"""data/engine.toml: the clock, the cores, the broadcast camera and how `generate` makes scenes."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
 
+from engine.ecs.jit import Cores
 from game.config.table import DATA_DIR, read_toml
 
 ENGINE_FILE = DATA_DIR / "engine.toml"
@@ -40,6 +41,7 @@ class GenerateConfig:
 @dataclass(frozen=True)
 class EngineConfig:
     clock: ClockConfig
+    cores: Cores
     camera: CameraConfig
     generate: GenerateConfig
 
@@ -52,6 +54,10 @@ def load_engine(path: str | Path = ENGINE_FILE) -> EngineConfig:
         max_frame_seconds=t.number("max_frame_seconds", 0, 10, low_open=True),
         max_steps_per_frame=t.integer("max_steps_per_frame", 1, 1000),
     )
+    t.done()
+    t = root.table("cores")
+    cores = Cores(parallel_rows=t.integer("parallel_rows", 1, 10_000_000),
+                  chunks_per_thread=t.integer("chunks_per_thread", 1, 1000))
     t.done()
     t = root.table("camera")
     camera = CameraConfig(yaw=t.number("yaw", -360, 360), pitch=t.number("pitch", 1, 89), fov=t.number("fov", 10, 120),
@@ -66,4 +72,4 @@ def load_engine(path: str | Path = ENGINE_FILE) -> EngineConfig:
                               ray_connect_seconds=t.number("ray_connect_seconds", 0, 600, low_open=True))
     t.done()
     root.done()
-    return EngineConfig(clock=clock, camera=camera, generate=generate)
+    return EngineConfig(clock=clock, cores=cores, camera=camera, generate=generate)

@@ -198,3 +198,42 @@ def test_the_match_passes_the_sync_test_over_a_rally_and_ends_where_it_would_hav
     assert a["state_hash"] == b["state_hash"] and a["passes"] == b["passes"] and len(a["passes"]) >= 5
     assert a["sync_test"] == {"depth": 8, "rollbacks": 1500 - 7, "resimulated": (1500 - 7) * 8}
     assert any(p["D_m"] is not None for p in a["passes"])             # a user's kick among them
+
+
+def test_a_big_world_on_every_core_has_the_serial_state(monkeypatch):
+    """The motion systems split over the cores (Cores) give, tick by tick, the state the
+    serial kernels give: each player's work writes only that player's rows."""
+    import dataclasses
+
+    import game.match
+    from engine.ecs.jit import Cores
+    from game.config import load_engine
+
+    def run(parallel_rows):
+        engine = dataclasses.replace(load_engine(), cores=Cores(parallel_rows=parallel_rows, chunks_per_thread=3))
+        monkeypatch.setattr(game.match, "load_engine", lambda: engine)
+        m = Match(seed=4, matches=3)
+        hashes = []
+        m.run(500, hashes)
+        return hashes, m
+
+    (on_cores, m), (serially, _) = run(1), run(10**6)
+    assert on_cores == serially
+    assert len(m.passes) > 3 and len(set(on_cores)) == 500   # passes were played, and the state moved every tick
+
+
+def test_the_chunks_cover_every_row_once_and_only_a_big_world_is_split():
+    from functools import partial
+
+    from engine.ecs.jit import Cores, chunk, on_cores
+
+    for rows in (0, 1, 5, 48, 97):
+        for chunks in (1, 2, 3, 8, 100):
+            covered = [r for c in range(chunks) for r in range(*chunk(c, chunks, rows))]
+            assert covered == list(range(rows))
+    cores = Cores(parallel_rows=48, chunks_per_thread=4)
+    assert cores.chunks(47) == 0 and cores.chunks(48) >= 4
+    serial = partial(max, 1, 2)
+    assert on_cores(cores, 47, serial, min) is serial
+    split = on_cores(cores, 48, serial, min)
+    assert split.func is min and split.args == (cores.chunks(48), 1, 2)

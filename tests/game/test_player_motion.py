@@ -8,7 +8,7 @@ from engine.ecs import Schedule, World
 from engine.motion import motion_db
 from engine.motion.foot_ik import FootTables
 from engine.motion.motion_tables import MotionTables
-from game.config import load_motions
+from game.config import load_engine, load_motions
 from game.players import player_components
 from systems.player_motion import entry_frame, player_motion
 
@@ -28,6 +28,7 @@ def six_players(tables, seed=0):
     world = World(seed=seed)
     world.insert_resource(tables)
     world.insert_resource(tables.feet)
+    world.insert_resource(load_engine().cores)
     ids = [world.spawn(player_components(tables, tables.feet, i % 2, np.array(s), 90.0 if s[0] < 0 else -90.0))
            for i, s in enumerate(SPOTS)]
     return world, ids, Schedule(("motion",)).add("motion", player_motion).bind(world)
