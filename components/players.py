@@ -80,4 +80,3 @@ class FootLock(Component):
     target = Field(np.float64, (2, 3))
     weight = Field(np.float64, (2,))
     locked = Field(np.bool_, (2,))
-    shown = Field(np.float64, (2, 3))   # the toe as drawn last tick: a new lock starts there

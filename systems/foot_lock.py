@@ -17,29 +17,29 @@ from engine.motion.motion_warp import lift_weight
 
 
 @kernel
-def foot_lock_kernel(rows_ps, rows_dp, rows_fl, rows_kl, frame, shown_joints, target, weight, locked, shown, lift_height,
+def foot_lock_kernel(rows_ps, rows_dp, rows_fl, rows_kl, frame, shown_joints, target, weight, locked, lift_height,
                      lift_leg, lift_from_tick, lift_peak_tick, lift_to_tick, planted, legs, moves_with_ankle, step, max_reach, max_slip,
-                     floor, tick):
+                     floor, max_pivot, release_lift, tick):
     down = np.empty(2, np.bool_)
     for i in range(rows_ps.shape[0]):
         ps, dp, fl, kl = rows_ps[i], rows_dp[i], rows_fl[i], rows_kl[i]
         down[0], down[1] = planted[frame[ps], 0], planted[frame[ps], 1]
         if lift_weight(tick, lift_height[kl], lift_leg[kl], lift_from_tick[kl], lift_peak_tick[kl], lift_to_tick[kl]) > 0:
             down[lift_leg[kl]] = False
-        lock_feet(shown_joints[dp], down, target[fl], weight[fl], locked[fl], shown[fl], legs, moves_with_ankle, step,
-                  max_reach, max_slip, floor)
+        lock_feet(shown_joints[dp], down, target[fl], weight[fl], locked[fl], legs, moves_with_ankle, step,
+                  max_reach, max_slip, floor, max_pivot, release_lift)
 
 
 @parallel_kernel
-def foot_lock_in_chunks(chunks, rows_ps, rows_dp, rows_fl, rows_kl, frame, shown_joints, target, weight, locked, shown,
+def foot_lock_in_chunks(chunks, rows_ps, rows_dp, rows_fl, rows_kl, frame, shown_joints, target, weight, locked,
                         lift_height, lift_leg, lift_from_tick, lift_peak_tick, lift_to_tick, planted, legs,
-                        moves_with_ankle, step, max_reach, max_slip, floor, tick):
+                        moves_with_ankle, step, max_reach, max_slip, floor, max_pivot, release_lift, tick):
     """foot_lock_kernel on every core, over `chunks` chunks of the rows (Cores)."""
     for c in numba.prange(chunks):
         lo, hi = chunk(c, chunks, rows_ps.shape[0])
         foot_lock_kernel(rows_ps[lo:hi], rows_dp[lo:hi], rows_fl[lo:hi], rows_kl[lo:hi], frame, shown_joints, target,
-                         weight, locked, shown, lift_height, lift_leg, lift_from_tick, lift_peak_tick, lift_to_tick,
-                         planted, legs, moves_with_ankle, step, max_reach, max_slip, floor, tick)
+                         weight, locked, lift_height, lift_leg, lift_from_tick, lift_peak_tick, lift_to_tick,
+                         planted, legs, moves_with_ankle, step, max_reach, max_slip, floor, max_pivot, release_lift, tick)
 
 
 @system(reads=(PoseState, KickLift), writes=(DrawnPose, FootLock), resources=(FootTables, Cores))
@@ -53,5 +53,5 @@ def foot_lock(ctx):
         foot_lock_kernel, q.rows[PoseState], q.rows[DrawnPose], q.rows[FootLock], q.rows[KickLift],
         ctx.column(PoseState.frame), ctx.column(DrawnPose.joints), *ctx.columns(FootLock), *ctx.columns(KickLift),
         t.planted, t.legs, t.moves_with_ankle, ctx.dt / t.params.blend_seconds, t.params.max_reach,
-        t.params.max_slip, t.params.floor), foot_lock_in_chunks))
+        t.params.max_slip, t.params.floor, t.params.max_pivot, t.params.release_lift), foot_lock_in_chunks))
     run(ctx.tick)

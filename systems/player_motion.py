@@ -73,7 +73,7 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, kick_lift, inertial
     kl_height, kl_leg, kl_from_tick, kl_peak_tick, kl_to_tick = kick_lift
     offset, offset_velocity = inertialization
     shown_joints, played, played_velocity = drawn_pose
-    lock_target, _, locked, _ = foot_lock   # last tick's locks (foot_lock runs after this system)
+    lock_target, _, locked = foot_lock   # last tick's locks (foot_lock runs after this system)
     (positions, facings, link_first, link_last, link_of_frame, t_from, t_to, t_cost, feat_pos, feat_vel, w_p, w_v,
      fallback_to, fallback_link, end_to, end_link, parents, bone_lengths, root, ahead, clip_first, link_room) = tables
     grounded, planted, legs, moves_with_ankle, slack = feet

@@ -95,7 +95,7 @@ def test_the_systems_pass_columns_by_component():
 
 
 GOOD = '''
-def kernel(rows, lock, target, weight, locked, shown):
+def kernel(rows, lock, target, weight, locked):
     a, flag = lock
 def foot_lock(ctx):
     kernel(rows, ctx.columns(Pair), *ctx.columns(FootLock))
@@ -105,15 +105,15 @@ def foot_lock(ctx):
 @pytest.mark.parametrize("source, complaint", [
     (GOOD, None),
     (GOOD.replace("a, flag = lock", "flag, a = lock"), "['flag', 'a'] do not follow ['a', 'flag']"),
-    (GOOD.replace("target, weight, locked, shown", "target, locked, weight, shown"),
-     "['target', 'locked', 'weight', 'shown'] do not follow ['target', 'weight', 'locked', 'shown']"),
+    (GOOD.replace("target, weight, locked", "target, locked, weight"),
+     "['target', 'locked', 'weight'] do not follow ['target', 'weight', 'locked']"),
     (GOOD.replace("    a, flag = lock\n", "    pass\n"), "<lock is never unpacked>"),
     (GOOD.replace("kernel(rows, ctx.columns(Pair), *ctx.columns(FootLock))",
                   "run = partial(kernel, rows, ctx.columns(Pair), *ctx.columns(FootLock))"), None),
-    (GOOD.replace("target, weight, locked, shown", "target, locked, weight, shown").replace(
+    (GOOD.replace("target, weight, locked", "target, locked, weight").replace(
         "kernel(rows, ctx.columns(Pair), *ctx.columns(FootLock))",
         "ctx.cached('k', lambda: partial(kernel, rows, ctx.columns(Pair), *ctx.columns(FootLock)))()"),
-     "['target', 'locked', 'weight', 'shown'] do not follow ['target', 'weight', 'locked', 'shown']"),
+     "['target', 'locked', 'weight'] do not follow ['target', 'weight', 'locked']"),
 ])
 def test_a_swapped_pair_of_columns_is_found(source, complaint):
     from components.players import FootLock

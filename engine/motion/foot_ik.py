@@ -8,10 +8,12 @@ controller. A foot is planted where the clip itself has it still and low.
                on the spot is not a step: letting go there would drag the foot)
     lock       on planting, the toe's drawn position on the ground plane is kept (its
                height stays the clip's); the lock takes hold at once, and its weight falls
-               to 0 over blend_seconds when the clip lifts the foot
+               to 0 over blend_seconds when the clip lifts the foot, the foot stepping
+               back (lifted, not slid) and held again only once let go
     IK         the ankle is put where the locked toe needs it; the knee bends in its own
                plane to reach (thigh and shin keep their lengths); beyond max_reach of
-               the leg's length the lock gives way and follows the foot
+               the leg's length the foot turns about its toe (up to max_pivot), and only
+               beyond that the lock gives way and follows the foot
 """
 
 from __future__ import annotations
@@ -34,6 +36,8 @@ class FootLockParams:
     blend_seconds: float
     max_reach: float                              # share of thigh + shin the leg may stretch to
     max_slip: float                               # m: a lock this far from the played foot is dragged
+    max_pivot: float                              # degrees a held foot turns about its toe, out of the leg's reach
+    release_lift: float                           # a foot let go rises by this share of its way back, mid-step
     max_gap: float                                # m: steering leaves a held foot at most this far from its lock
     hold_frames: int                              # a low foot's pause in planting shorter than this holds
     adjust_ratio: float                           # with a foot planted, the body moves at most this x the clip's speed
@@ -78,7 +82,7 @@ def two_bone(pose, hip, knee, ankle, gx, gy, gz, fx, fz, max_reach):
     # Never straighter than max_reach, but a leg the clip already has straighter stays as
     # straight (bending it for a small move, then not at all, would snap the knee).
     now = np.sqrt((ax - hx) ** 2 + (ay - hy) ** 2 + (az - hz) ** 2)
-    d = min(max(d, abs(l1 - l2) + 1e-6), max(max_reach * (l1 + l2), min(now, l1 + l2)))
+    d = min(max(d, abs(l1 - l2) + 1e-6), reach_of(l1, l2, now, max_reach))
     px = kx - 0.5 * (hx + ax) + 0.05 * l1 * fx          # the pole: where the knee points
     py = ky - 0.5 * (hy + ay)
     pz = kz - 0.5 * (hz + az) + 0.05 * l1 * fz
@@ -115,7 +119,94 @@ def move_ankle(pose, leg, foot_joints, dx, dy, dz, max_reach):
 
 
 @kernel
-def lock_feet(pose, down, target, weight, locked, shown, legs, moves_with_ankle, step, max_reach, max_slip, floor):
+def pivot_on_toe(pose, leg, foot_joints, tx, ty, tz, max_reach, max_pivot):
+    """Put the toe at (tx, ty, tz) by moving the ankle, the foot rigid (move_ankle); where
+    the leg cannot reach that far, the foot turns about the toe instead, the heel rising as
+    in a push-off: the ankle goes to the nearest point, to where the rigid foot would put
+    it, that is a foot's length from the toe and within the leg's reach (on the circle where
+    those two spheres meet), by a turn of at most max_pivot degrees; short of that, the
+    foot, so turned, goes as far as the leg reaches."""
+    hip, knee, ankle, toe = leg[0], leg[1], leg[2], leg[3]
+    fx, fy, fz = pose[toe, 0] - pose[ankle, 0], pose[toe, 1] - pose[ankle, 1], pose[toe, 2] - pose[ankle, 2]
+    foot = np.sqrt(fx * fx + fy * fy + fz * fz)
+    reach = leg_reach(pose, hip, knee, ankle, max_reach)
+    rx, ry, rz = tx - fx - pose[hip, 0], ty - fy - pose[hip, 1], tz - fz - pose[hip, 2]   # the rigid foot's ankle
+    ux, uy, uz = tx - pose[hip, 0], ty - pose[hip, 1], tz - pose[hip, 2]
+    d = np.sqrt(ux * ux + uy * uy + uz * uz)
+    if rx * rx + ry * ry + rz * rz <= reach * reach or foot < 1e-9 or d < abs(reach - foot) + 1e-9:
+        move_ankle(pose, leg, foot_joints, tx - pose[toe, 0], ty - pose[toe, 1], tz - pose[toe, 2], max_reach)
+        return
+    ux, uy, uz = ux / d, uy / d, uz / d
+    x = min((d * d + reach * reach - foot * foot) / (2.0 * d), reach)   # the circle: this far from the hip ...
+    rho = np.sqrt(reach * reach - x * x)                                 # ... towards the toe, this wide
+    along = rx * ux + ry * uy + rz * uz
+    px, py, pz = rx - along * ux, ry - along * uy, rz - along * uz   # the rigid ankle, across the hip-toe line
+    n = np.sqrt(px * px + py * py + pz * pz)
+    if n < 1e-9:
+        move_ankle(pose, leg, foot_joints, tx - pose[toe, 0], ty - pose[toe, 1], tz - pose[toe, 2], max_reach)
+        return
+    cx, cy, cz = pose[hip, 0] + x * ux + rho * px / n, pose[hip, 1] + x * uy + rho * py / n, \
+        pose[hip, 2] + x * uz + rho * pz / n                         # the ankle's place on the circle
+    vx, vy, vz = tx - cx, ty - cy, tz - cz                           # the foot as it must point there
+    kx, ky, kz = fy * vz - fz * vy, fz * vx - fx * vz, fx * vy - fy * vx
+    k = np.sqrt(kx * kx + ky * ky + kz * kz)
+    if k < 1e-12:
+        move_ankle(pose, leg, foot_joints, tx - pose[toe, 0], ty - pose[toe, 1], tz - pose[toe, 2], max_reach)
+        return
+    kx, ky, kz = kx / k, ky / k, kz / k
+    angle = min(np.arctan2(k, fx * vx + fy * vy + fz * vz), np.deg2rad(max_pivot))
+    c, s = np.cos(angle), np.sin(angle)
+    ox, oy, oz = pose[ankle, 0], pose[ankle, 1], pose[ankle, 2]
+    gx, gy, gz = rotated(fx, fy, fz, kx, ky, kz, c, s)
+    sx, sy, sz = two_bone(pose, hip, knee, ankle, tx - gx, ty - gy, tz - gz, fx / foot, fz / foot, max_reach)
+    for j in range(foot_joints.shape[0]):   # the foot turned about the ankle, and moved with it
+        if foot_joints[j]:
+            jx, jy, jz = rotated(pose[j, 0] - ox, pose[j, 1] - oy, pose[j, 2] - oz, kx, ky, kz, c, s)
+            pose[j, 0], pose[j, 1], pose[j, 2] = ox + sx + jx, oy + sy + jy, oz + sz + jz
+
+
+@kernel
+def leg_reach(pose, hip, knee, ankle, max_reach):
+    """How far from the hip two_bone puts the ankle at most: max_reach of thigh + shin, or
+    as far as the pose already has it, if straighter."""
+    l1 = np.sqrt((pose[knee, 0] - pose[hip, 0]) ** 2 + (pose[knee, 1] - pose[hip, 1]) ** 2
+                 + (pose[knee, 2] - pose[hip, 2]) ** 2)
+    l2 = np.sqrt((pose[ankle, 0] - pose[knee, 0]) ** 2 + (pose[ankle, 1] - pose[knee, 1]) ** 2
+                 + (pose[ankle, 2] - pose[knee, 2]) ** 2)
+    now = np.sqrt((pose[ankle, 0] - pose[hip, 0]) ** 2 + (pose[ankle, 1] - pose[hip, 1]) ** 2
+                  + (pose[ankle, 2] - pose[hip, 2]) ** 2)
+    return reach_of(l1, l2, now, max_reach)
+
+
+@kernel
+def reach_of(thigh, shin, now, max_reach):
+    """The farthest two_bone puts an ankle from the hip: max_reach of the leg's length, or
+    as far as it is now (`now`), if straighter (bending it for a small move, then not at
+    all, would snap the knee)."""
+    return max(max_reach * (thigh + shin), min(now, thigh + shin))
+
+
+@kernel
+def rotated(x, y, z, kx, ky, kz, c, s):
+    """(x, y, z) turned about the unit axis k by the angle whose cosine and sine are c and s
+    (Rodrigues' rotation formula)."""
+    dot = kx * x + ky * y + kz * z
+    return (x * c + (ky * z - kz * y) * s + kx * dot * (1.0 - c), y * c + (kz * x - kx * z) * s + ky * dot * (1.0 - c),
+            z * c + (kx * y - ky * x) * s + kz * dot * (1.0 - c))
+
+
+@kernel
+def release_step(gap, weight, lift):
+    """How high a foot whose lock lets go is lifted above the clip's: `lift` of the way
+    (gap, m) it still has to catch up, times 16 w^2 (1 - w)^2 of the lock's weight w, 0 as
+    it starts and ends (no jump) and the whole at half way: a step, not a slide over the
+    ground."""
+    return lift * gap * 16.0 * weight * weight * (1.0 - weight) * (1.0 - weight)
+
+
+@kernel
+def lock_feet(pose, down, target, weight, locked, legs, moves_with_ankle, step, max_reach, max_slip, floor, max_pivot,
+              release_lift):
     """One player's two feet for one tick, the lock's state machine and its IK.
 
     pose (J, 3): the shown pose, changed in place; down (2,): the played frame has the foot
@@ -123,18 +214,21 @@ def lock_feet(pose, down, target, weight, locked, shown, legs, moves_with_ankle,
     point, its weight, whether it is held, and the toe as shown last tick); step: the
     weight's change per tick (dt / blend_seconds).
 
-    Where the foot is planted, lock it at its shown toe position; ease the lock's weight
-    out when the clip lifts it; bend the leg so the toe goes to the lock, the foot moving rigidly with the ankle;
-    if the leg cannot reach, or the played foot has gone more than max_slip away, the lock
-    follows the foot (so letting go is never a jump). Last, a foot below `floor` is lifted
-    onto it by the same IK (blends and locks can push a toe into the sand)."""
+    Where the foot is planted, lock it at its shown toe position (a lock still letting go
+    first lets go); ease the lock's weight out when the clip lifts it, the foot lifted by
+    release_step on its way back; bend the leg so the toe goes to the lock (pivot_on_toe:
+    the foot rigid, or turned about the toe out of the leg's reach); if the leg still cannot
+    reach, or the played foot has gone more than max_slip away, the lock follows the foot
+    (so letting go is never a jump). Last, a foot below `floor` is lifted onto it by the
+    same IK (blends and locks can push a toe into the sand)."""
     for foot in range(2):
         toe = legs[foot, 3]
         tg = target[foot]
-        if down[foot] and not locked[foot]:  # planted where it is seen, mid-blend or not
+        hold = down[foot] and (locked[foot] or weight[foot] <= 0.0)   # a lock letting go first lets go (a step)
+        if hold and not locked[foot]:  # planted where it is seen
             for a in range(3):
-                tg[a] = shown[foot, a] if weight[foot] > 0.0 else pose[toe, a]
-        locked[foot] = down[foot]
+                tg[a] = pose[toe, a]
+        locked[foot] = hold
         gx, gy, gz = tg[0] - pose[toe, 0], tg[1] - pose[toe, 1], tg[2] - pose[toe, 2]
         far = np.sqrt(gx * gx + gy * gy + gz * gz)
         if far > max_slip:  # a lock never strays far from the played foot
@@ -142,14 +236,15 @@ def lock_feet(pose, down, target, weight, locked, shown, legs, moves_with_ankle,
             gx, gy, gz = gx * k, gy * k, gz * k
             tg[0], tg[1], tg[2] = pose[toe, 0] + gx, pose[toe, 1] + gy, pose[toe, 2] + gz
         # A lock holds the toe on the ground plane only: its height is the clip's (settling
-        # onto the ground, lifting off it). It takes hold at once (it starts where the toe is
-        # shown, so nothing jumps) and lets go over blend_seconds, while the foot rises.
-        gy = 0.0
-        w = 1.0 if down[foot] else max(0.0, weight[foot] - step)
+        # onto the ground, lifting off it). It takes hold at once (where the toe is, the foot
+        # free until then, so nothing jumps) and lets go over blend_seconds, while the foot rises.
+        w = 1.0 if hold else max(0.0, weight[foot] - step)
         weight[foot] = w
+        rise = 0.0 if hold else release_step(np.sqrt(gx * gx + gz * gz), w, release_lift)
         if w > 0.0:
-            move_ankle(pose, legs[foot], moves_with_ankle[foot], gx * w, gy * w, gz * w, max_reach)
-            if down[foot]:  # out of reach: the lock gives way to where the foot could go
+            pivot_on_toe(pose, legs[foot], moves_with_ankle[foot], pose[toe, 0] + gx * w, pose[toe, 1] + rise,
+                         pose[toe, 2] + gz * w, max_reach, max_pivot)
+            if hold:  # out of reach: the lock gives way to where the foot could go
                 for a in range(3):
                     tg[a] = pose[toe, a] + (tg[a] - pose[toe, a]) * (1.0 - w)
         lowest = np.inf
@@ -158,8 +253,6 @@ def lock_feet(pose, down, target, weight, locked, shown, legs, moves_with_ankle,
                 lowest = min(lowest, pose[j, 1])
         if lowest < floor:
             move_ankle(pose, legs[foot], moves_with_ankle[foot], 0.0, floor - lowest, 0.0, max_reach)
-        for a in range(3):
-            shown[foot, a] = pose[toe, a]
 
 
 def steering_slack(positions: np.ndarray, grounded: np.ndarray, root: int, adjust_ratio: float,

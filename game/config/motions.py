@@ -148,6 +148,8 @@ def load_motions(path: str | Path = MOTIONS_FILE) -> MotionSpec:
                                blend_seconds=fl.number("blend_seconds", 0, 10, low_open=True),
                                max_reach=fl.number("max_reach", 0, 1, low_open=True),
                                max_slip=fl.number("max_slip", 0, 10),
+                               max_pivot=fl.number("max_pivot", 0, 90),
+                               release_lift=fl.number("release_lift", 0, 2),
                                max_gap=fl.number("max_gap", 0, 10),
                                hold_frames=fl.integer("hold_frames", 0, 10_000),
                                adjust_ratio=fl.number("adjust_ratio", 0, 10),

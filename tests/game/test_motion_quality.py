@@ -38,16 +38,12 @@ def test_every_contact_is_within_2_cm_and_on_its_hit_frame(runs):
 
 
 def test_no_joint_pops(runs):
-    # Regression bounds, not the aim (zero pop frames). With the sport's flight windows and the
-    # user's aim (longer, higher flights; balls sent back to a passer) the pops are rarer
-    # events but longer: over seeds 3, 5, 7, 11, 13 and 17, 18 frames in 3 runs of frames,
-    # none faster than 1.58x its fastest in the clips (2 frames, 1.5x, before). On this run
-    # one of them, 9 frames of one player at 1.50-1.58x: a run-up correcting 0.43 m because
-    # the player did not walk back to a stand the planner had pulled to its spot.
+    # The aim: no joint moves in one tick more than 1.5x the most it moves in one tick in the
+    # clips. Met over seeds 1-11, 13, 17 and 21 (a foot let go now steps back instead of
+    # being re-locked mid-step; before, a few knee frames at 1.5-1.6x on half of them).
     _, qa = runs
     for p in qa["players"]:
-        assert p["pop_frames"] <= 10, p["name"]
-        assert p["worst_joint_speed_ratio"] <= 1.7, p["name"]
+        assert p["pop_frames"] == 0, (p["name"], p["pops"])
 
 
 def test_footvolley_is_played_in_the_air(runs):
@@ -60,22 +56,24 @@ def test_footvolley_is_played_in_the_air(runs):
 
 
 def test_planted_feet_stay_planted(runs):
-    # The issue's aims, per player: stance drift median at most 3 cm (met: under 1.3 cm, most
-    # stances do not move) and p95 at most 10 cm (met by every player here, 9.3 cm at most; by
-    # 21 of 24 over seeds 3, 5, 7, 11, 13 and 17, the worst 14.6 cm), so 12 cm bounds it. The
-    # source clips: median 1.8 cm, max 14 cm. The steering used to drag planted feet by a
-    # median 40 cm per stance, p95 71-76 cm; before the planted-feet work, p95 23-63 cm.
+    # The issue's aims, per player: stance drift median at most 3 cm and p95 at most 10 cm.
+    # Met by every player over seeds 1-11, 13, 17 and 21: median 0 (a held toe does not move),
+    # p95 6.8 cm at most (the source clips: median 1.8 cm, max 14 cm). Before the foot turned
+    # about its toe out of the leg's reach and a foot let go stepped back, p95 was over 10 cm
+    # for 9 of the 32 players of seeds 1-8 (17.5 cm at most); before the planted-feet work,
+    # 23-63 cm.
     _, qa = runs
     for p in qa["players"]:
         assert p["stance_drift"]["count"] >= 20, p["name"]
         assert p["stance_drift"]["median"] <= 0.03, p["name"]
-        assert p["stance_drift"]["p95"] <= 0.12, p["name"]
+        assert p["stance_drift"]["p95"] <= 0.10, p["name"]
 
 
-def test_the_ball_seldom_passes_through_a_body(runs):
-    # A regression bound, not the aim (no event): the planner measures each flight against the
-    # bodies as it foresees them and retries another flight time or hit; over seeds 3, 5, 7,
-    # 11, 13 and 17, 7 events in 36,000 ticks with the sport's flight windows (higher flights,
-    # over the players' heads), 23 before them; on this run none.
+def test_the_ball_does_not_pass_through_a_body(runs):
+    # The aim, on this run: the planner measures each flight against the bodies as it
+    # foresees them and retries another flight time or hit, and an attack nothing clears is
+    # a winner. Not yet everywhere: over seeds 1-11, 13, 17 and 21, 3 events in 84,000 ticks
+    # (a forearm, a head and a fingertip, where the foresight was off; as many as before the
+    # feet's work).
     _, qa = runs
-    assert len(qa["ball_body_events"]) <= 3
+    assert qa["ball_body_events"] == []
