@@ -39,7 +39,7 @@ class Cores:
         return 0 if rows < self.parallel_rows else numba.get_num_threads() * self.chunks_per_thread
 
 
-def on_cores(cores: Cores, rows: int, serial: partial, in_chunks: Callable[..., Any]) -> Callable[..., Any]:
+def on_cores(cores: Cores, rows: int, serial: partial[Any], in_chunks: Callable[..., Any]) -> Callable[..., Any]:
     """`serial` (a per-row kernel with its arguments bound) when `rows` is below
     cores.parallel_rows, else its twin `in_chunks` with the chunk count and the same
     arguments: in_chunks(chunks, *serial's arguments, *the call's)."""
