@@ -83,25 +83,25 @@ ON_GROUND = 0.05      # m: a launch centre this near one radius above the ground
 
 
 @kernel
-def _chain(y0: float, t1: float, T: float, n: int, phys: BallPhysics) -> tuple[float, np.ndarray, float, bool]:
-    """Vertical motion for a first bounce at t1: (vy0, bounce times (n,), end height, ok)."""
-    times = np.zeros(n)
+def _chain(y0: float, t1: float, T: float, n: int, phys: BallPhysics, times: np.ndarray) -> tuple[float, float, bool]:
+    """Vertical motion for a first bounce at t1: (vy0, end height, ok), its bounce times into
+    `times` (n,) (a root scan reuses one array: a new one per sample cost a third of a solve)."""
     drop, _ = fly_axis(y0, 0.0, -phys.gravity, phys.drag, t1)  # the part not from vy0
     vy0 = (phys.radius - drop) / phi(phys.drag, t1)
     _, vy = fly_y(y0, vy0, phys, t1)
     if vy >= 0.0:
-        return vy0, times, 0.0, False  # must arrive at the ground moving down
+        return vy0, 0.0, False  # must arrive at the ground moving down
     times[0] = t1
     up = -phys.restitution * vy
     for i in range(1, n):
         dt = time_to_height(phys.radius, up, phys, phys.radius, T - times[i - 1])
         if dt <= 0.0:
-            return vy0, times, 0.0, False
+            return vy0, 0.0, False
         times[i] = times[i - 1] + dt
         _, vy = fly_y(phys.radius, up, phys, dt)
         up = -phys.restitution * vy
     y_end, _ = fly_y(phys.radius, up, phys, T - times[n - 1])
-    return vy0, times, y_end, True
+    return vy0, y_end, True
 
 
 @kernel
@@ -127,7 +127,8 @@ def _launch(p0: np.ndarray, target: np.ndarray, T: float, n: int, t1: float, phy
         v0[1] = (target[1] - drop) / phi(phys.drag, T)
         gain = phi(phys.drag, T)
     else:
-        vy0, times, _, ok = _chain(p0[1], t1, T, n, phys)
+        times = np.zeros(n)
+        vy0, _, ok = _chain(p0[1], t1, T, n, phys, times)
         if not ok:
             return v0, False
         v0[1] = vy0
@@ -222,42 +223,43 @@ def _first_bounce_roots(y0: float, y_target: float, T: float, n: int, phys: Ball
     m = SPIKE_SAMPLES + SCAN_SAMPLES + 1
     ts = np.empty(m)
     rs = np.empty(m)
+    times = np.zeros(n)   # every residual's bounce times, overwritten
     for i in range(m):
         ts[i] = _scan_time(i, T)
-        rs[i] = _residual(y0, y_target, ts[i], T, n, phys)
+        rs[i] = _residual(y0, y_target, ts[i], T, n, phys, times)
     roots = []
     for i in range(1, m):
         if rs[i] == 0.0 or (rs[i] > 0.0) != (rs[i - 1] > 0.0):
-            roots.append(_refine(y0, y_target, ts[i - 1], ts[i], rs[i - 1], T, n, phys))
+            roots.append(_refine(y0, y_target, ts[i - 1], ts[i], rs[i - 1], T, n, phys, times))
         if i + 1 < m and (rs[i] > 0.0) == (rs[i - 1] > 0.0) == (rs[i + 1] > 0.0):
             peak = rs[i] > rs[i - 1] and rs[i] > rs[i + 1]
             dip = rs[i] < rs[i - 1] and rs[i] < rs[i + 1]
             if (peak and rs[i] < 0.0) or (dip and rs[i] > 0.0):
-                t_x, r_x = _extremum(y0, y_target, ts[i - 1], ts[i + 1], T, n, phys, peak)
+                t_x, r_x = _extremum(y0, y_target, ts[i - 1], ts[i + 1], T, n, phys, peak, times)
                 if (r_x > 0.0) != (rs[i] > 0.0):
-                    roots.append(_refine(y0, y_target, ts[i - 1], t_x, rs[i - 1], T, n, phys))
-                    roots.append(_refine(y0, y_target, t_x, ts[i + 1], r_x, T, n, phys))
+                    roots.append(_refine(y0, y_target, ts[i - 1], t_x, rs[i - 1], T, n, phys, times))
+                    roots.append(_refine(y0, y_target, t_x, ts[i + 1], r_x, T, n, phys, times))
     return roots
 
 
 @kernel
 def _extremum(y0: float, y_target: float, a: float, b: float, T: float, n: int, phys: BallPhysics,
-              maximum: bool) -> tuple[float, float]:
+              maximum: bool, times: np.ndarray) -> tuple[float, float]:
     """Golden-section search of the residual's maximum (or minimum) on [a, b]: (t, value)."""
     sign = 1.0 if maximum else -1.0
     g = 0.5 * (np.sqrt(5.0) - 1.0)
     c, d = b - g * (b - a), a + g * (b - a)
-    fc = sign * _residual(y0, y_target, c, T, n, phys)
-    fd = sign * _residual(y0, y_target, d, T, n, phys)
+    fc = sign * _residual(y0, y_target, c, T, n, phys, times)
+    fd = sign * _residual(y0, y_target, d, T, n, phys, times)
     for _ in range(80):
         if fc > fd:
             b, d, fd = d, c, fc
             c = b - g * (b - a)
-            fc = sign * _residual(y0, y_target, c, T, n, phys)
+            fc = sign * _residual(y0, y_target, c, T, n, phys, times)
         else:
             a, c, fc = c, d, fd
             d = a + g * (b - a)
-            fd = sign * _residual(y0, y_target, d, T, n, phys)
+            fd = sign * _residual(y0, y_target, d, T, n, phys, times)
     t = c if fc > fd else d
     return t, sign * max(fc, fd)
 
@@ -273,25 +275,26 @@ def _scan_time(i: int, T: float) -> float:
 
 
 @kernel
-def _residual(y0: float, y_target: float, t1: float, T: float, n: int, phys: BallPhysics) -> float:
+def _residual(y0: float, y_target: float, t1: float, T: float, n: int, phys: BallPhysics, times: np.ndarray) -> float:
     """End height minus target for a first bounce at t1. Where t1 gives no flight with n
     bounces, the value is radius - y_target: the limit at the edge where the last arc
-    ends on the ground, which keeps roots next to that edge bracketed."""
-    _, _, y_end, ok = _chain(y0, t1, T, n, phys)
+    ends on the ground, which keeps roots next to that edge bracketed. times: (n,) scratch."""
+    _, y_end, ok = _chain(y0, t1, T, n, phys, times)
     return y_end - y_target if ok else phys.radius - y_target
 
 
 @kernel
-def _refine(y0: float, y_target: float, a: float, b: float, r_a: float, T: float, n: int, phys: BallPhysics) -> float:
+def _refine(y0: float, y_target: float, a: float, b: float, r_a: float, T: float, n: int, phys: BallPhysics,
+            times: np.ndarray) -> float:
     """The root of the residual in [a, b] (a sign change), by the Illinois variant of
     regula falsi: bracketing like bisection, converging like the secant method."""
-    r_b = _residual(y0, y_target, b, T, n, phys)
+    r_b = _residual(y0, y_target, b, T, n, phys, times)
     side = 0
     for _ in range(100):
         m = (a * r_b - b * r_a) / (r_b - r_a) if r_b != r_a else 0.5 * (a + b)
         if not a < m < b:
             m = 0.5 * (a + b)
-        r = _residual(y0, y_target, m, T, n, phys)
+        r = _residual(y0, y_target, m, T, n, phys, times)
         if r == 0.0 or b - a < 1e-15 * T:
             return m
         if (r > 0.0) == (r_a > 0.0):
