@@ -39,8 +39,8 @@ from engine.ecs.jit import kernel
 from engine.motion.foot_ik import FootTables
 from engine.motion.motion_tables import MotionTables
 from engine.motion.motion_warp import lift_pops, reachable_lift
-from engine.motion.placement import HitWindow, root_at, turn_on_ground, wrap_degrees, yaw_degrees
-from engine.motion.planned_bodies import QUEUED, PlannedBodies, least_clearance_of
+from engine.motion.placement import HitWindow, root_at, turn_about_y, turn_on_ground, wrap_degrees, yaw_degrees
+from engine.motion.planned_bodies import PLAYING, QUEUED, PlannedBodies, least_clearance_of
 
 
 class _Match:
@@ -58,6 +58,7 @@ class _Match:
         self.plan_row = dict(zip(nums, q.rows[HitPlan][mine].tolist()))
         self.state_row = dict(zip(nums, q.rows[PoseState][mine].tolist()))
         self.lift_row = dict(zip(nums, q.rows[KickLift][mine].tolist()))
+        self._team = dict(zip(nums, ctx.column(Player.team)[q.rows[Player][mine]].tolist()))   # asked for often
         self.ctx = ctx
 
     def ground(self, number: int) -> np.ndarray:
@@ -99,7 +100,7 @@ class _Match:
         return float(yaw_degrees(d[[0, 2]]))
 
     def team(self, number: int) -> int:
-        return int(self.ctx.column(Player.team)[self._player_row[number]])
+        return self._team[number]
 
     def spot(self, number: int) -> np.ndarray:
         return self.ctx.column(Player.spot)[self._player_row[number]]
@@ -155,10 +156,10 @@ def _kicker(ctx, m: _Match, number: int, position: int, touch: int, facing_now: 
         hit, d_m, aim = int(rows[ctx.rng.integers(rows.shape[0])]), float("nan"), float("nan")
     here = m.ground_when_free(number)   # (a ball sent straight back finds its passer still following through)
     facing = _facing(db, hit, here, m.ground(target))
-    stand = _keep_home(ctx, m, number, hit, facing, _stand(tables, hit, facing, here))
+    stand, window = _keep_home(ctx, m, number, hit, facing, _stand(tables, hit, facing, here))
     variant = db.nearest_variant(int(db.hits.clip[hit]), float(wrap_degrees(facing - facing_now)))
     return Kicker(number=number, hit=hit, kick_class=kick_class, d_m=d_m, aim=aim, target=target, facing=facing,
-                  stand=stand, window=db.hit_window(hit, facing, (stand[0], stand[2])), variant=variant)
+                  stand=stand, window=window, variant=variant)
 
 
 def _allowed(m: _Match, rules: RallyRules, kicker: int, touch: int) -> list[int]:
@@ -272,12 +273,13 @@ class Lift:
     leg: int        # a FootTables.legs row
 
 
-def _joint_at(db, hit: int, facing: float, stand: np.ndarray, row: int, joint: int) -> np.ndarray:
-    """Where a joint is on row `row` of a hit's S_B as the hit is placed (facing, stand)."""
-    clip = int(db.hits.clip[hit])
-    first = int(db.hits.S_B_first[hit]) - int(db.clip_start[clip])
-    pos, _ = db.placed(clip, slice(first, first + row + 1), joint, facing, (stand[0], stand[2]))
-    return pos[-1]
+def _joints_at(db, hit: int, facing: float, stand: np.ndarray, row: int, joints: np.ndarray) -> np.ndarray:
+    """Where some joints are on row `row` of a hit's S_B as the hit is placed (facing, stand):
+    MotionDatabase.placed's placement, the root's ground point at S_B's first frame on the stand."""
+    clip, first = int(db.hits.clip[hit]), int(db.hits.S_B_first[hit])
+    root = db.positions[first, int(np.flatnonzero(db.skeleton_parents < 0)[0])]
+    rel = db.positions[first + row, joints] - np.array([root[0], 0.0, root[2]])
+    return turn_about_y(rel, facing - float(db.clips.forward_yaw[clip])) + np.array([stand[0], 0.0, stand[2]])
 
 
 def _lift(ctx, recv: Kicker, row: int, wanted: float) -> Lift:
@@ -287,7 +289,7 @@ def _lift(ctx, recv: Kicker, row: int, wanted: float) -> Lift:
     db = t.db
     hit, facing, stand, window = recv.hit, recv.facing, recv.stand, recv.window
     leg = _leg_of(feet, int(db.hits.bone[hit]))
-    hip, knee, ankle = (_joint_at(db, hit, facing, stand, row, int(j)) for j in feet.legs[leg, :3])
+    hip, knee, ankle = _joints_at(db, hit, facing, stand, row, feet.legs[leg, :3])
     length = float(np.linalg.norm(knee - hip) + np.linalg.norm(ankle - knee))
     centre = ball_centre(window.positions[row], window.velocities[row], ctx.resource(BallPhysics).radius)
     height = reachable_lift(hip, ankle, wanted - float(centre[1]), length, feet.params.max_reach,
@@ -377,33 +379,44 @@ def _longest(ctx) -> int:
     return int(ctx.resource(FlightChoice).longest_seconds / ctx.dt)
 
 
-def _keep_home(ctx, m: _Match, number: int, hit: int, facing: float, stand: np.ndarray) -> np.ndarray:
+def _keep_home(ctx, m: _Match, number: int, hit: int, facing: float, stand: np.ndarray) -> tuple[np.ndarray, HitWindow]:
     """The stand moved, where a hit's run-up would carry the player too far: within
     spot_radius of its home spot, and with the hit bone's whole S_B on its own side of the
-    net (a ball's width from it). The player then starts its run-up from farther back."""
+    net (a ball's width from it). The player then starts its run-up from farther back.
+    With the hit's window (its S_B placed there)."""
     tables, physics = ctx.resource(MotionTables), ctx.resource(BallPhysics)
     spot = m.spot(number)
-    home = np.array([spot[0], 0.0, spot[1]])
     # The root's path up to the contact (run-up and strike), from the stand, stays inside
     # spot_radius; after the contact player_motion holds the player inside.
     db, root = tables.db, tables.root
     first, contact_end = _segment_first(tables, hit), int(db.hits.S_B_last[hit])
     d = tables.positions[first:contact_end + 1, root] - tables.positions[int(db.hits.S_B_first[hit]), root]
-    path = _turned(db, hit, facing, d)
-    radius = tables.playback.spot_radius - tables.playback.run_up_margin
-    for _ in range(4):  # move the stand towards home until the farthest root is inside
-        far = path + stand - home
-        reach = np.hypot(far[:, 0], far[:, 2])
-        k = int(np.argmax(reach))
-        if reach[k] <= radius + 1e-9:
-            break
-        stand = stand - far[k] * (1.0 - radius / reach[k])
+    stand = inside_radius(_turned(db, hit, facing, d), stand, spot[0], spot[1],
+                          tables.playback.spot_radius - tables.playback.run_up_margin)
+    window = db.hit_window(hit, facing, (stand[0], stand[2]))
     if physics.net_height > 0:
         side = 1.0 if spot[0] > physics.net_x else -1.0
-        foot = db.hit_window(hit, facing, (stand[0], stand[2])).positions[:, 0]
-        over = float(np.max(side * (physics.net_x - foot))) + physics.radius  # > 0: past the net
+        over = float(np.max(side * (physics.net_x - window.positions[:, 0]))) + physics.radius  # > 0: past the net
         if over > 0:
             stand = stand + np.array([side * over, 0.0, 0.0])
+            window = db.hit_window(hit, facing, (stand[0], stand[2]))
+    return stand, window
+
+
+@kernel
+def inside_radius(path, stand, sx, sz, radius):
+    """`stand` moved towards the spot (sx, sz) until the farthest of the root's `path`
+    (displacements from the stand, (n, 3)) is within radius of it (four tries)."""
+    for _ in range(4):
+        best, k = -1.0, 0
+        for i in range(path.shape[0]):
+            reach = np.hypot(path[i, 0] + stand[0] - sx, path[i, 2] + stand[2] - sz)
+            if reach > best:
+                best, k = reach, i
+        if best <= radius + 1e-9:
+            break
+        far = path[k] + stand - np.array([sx, 0.0, sz])
+        stand = stand - far * (1.0 - radius / best)
     return stand
 
 
@@ -639,32 +652,46 @@ def _bodies_as_queued(ctx, m: _Match, numbers: list[int]) -> PlannedBodies:
     player_motion draws the frame after PoseState's, on to its hit's end or its next jump,
     its run-up's correction included) and then the hit their HitPlans have queued; nothing
     left out."""
-    plan_rows = np.array([m.plan_row[n] for n in numbers], np.int64)
-    pose_rows = np.array([m.state_row[n] for n in numbers], np.int64)
-    lift_rows = np.array([m.lift_row[n] for n in numbers], np.int64)
-    joints, players = len(ctx.resource(MotionTables).db.joint_names), len(numbers)
-    frame = ctx.column(PoseState.frame)[pose_rows]
-    ends = np.where(ctx.column(PoseState.mode)[pose_rows] == HIT, ctx.column(PoseState.segment_last)[pose_rows],
-                    ctx.column(PoseState.jump_from)[pose_rows])
-    def both(playing: np.ndarray, queued: np.ndarray) -> np.ndarray:
-        return np.stack([playing, queued], axis=1)
-    return PlannedBodies(
-        now_tick=ctx.tick, first=both(frame + 1, ctx.column(HitPlan.first)[plan_rows]),
-        last=both(np.maximum(ends, frame + 1), ctx.column(HitPlan.last)[plan_rows]),
-        start_tick=ctx.column(HitPlan.start_tick)[plan_rows],
-        yaw=both(ctx.column(PoseState.yaw)[pose_rows], ctx.column(HitPlan.yaw)[plan_rows]),
-        pivot=both(ctx.column(PoseState.pivot)[pose_rows], ctx.column(HitPlan.pivot)[plan_rows]),
-        anchor=both(ctx.column(PoseState.anchor)[pose_rows], ctx.column(HitPlan.anchor)[plan_rows]),
-        correction=ctx.column(PoseState.correction)[pose_rows], corrected_by=ctx.column(PoseState.corrected_by)[pose_rows],
-        lift=both(ctx.column(KickLift.height)[lift_rows], ctx.column(HitPlan.lift)[plan_rows]),
-        lift_leg=both(ctx.column(KickLift.leg)[lift_rows], ctx.column(HitPlan.lift_leg)[plan_rows]),
-        lift_ticks=np.stack([
-            np.stack([ctx.column(c)[lift_rows] for c in (KickLift.from_tick, KickLift.peak_tick, KickLift.to_tick)],
-                     axis=1),
-            np.stack([ctx.column(c)[plan_rows] for c in (HitPlan.lift_from_tick, HitPlan.lift_peak_tick,
-                                                        HitPlan.lift_to_tick)], axis=1)], axis=1),
-        own_from=np.zeros(players, np.int64), own_to=np.zeros(players, np.int64),
-        own=np.zeros((players, joints), np.bool_))
+    rows = np.array([[m.plan_row[n], m.state_row[n], m.lift_row[n]] for n in numbers], np.int64)
+    first, last, start_tick, yaw, pivot, anchor, correction, corrected_by, lift, lift_leg, lift_ticks = \
+        bodies_as_queued(rows, ctx.columns(PoseState), ctx.columns(HitPlan), ctx.columns(KickLift))
+    players, joints = len(numbers), len(ctx.resource(MotionTables).db.joint_names)
+    return PlannedBodies(now_tick=ctx.tick, first=first, last=last, start_tick=start_tick, yaw=yaw, pivot=pivot,
+                         anchor=anchor, correction=correction, corrected_by=corrected_by, lift=lift, lift_leg=lift_leg,
+                         lift_ticks=lift_ticks, own_from=np.zeros(players, np.int64),
+                         own_to=np.zeros(players, np.int64), own=np.zeros((players, joints), np.bool_))
+
+
+@kernel
+def bodies_as_queued(rows, pose_state, hit_plan, kick_lift):
+    """_bodies_as_queued's arrays (PlannedBodies' first, last, start_tick, yaw, pivot,
+    anchor, correction, corrected_by, lift, lift_leg, lift_ticks) for the players whose
+    (HitPlan, PoseState, KickLift) rows are `rows` (players, 3), the component arguments their
+    columns in declared order."""
+    frame, mode, _, segment_last, jump_from, _, _, yaw, pivot, anchor, correction, corrected_by, _ = pose_state
+    (hp_start_tick, hp_first, hp_last, _, _, _, hp_yaw, hp_pivot, hp_anchor, hp_lift, hp_lift_leg, hp_lift_from_tick,
+     hp_lift_peak_tick, hp_lift_to_tick) = hit_plan
+    kl_height, kl_leg, kl_from_tick, kl_peak_tick, kl_to_tick = kick_lift
+    n = rows.shape[0]
+    first, last, start = np.empty((n, 2), np.int64), np.empty((n, 2), np.int64), np.empty(n, np.int64)
+    turned, about, put = np.empty((n, 2)), np.empty((n, 2, 3)), np.empty((n, 2, 3))
+    left, by = np.empty((n, 3)), np.empty(n, np.int64)
+    raised, leg, ticks = np.empty((n, 2)), np.empty((n, 2), np.int64), np.empty((n, 2, 3), np.int64)
+    for i in range(n):
+        hp, ps, kl = rows[i, 0], rows[i, 1], rows[i, 2]
+        end = segment_last[ps] if mode[ps] == HIT else jump_from[ps]
+        first[i, PLAYING], last[i, PLAYING] = frame[ps] + 1, max(end, frame[ps] + 1)
+        first[i, QUEUED], last[i, QUEUED], start[i] = hp_first[hp], hp_last[hp], hp_start_tick[hp]
+        turned[i, PLAYING], turned[i, QUEUED] = yaw[ps], hp_yaw[hp]
+        about[i, PLAYING], about[i, QUEUED] = pivot[ps], hp_pivot[hp]
+        put[i, PLAYING], put[i, QUEUED] = anchor[ps], hp_anchor[hp]
+        left[i], by[i] = correction[ps], corrected_by[ps]
+        raised[i, PLAYING], raised[i, QUEUED] = kl_height[kl], hp_lift[hp]
+        leg[i, PLAYING], leg[i, QUEUED] = kl_leg[kl], hp_lift_leg[hp]
+        ticks[i, PLAYING, 0], ticks[i, PLAYING, 1], ticks[i, PLAYING, 2] = kl_from_tick[kl], kl_peak_tick[kl], kl_to_tick[kl]
+        ticks[i, QUEUED, 0], ticks[i, QUEUED, 1], ticks[i, QUEUED, 2] = \
+            hp_lift_from_tick[hp], hp_lift_peak_tick[hp], hp_lift_to_tick[hp]
+    return first, last, start, turned, about, put, left, by, raised, leg, ticks
 
 
 def _replace_row(bodies: PlannedBodies, k: int, plan: HitPlanned) -> None:
@@ -682,10 +709,7 @@ def _leg_of(feet: FootTables, bone: int) -> int:
 
 def _kicking_leg(feet: FootTables, bone: int) -> np.ndarray:
     """(joints,) bool: the leg (thigh, shin and foot) that holds the hit bone."""
-    k = _leg_of(feet, bone)
-    leg = feet.moves_with_ankle[k].copy()
-    leg[feet.legs[k, :2]] = True
-    return leg
+    return feet.whole_legs[_leg_of(feet, bone)]
 
 
 @dataclass(frozen=True)

@@ -286,6 +286,9 @@ class FootTables:
                 while k >= 0 and k != self.legs[foot, 2]:
                     k = int(parents[k])
                 self.moves_with_ankle[foot, j] = k >= 0
+        self.whole_legs = self.moves_with_ankle.copy()   # per leg: thigh, shin and foot (the bones by their end joints)
+        for foot in range(2):
+            self.whole_legs[foot, self.legs[foot, :2]] = True
         self.planted = np.ascontiguousarray(np.column_stack([
             planted_frames(db.positions, int(self.legs[f, 3]), fps, params.contact_height, params.contact_speed,
                            params.hold_frames, params.touch_height)
