@@ -1,7 +1,8 @@
 """Whole-match benchmark; prints numbers. Run: .venv/bin/python -m benches.bench_match (or ./run bench)
 
 One 6-player match tick, all systems, no rendering (aim <= 100 us), with the split per
-system; and 1,000 concurrent 6-player matches in one world (aim <= 8.3 ms per tick).
+system; and 1,000 concurrent 6-player matches in one world (aims: mean <= 8.3 ms per tick, issue 16's
+6 ms, and p99 <= 8.3 ms).
 """
 
 import statistics
@@ -31,12 +32,12 @@ def main():
     times, split, passes = run(1, 600, 6000)
     figure(f"match: one 6-player match, all systems ({passes} passes planned)",
            f"median {statistics.median(times) * 1e6:.0f} us, mean {statistics.mean(times) * 1e6:.0f} us, "
-           f"p99 {sorted(times)[int(0.99 * len(times))] * 1e6:.0f} us per tick", "mean 100 us")
+           f"p99 {sorted(times)[int(0.99 * len(times))] * 1e6:.0f} us per tick", "mean 100 us, p99 300 us")
     print("  per system (mean):", ", ".join(f"{k} {v * 1e6:.1f} us" for k, v in split.items()))
     times, split, passes = run(1000, 120, 120)
     figure(f"match: 1,000 6-player matches in one world ({passes} passes planned)",
-           f"median {statistics.median(times) * 1e3:.2f} ms, mean {statistics.mean(times) * 1e3:.2f} ms per tick",
-           "mean 8.3 ms")
+           f"median {statistics.median(times) * 1e3:.2f} ms, mean {statistics.mean(times) * 1e3:.2f} ms, "
+           f"p99 {sorted(times)[int(0.99 * len(times))] * 1e3:.2f} ms per tick", "mean 8.3 ms (issue 16: 6), p99 8.3 ms")
     print("  per system (mean):", ", ".join(f"{k} {v * 1e3:.2f} ms" for k, v in split.items()))
 
 

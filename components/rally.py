@@ -31,6 +31,13 @@ class RallyRules:
     contact_heights: tuple[tuple[float, float], ...]  # m per KickClass: the ball's centre at a reception, low-high
 
 
+@dataclass(frozen=True)
+class PlanBudget:
+    """How many kicks the rally plans in one tick of a world (a resource, data/engine.toml
+    [plan]); the others wait, the longest-waiting first, until their ball would leave."""
+    kicks_per_tick: int
+
+
 class Rally(Component):
     ball = Field(np.int64)
     state = Field(np.int64)
@@ -46,6 +53,7 @@ class Rally(Component):
     next_dm = Field(np.float64)             # ... the D_m of the user's kick that chose it (NaN: tactics) ...
     next_aim = Field(np.float64)            # ... the aim it was sent by (NaN: tactics) ...
     next_receiver = Field(np.int64)         # ... and the player it goes to
+    due = Field(np.int64, default=-1)       # PLAY: the tick the pass before it left, from which it is planned; -1: planned
     touch = Field(np.int64)                 # PLAY: the next kick is its side's touch-th in a row
     passes = Field(np.int64)
     score = Field(np.int64, (2,))           # points of teams 0 and 1

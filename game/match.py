@@ -59,7 +59,7 @@ class Match:
         self.db, _, _ = motion_db.cached(self.spec)
         self.world = World(seed=seed, dt=1.0 / self.engine.clock.tick_hz)
         w = self.world
-        plugins = match_plugins(self.sport, self.db, self.spec, self.engine.cores)
+        plugins = match_plugins(self.sport, self.db, self.spec, self.engine)
         for plugin in plugins:
             w.add_plugin(plugin)
         for k in range(matches):

@@ -7,6 +7,7 @@ every resource a system declares is there."""
 from __future__ import annotations
 
 from components.players import MAX_JOINTS
+from components.rally import PlanBudget
 from components.user import Control, KeyKick, UserJoints
 from engine.ecs import Plugin
 from engine.ecs.jit import Cores
@@ -14,7 +15,7 @@ from engine.motion.foot_ik import FootTables
 from engine.motion.kick_matching import KickMatcher
 from engine.motion.motion_db import MotionDatabase, MotionSpec
 from engine.motion.motion_tables import MotionTables
-from game.config import SportConfig
+from game.config import EngineConfig, SportConfig
 from systems.ball_flight import ball_flight
 from systems.foot_lock import foot_lock
 from systems.keyboard_kicks import keyboard_kicks
@@ -35,9 +36,9 @@ def user_plugin(db: MotionDatabase, spec: MotionSpec) -> Plugin:
                   resources=(KickMatcher(db, spec),), inputs=USER_INPUTS)
 
 
-def rally_plugin(sport: SportConfig) -> Plugin:
-    """The rally: who kicks next, Table 1's plan, points."""
-    return Plugin("rally", systems=(rally,), resources=(sport.contact, sport.flight, sport.rally))
+def rally_plugin(sport: SportConfig, budget: PlanBudget) -> Plugin:
+    """The rally: who kicks next, Table 1's plan (at most budget's kicks a tick), points."""
+    return Plugin("rally", systems=(rally,), resources=(sport.contact, sport.flight, sport.rally, budget))
 
 
 def passes_plugin() -> Plugin:
@@ -58,6 +59,6 @@ def ball_plugin(sport: SportConfig) -> Plugin:
     return Plugin("ball", systems=(ball_flight,), resources=(sport.physics,))
 
 
-def match_plugins(sport: SportConfig, db: MotionDatabase, spec: MotionSpec, cores: Cores) -> tuple[Plugin, ...]:
-    return (user_plugin(db, spec), rally_plugin(sport), passes_plugin(), players_plugin(db, spec, cores),
+def match_plugins(sport: SportConfig, db: MotionDatabase, spec: MotionSpec, engine: EngineConfig) -> tuple[Plugin, ...]:
+    return (user_plugin(db, spec), rally_plugin(sport, engine.plan), passes_plugin(), players_plugin(db, spec, engine.cores),
             ball_plugin(sport))

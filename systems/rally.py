@@ -29,7 +29,7 @@ from components.ball import Ball, PassLaunched
 from components.body import Position, Velocity
 from components.passes import PendingPass
 from components.players import HIT, DrawnPose, HitPlan, KickLift, Player, PoseState
-from components.rally import PLAY, SERVE, KickClass, PassPlanned, PlayerNumber, Rally, RallyRules
+from components.rally import PLAY, SERVE, KickClass, PassPlanned, PlanBudget, PlayerNumber, Rally, RallyRules
 from components.user import KickChoice
 from engine.ball.ballistics import BallPhysics, sample_path
 from engine.ball.pass_planning import ContactModel, ball_centre, choose, plan_pass, solve_nearest_time
@@ -332,40 +332,52 @@ def _lifted(recv: Kicker, lift: Lift) -> Kicker:
 
 @system(reads=(Player, PlayerNumber, DrawnPose, PoseState, KickLift), writes=(Rally, HitPlan, KickChoice, Ball, Position, Velocity),
         listens=(PassLaunched,), emits=(PassPlanned,),
-        resources=(MotionTables, FootTables, BallPhysics, ContactModel, FlightChoice, RallyRules), commands=True,
-        rng=True)
+        resources=(MotionTables, FootTables, BallPhysics, ContactModel, FlightChoice, RallyRules, PlanBudget),
+        commands=True, rng=True)
 def rally(ctx):
     q = ctx.query(Rally)
     if not len(q):
         return
     launched = np.sort(ctx.read(PassLaunched)["pending_pass"])
     plans = kicks_to_plan(q.rows[Rally], ctx.column(Rally.state), ctx.column(Rally.serve_tick), ctx.column(Rally.pending),
-                          launched, ctx.tick)
-    for i, serving in zip(plans[0].tolist(), plans[1].tolist()):  # only the matches with a kick to plan
+                          ctx.column(Rally.due), ctx.column(Rally.launch_tick), launched, ctx.tick,
+                          ctx.resource(PlanBudget).kicks_per_tick)
+    for i, serving in zip(plans[0].tolist(), plans[1].tolist()):  # only the matches with a kick to plan now
         match = int(q.entities[i])
         r = ctx.row_view(Rally, match)
         if serving:
             _serve(ctx, match, r)
         else:
+            r.due = -1
             _next_pass(ctx, match, r)
 
 
 @kernel
-def kicks_to_plan(rows, state, serve_tick, pending, launched, tick):
+def kicks_to_plan(rows, state, serve_tick, pending, due, launch_tick, launched, tick, budget):
     """The matches (positions in rows, ascending) with a kick to plan on this tick, and
-    whether each is a serve (its serve tick has come) or else a pass (its pending pass,
-    one of `launched`, sorted, has just left)."""
-    which = np.empty(rows.shape[0], np.int64)
-    serving = np.empty(rows.shape[0], np.bool_)
-    n = 0
-    for i in range(rows.shape[0]):
+    whether each is a serve. Due are a serve whose tick has come and a pass whose pending
+    pass (one of `launched`, sorted) has left, now (noted in `due`) or earlier; of those,
+    the `budget` longest-waiting (ties: the lower position), and any pass whose ball leaves
+    on the next tick (planned now, its PendingPass is there when it does)."""
+    n = rows.shape[0]
+    which, serving, since = np.empty(n, np.int64), np.empty(n, np.bool_), np.empty(n, np.int64)
+    m = 0
+    for i in range(n):
         r = rows[i]
-        serve = state[r] == SERVE and serve_tick[r] == tick
         k = np.searchsorted(launched, pending[r])
-        if serve or (state[r] == PLAY and k < launched.shape[0] and launched[k] == pending[r]):
-            which[n], serving[n] = i, serve
-            n += 1
-    return which[:n], serving[:n]
+        if state[r] == PLAY and k < launched.shape[0] and launched[k] == pending[r]:
+            due[r] = tick
+        if (state[r] == SERVE and serve_tick[r] <= tick) or (state[r] == PLAY and due[r] >= 0):
+            which[m], serving[m] = i, state[r] == SERVE
+            since[m] = serve_tick[r] if serving[m] else due[r]
+            m += 1
+    order = np.argsort(since[:m] * n + which[:m])   # unique keys: one order on every machine
+    chosen = np.zeros(m, np.bool_)
+    for j in range(m):
+        k = order[j]
+        chosen[k] = j < budget or (not serving[k] and launch_tick[rows[which[k]]] - tick <= 1)
+    keep = np.flatnonzero(chosen)
+    return which[keep], serving[keep]
 
 
 def _window(ctx, kick_class: KickClass) -> tuple[int, int, tuple[float, float]]:

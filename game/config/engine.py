@@ -1,10 +1,12 @@
-"""data/engine.toml: the clock, the cores, the broadcast camera and how `generate` makes scenes."""
+"""data/engine.toml: the clock, the cores, the planning budget, the broadcast camera and how `generate` makes
+scenes."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
 
+from components.rally import PlanBudget
 from engine.ecs.jit import Cores
 from game.config.table import DATA_DIR, read_toml
 
@@ -42,6 +44,7 @@ class GenerateConfig:
 class EngineConfig:
     clock: ClockConfig
     cores: Cores
+    plan: PlanBudget
     camera: CameraConfig
     generate: GenerateConfig
 
@@ -59,6 +62,9 @@ def load_engine(path: str | Path = ENGINE_FILE) -> EngineConfig:
     cores = Cores(parallel_rows=t.integer("parallel_rows", 1, 10_000_000),
                   chunks_per_thread=t.integer("chunks_per_thread", 1, 1000))
     t.done()
+    t = root.table("plan")
+    plan = PlanBudget(kicks_per_tick=t.integer("kicks_per_tick", 1, 1_000_000))
+    t.done()
     t = root.table("camera")
     camera = CameraConfig(yaw=t.number("yaw", -360, 360), pitch=t.number("pitch", 1, 89), fov=t.number("fov", 10, 120),
                           margin=t.number("margin", 0, 20), min_distance=t.number("min_distance", 0.5, 100),
@@ -72,4 +78,4 @@ def load_engine(path: str | Path = ENGINE_FILE) -> EngineConfig:
                               ray_connect_seconds=t.number("ray_connect_seconds", 0, 600, low_open=True))
     t.done()
     root.done()
-    return EngineConfig(clock=clock, cores=cores, camera=camera, generate=generate)
+    return EngineConfig(clock=clock, cores=cores, plan=plan, camera=camera, generate=generate)

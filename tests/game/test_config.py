@@ -13,6 +13,9 @@ max_steps_per_frame = 8
 parallel_rows = 48
 chunks_per_thread = 4
 
+[plan]
+kicks_per_tick = 6
+
 [camera]
 yaw = 0.0
 pitch = 16.0
@@ -41,6 +44,7 @@ def test_shipped_engine_file_loads(tmp_path):
     assert load_engine(write(tmp_path, GOOD)).camera.max_distance == 5.8
     assert load_engine(write(tmp_path, GOOD)).generate.thumbnail_shrink == 4
     assert load_engine(write(tmp_path, GOOD)).cores.parallel_rows == 48
+    assert load_engine(write(tmp_path, GOOD)).plan.kicks_per_tick == 6
 
 
 @pytest.mark.parametrize("change, message", [
@@ -54,6 +58,7 @@ def test_shipped_engine_file_loads(tmp_path):
     (("min_distance = 4.5", "min_distance = 8.0"), "camera.max_distance: expected at least min_distance (8)"),
     (("pitch = 16.0", "pitch = 95.0"), "camera.pitch: expected a number in [1"),
     (("parallel_rows = 48", "parallel_rows = 0"), "cores.parallel_rows: expected an integer in [1"),
+    (("kicks_per_tick = 6", "kicks_per_tick = -1"), "plan.kicks_per_tick: expected an integer in [1"),
     (("follow_seconds = 0.35\n", ""), "camera.follow_seconds: missing"),
     (("thumbnail_shrink = 4", "thumbnail_shrink = 0"), "generate.thumbnail_shrink: expected an integer in [1"),
     (("ray_retries = 3", "ray_retries = -1"), "generate.ray_retries: expected an integer in [0"),

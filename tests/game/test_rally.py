@@ -221,3 +221,30 @@ def test_an_attack_no_reception_meets_clear_of_the_receiver_is_a_winner(monkeypa
         assert len(attacks) >= 3
         assert all((p["point_to"] == teams[p["passer"]]) if winners else p["contact_error"] is not None
                    for p in attacks), sport
+
+
+def test_a_world_plans_at_most_its_budget_of_kicks_a_tick_and_none_too_late(monkeypatch):
+    """Four matches started together, a budget of one kick a tick: the serves and passes
+    wait their turn (the longest-waiting first), each at the latest until the tick before
+    its ball leaves, and every match plays on with exact contacts."""
+    import dataclasses
+
+    import game.match
+    from components.rally import PlanBudget, Rally
+    from game.config import load_engine
+
+    engine = dataclasses.replace(load_engine(), plan=PlanBudget(kicks_per_tick=1))
+    monkeypatch.setattr(game.match, "load_engine", lambda: engine)
+    m = Match(seed=2, matches=4)
+    m.run(2400)
+    by_tick: dict[int, list[dict]] = {}
+    for p in m.passes:
+        by_tick.setdefault(p["planned_tick"], []).append(p)
+        assert p["planned_tick"] < p["launch_tick"]                        # planned before its ball leaves
+    assert min(p["planned_tick"] for p in m.passes) == 0
+    assert sorted({p["planned_tick"] for p in m.passes})[:4] == [0, 1, 2, 3]   # the four serves, one a tick
+    for tick, kicks in by_tick.items():   # more than one only for passes that could not wait
+        assert len([p for p in kicks if p["launch_tick"] - tick > 1]) <= 1, tick
+    played = [p for p in m.passes if p.get("arrived_tick") is not None and p["contact_error"] is not None]
+    assert len(played) >= 20 and all(p["hit_frame_error"] == 0 and p["contact_error"] <= 0.02 for p in played)
+    assert min(int(m.world.get(match, Rally.passes)) for match, _, _ in m.matches) >= 5
