@@ -11,4 +11,5 @@ The database was created with funding from NSF EIA-0196217.
 Techniques: inertialization and foot locking after Daniel Holden's Motion-Matching;
 motion warping (Witkin and Popovic, 1995) and hierarchical displacement mapping (Lee and Shin, 1999).
 
-Libraries: numpy, numba, pyglet, pyserial, hidapi, matplotlib, tqdm, Ray, OpenCV, MediaPipe."""
+Libraries: numpy, numba, pyglet, pyserial, hidapi, matplotlib, tqdm, Ray, OpenCV, MediaPipe
+(its pose models, Apache-2.0; the lite one from npm's @mediapipe/pose)."""

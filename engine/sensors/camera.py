@@ -32,7 +32,7 @@ from engine.sensors import skeleton
 from engine.sensors.transports import TransportError
 
 CONFIDENT, UNTRUSTED = 3, 0     # the SKF1 confidence byte of a landmark MediaPipe sees, and of one it does not
-MODEL_COMPLEXITY = 1            # pose_landmark_full: the one pose model mediapipe 0.10.14's wheel ships (0 and 2 download)
+LITE_MODEL = Path("modules", "pose_landmark", "pose_landmark_lite.tflite")   # inside the mediapipe package
 _END = None                     # the worker's last item: the video has ended
 
 
@@ -59,7 +59,7 @@ class PoseTracker:
         # protobuf's deprecation notice about MediaPipe's own use of it, printed on every frame otherwise
         warnings.filterwarnings("ignore", message="SymbolDatabase.GetPrototype", category=UserWarning)
         import mediapipe as mp
-        self._pose = mp.solutions.pose.Pose(static_image_mode=False, model_complexity=MODEL_COMPLEXITY)
+        self._pose = mp.solutions.pose.Pose(static_image_mode=False, model_complexity=model_complexity())
 
     def track(self, bgr: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         import cv2
@@ -69,6 +69,15 @@ class PoseTracker:
             return None
         rows = np.array([[p.x, p.y, p.z, p.visibility] for p in found.landmark], np.float64)
         return rows[:, :3], rows[:, 3]
+
+
+def model_complexity() -> int:
+    """MediaPipe Pose's model: 0, the lite one (1.5x faster), where the set-up has put it
+    beside the wheel's; else 1, the full one the wheel ships (MediaPipe would try to
+    download any other, which cannot work offline)."""
+    import mediapipe
+
+    return 0 if (Path(mediapipe.__file__).parent / LITE_MODEL).is_file() else 1
 
 
 def skf1_chunk(seq: int, t: float, tracked: tuple[np.ndarray, np.ndarray] | None, min_visibility: float) -> bytes:

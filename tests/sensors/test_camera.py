@@ -9,7 +9,7 @@ import threading
 import numpy as np
 import pytest
 
-from engine.sensors.camera import CameraTransport, PoseTracker, list_cameras, skf1_chunk, video_problem
+from engine.sensors.camera import CameraTransport, PoseTracker, list_cameras, model_complexity, skf1_chunk, video_problem
 from engine.sensors.transports import TransportError
 from tests.support import run_cli
 
@@ -45,6 +45,14 @@ def test_mediapipe_finds_the_person_in_metres_and_says_what_it_cannot_see():
     assert visibility[[11, 12]].min() > 0.9                    # her shoulders are in the portrait ...
     assert visibility[[27, 28, 31, 32]].max() < 0.5            # ... her ankles and feet are not
     assert PoseTracker().track(np.full((480, 640, 3), 40, np.uint8)) is None
+
+
+def test_the_tracker_runs_the_lite_model_the_set_up_installs_and_the_wheel_s_own_without_it(monkeypatch):
+    import engine.sensors.camera
+
+    assert model_complexity() == 0                         # the set-up put the lite model beside the full one
+    monkeypatch.setattr(engine.sensors.camera, "LITE_MODEL", engine.sensors.camera.LITE_MODEL.with_name("missing.tflite"))
+    assert model_complexity() == 1                         # without it, the full model the wheel ships
 
 
 def test_a_video_goes_through_the_skeleton_path_and_its_capture_replays_the_same(video, tmp_path):
