@@ -174,10 +174,11 @@ def tracking_ms() -> tuple[float, float] | None:
     return median * 1e3, best * 1e3
 
 
-def ticks_beside_a_tracker(rounds: int = 2) -> list[tuple[float, float]] | None:
+def ticks_beside_a_tracker(rounds: int = 2, fps: float = 30.0) -> list[tuple[float, float]] | None:
     """Per round, (alone, beside) the median microseconds of one match's tick: timed alone,
-    then while MediaPipe Pose tracks the photograph frame after frame on a worker thread, as
-    a camera's tracker does (engine.sensors.camera); None without the camera extra."""
+    then while MediaPipe Pose tracks the photograph on a worker thread as a camera's tracker
+    does (engine.sensors.camera): each frame as a camera at `fps` delivers it (the worker
+    waits on the capture between frames); None without the camera extra."""
     import threading
 
     try:
@@ -199,8 +200,11 @@ def ticks_beside_a_tracker(rounds: int = 2) -> list[tuple[float, float]] | None:
         tracker = PoseTracker()   # made on its thread, as the camera's worker makes it
         tracker.track(frame)      # its graph starts on the first frame (a second or so): not timed beside
         started.set()
+        due = time.perf_counter()
         while not stop.is_set():
             tracker.track(frame)
+            due += 1.0 / fps
+            stop.wait(max(0.0, due - time.perf_counter()))   # the next frame from the camera
 
     out = []
     for _ in range(rounds):
@@ -224,7 +228,7 @@ def main():
            "no camera extra" if tracked is None else f"{tracked[0]:.1f} ms median, {tracked[1]:.1f} best",
            "33 ms (a 30 fps camera)")
     beside = ticks_beside_a_tracker()
-    figure("sensors: one match's tick alone / beside a tracker running on its thread",
+    figure("sensors: one match's tick alone / beside a tracker on its thread, tracking a 30 fps camera's frames",
            "no camera extra" if beside is None else
            ", ".join(f"{alone:.0f} / {near:.0f} us" for alone, near in beside), "no worse beside")
     decode, udp_decode, push = skeleton_cost()
