@@ -210,12 +210,11 @@ def lock_feet(pose, down, target, weight, locked, legs, moves_with_ankle, step, 
     """One player's two feet for one tick, the lock's state machine and its IK.
 
     pose (J, 3): the shown pose, changed in place; down (2,): the played frame has the foot
-    planted; target, weight, locked, shown: this player's FootLock row (per foot: the lock
-    point, its weight, whether it is held, and the toe as shown last tick); step: the
-    weight's change per tick (dt / blend_seconds).
+    planted; target, weight, locked: this player's FootLock row (per foot: the lock point,
+    its weight, whether it is held); step: the weight's change per tick (dt / blend_seconds).
 
-    Where the foot is planted, lock it at its shown toe position (a lock still letting go
-    first lets go); ease the lock's weight out when the clip lifts it, the foot lifted by
+    Where the foot is planted, lock it where its toe is (a lock still letting go first lets
+    go); ease the lock's weight out when the clip lifts it, the foot lifted by
     release_step on its way back; bend the leg so the toe goes to the lock (pivot_on_toe:
     the foot rigid, or turned about the toe out of the leg's reach); if the leg still cannot
     reach, or the played foot has gone more than max_slip away, the lock follows the foot
