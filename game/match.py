@@ -145,7 +145,10 @@ class Match:
         def digest(path) -> str:
             return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
-        return {"engine": digest(ENGINE_FILE), "sport": digest(self.sport.path), "motions": self.spec.fingerprint(),
+        # the motion file's bytes (its playback and foot locks change the motion, not the
+        # database) and the database's key (every clip's bytes, the user's library too)
+        motions = hashlib.sha256((digest(self.spec.source) + self.spec.fingerprint()).encode()).hexdigest()
+        return {"engine": digest(ENGINE_FILE), "sport": digest(self.sport.path), "motions": motions,
                 "teams": digest(self.teams.path), "user_player": ",".join(map(str, self.seats)) or "-1"}
 
     def snapshot(self, path, state: WorldState | None = None) -> None:

@@ -237,3 +237,18 @@ def test_the_chunks_cover_every_row_once_and_only_a_big_world_is_split():
     assert on_cores(cores, 47, serial, min) is serial
     split = on_cores(cores, 48, serial, min)
     assert split.func is min and split.args == (cores.chunks(48), 1, 2)
+
+
+def test_the_fingerprint_covers_what_the_motion_file_plays_not_only_its_database(tmp_path):
+    """Two motion files that differ only in a foot-lock number build the same database but
+    play differently: a snapshot or a peer made with one is refused by the other."""
+    from game.config import load_motions
+    from tests.support import motions_variant
+
+    m = Match(seed=0)
+    prints = []
+    for pivot in ("40.0", "30.0", "40.0"):
+        (tmp_path / pivot).mkdir(exist_ok=True)
+        m.spec = load_motions(motions_variant(tmp_path / pivot, "max_pivot = 40.0", f"max_pivot = {pivot}"))
+        prints.append(m.fingerprint()["motions"])
+    assert prints[0] != prints[1] and prints[0] == prints[2]
