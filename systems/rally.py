@@ -39,7 +39,7 @@ from engine.ecs.jit import kernel
 from engine.motion.foot_ik import FootTables
 from engine.motion.motion_tables import MotionTables
 from engine.motion.motion_warp import lift_pops, reachable_lift
-from engine.motion.placement import HitWindow, root_at, turn_about_y, turn_on_ground, wrap_degrees, yaw_degrees
+from engine.motion.placement import HitWindow, root_at, turn_on_ground, wrap_degrees, yaw_degrees
 from engine.motion.planned_bodies import PLAYING, QUEUED, PlannedBodies, least_clearance_of
 
 
@@ -274,12 +274,9 @@ class Lift:
 
 
 def _joints_at(db, hit: int, facing: float, stand: np.ndarray, row: int, joints: np.ndarray) -> np.ndarray:
-    """Where some joints are on row `row` of a hit's S_B as the hit is placed (facing, stand):
-    MotionDatabase.placed's placement, the root's ground point at S_B's first frame on the stand."""
-    clip, first = int(db.hits.clip[hit]), int(db.hits.S_B_first[hit])
-    root = db.positions[first, int(np.flatnonzero(db.skeleton_parents < 0)[0])]
-    rel = db.positions[first + row, joints] - np.array([root[0], 0.0, root[2]])
-    return turn_about_y(rel, facing - float(db.clips.forward_yaw[clip])) + np.array([stand[0], 0.0, stand[2]])
+    """Where some joints are on row `row` of a hit's S_B as the hit is placed (facing, stand)."""
+    first = int(db.hits.S_B_first[hit])
+    return db.on_stand(db.positions[first + row, joints], first, int(db.hits.clip[hit]), facing, (stand[0], stand[2]))
 
 
 def _lift(ctx, recv: Kicker, row: int, wanted: float) -> Lift:

@@ -286,11 +286,15 @@ class MotionDatabase:
         pad_lo, pad_hi = max(lo - 1, base.start), min(hi + 1, base.stop)
         pos = self.positions[pad_lo:pad_hi, joint]
         vel = central_velocity(np.ascontiguousarray(pos), float(self.clips.fps[clip]))[lo - pad_lo:hi - pad_lo]
-        pos = pos[lo - pad_lo:hi - pad_lo]
-        root = self.positions[lo, int(np.flatnonzero(self.skeleton_parents < 0)[0])]
         yaw = facing_yaw - float(self.clips.forward_yaw[clip])
+        return self.on_stand(pos[lo - pad_lo:hi - pad_lo], lo, clip, facing_yaw, stand_xz), turn_about_y(vel, yaw)
+
+    def on_stand(self, pos: np.ndarray, frame: int, clip: int, facing_yaw: float, stand_xz) -> np.ndarray:
+        """Database positions (n, 3) of `clip` placed as `placed` places them: turned so the
+        clip faces `facing_yaw`, the root's ground point at database frame `frame` on `stand_xz`."""
+        root = self.positions[frame, int(np.flatnonzero(self.skeleton_parents < 0)[0])]
         rel = pos - np.array([root[0], 0.0, root[2]])
-        return turn_about_y(rel, yaw) + np.array([stand_xz[0], 0.0, stand_xz[1]]), turn_about_y(vel, yaw)
+        return turn_about_y(rel, facing_yaw - float(self.clips.forward_yaw[clip])) + np.array([stand_xz[0], 0.0, stand_xz[1]])
 
     def nearest_variant(self, clip: int, direction: float) -> int:
         """The clip's directional variant whose direction is nearest `direction` (degrees)."""
