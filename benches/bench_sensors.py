@@ -1,7 +1,7 @@
 """Sensor ingest benchmark; prints numbers. Run: .venv/bin/python -m benches.bench_sensors (or ./run bench)
 
 Per frame: tracking a camera's picture (MediaPipe Pose), and a match's tick alone and
-beside a tracker running on its thread; decoding (bytes to samples) and ingesting
+beside a tracker in its process; decoding (bytes to samples) and ingesting
 (samples into the input queue) for each source kind; per IMU sample: the kick estimator.
 Then the latency from the frame that completes a user's kick to the matched clip, in
 ticks, on the real clips played as a 30 Hz Kinect.
@@ -174,63 +174,81 @@ def tracking_ms() -> tuple[float, float] | None:
     return median * 1e3, best * 1e3
 
 
-def ticks_beside_a_tracker(rounds: int = 2, fps: float = 30.0) -> list[tuple[float, float]] | None:
-    """Per round, (alone, beside) the median microseconds of one match's tick: timed alone,
-    then while MediaPipe Pose tracks the photograph on a worker thread as a camera's tracker
-    does (engine.sensors.camera): each frame as a camera at `fps` delivers it (the worker
-    waits on the capture between frames); None without the camera extra."""
-    import threading
-
+def ticks_beside_a_tracker(pairs: int = 12, ticks: int = 3000, fps: float = 30.0) -> dict | None:
+    """One match's tick alone and beside a camera's tracker as the game runs it (its own
+    process, data/sensors.toml's tracker_cores; each tick also reads what it has tracked),
+    tracking the photograph as a 30 fps camera delivers it. The machine's speed drifts more
+    than the tracker could change it, so blocks of `ticks` ticks alternate, alone then beside,
+    and each pair gives the ratios beside / alone of the ticks' median, mean and p99: their
+    median over the pairs (1.0: no worse), and the tracker's frames per second and ms a frame.
+    The machine's own floor beside it: the same ratio for a loop of plain arithmetic, which
+    shares nothing with the tracker but the machine. None without the camera extra."""
     try:
-        import cv2
+        import cv2  # noqa: F401 - the camera extra
     except ImportError:
         return None
-    from matplotlib import cbook
+    from functools import partial
 
-    from engine.sensors.camera import PoseTracker
+    from benches.paced_camera import PacedPhotograph
+    from engine.sensors.camera import CameraTransport
 
-    frame = cv2.imread(str(cbook.get_sample_data("grace_hopper.jpg", asfileobj=False)))
     match = Match(seed=0)
     match.run(240)
 
-    def tick_us() -> float:
-        return per_call(match.step, inner=400, repeats=3)[1] * 1e6
+    def block(camera=None) -> np.ndarray:
+        out = np.empty(ticks)
+        for k in range(ticks):
+            t0 = time.perf_counter()
+            match.step()
+            if camera is not None:
+                camera.read(0.0)
+            out[k] = time.perf_counter() - t0
+        return out
 
-    def track(stop: threading.Event, started: threading.Event) -> None:
-        tracker = PoseTracker()   # made on its thread, as the camera's worker makes it
-        tracker.track(frame)      # its graph starts on the first frame (a second or so): not timed beside
-        started.set()
-        due = time.perf_counter()
-        while not stop.is_set():
-            tracker.track(frame)
-            due += 1.0 / fps
-            stop.wait(max(0.0, due - time.perf_counter()))   # the next frame from the camera
+    def summary(t: np.ndarray) -> np.ndarray:
+        return np.array([np.median(t), t.mean(), np.percentile(t, 99)])
 
-    out = []
-    for _ in range(rounds):
-        alone = tick_us()
-        stop, started = threading.Event(), threading.Event()
-        worker = threading.Thread(target=track, args=(stop, started), daemon=True)
-        worker.start()
-        started.wait()
+    def arithmetic() -> float:
+        t0, x = time.perf_counter(), 0
+        for i in range(200_000):
+            x += i
+        return time.perf_counter() - t0
+
+    ratios, rates, costs, floor = [], [], [], []
+    for _ in range(pairs):
+        alone, plain = block(), min(arithmetic() for _ in range(5))
+        camera = CameraTransport(0, False, CONFIG.source.min_visibility, CONFIG.source.tracker_cores,
+                                 capture=partial(PacedPhotograph, fps))
+        camera.open()
         try:
-            beside = tick_us()
+            while not camera.read(0.0):   # its graph starts on the first frame (a second or so): not timed beside
+                time.sleep(0.01)
+            beside = block(camera)
+            floor.append(min(arithmetic() for _ in range(5)) / plain)
+            rates.append(camera.tracking_fps)
+            costs.append(camera.tracking_seconds * 1e3)
         finally:
-            stop.set()
-            worker.join()
-        out.append((alone, beside))
-    return out
+            camera.close()
+        ratios.append(summary(beside) / summary(alone))
+    median, mean, p99 = np.median(ratios, axis=0)
+    return {"median": median, "mean": mean, "p99": p99, "fps": float(np.median(rates)), "ms": float(np.median(costs)),
+            "alone_us": float(np.median(alone) * 1e6), "floor": float(np.median(floor))}
 
 
 def main():
     tracked = tracking_ms()
-    figure("sensors: a camera frame (600x512) through MediaPipe Pose, on the tracker's thread",
+    figure("sensors: a camera frame (600x512) through MediaPipe Pose, on one thread",
            "no camera extra" if tracked is None else f"{tracked[0]:.1f} ms median, {tracked[1]:.1f} best",
            "33 ms (a 30 fps camera)")
     beside = ticks_beside_a_tracker()
-    figure("sensors: one match's tick alone / beside a tracker on its thread, tracking a 30 fps camera's frames",
+    figure("sensors: the tracker's process beside a match, tracking a 30 fps camera's frames",
+           "no camera extra" if beside is None else f"{beside['fps']:.1f} frames/s, {beside['ms']:.1f} ms a frame",
+           "30 fps, 50 ms from frame to queue")
+    figure("sensors: one match's tick beside that tracker / alone (median over alternating blocks of the ratios)",
            "no camera extra" if beside is None else
-           ", ".join(f"{alone:.0f} / {near:.0f} us" for alone, near in beside), "no worse beside")
+           f"median {beside['median']:.2f}x, mean {beside['mean']:.2f}x, p99 {beside['p99']:.2f}x "
+           f"(alone: median {beside['alone_us']:.0f} us; the machine's floor, plain arithmetic beside it: "
+           f"{beside['floor']:.2f}x)", "no worse beside: 1.0x")
     decode, udp_decode, push = skeleton_cost()
     figure("sensors: SKF1 Kinect v2 frame, serial (COBS + CRC + joints), decode", f"{decode:.1f} us", "20 us with ingest")
     figure("sensors: SKF1 Kinect v2 frame, UDP datagram, decode", f"{udp_decode:.1f} us", "20 us with ingest")

@@ -4,8 +4,9 @@ MEDIAPIPE_WORLD layout, so the user's joints, the floor, the S_H detection and t
 match are the skeleton path's own (engine.sensors.skeleton). A landmark whose visibility
 is below `min_visibility` gets confidence 0, which the skeleton path does not trust.
 
-The tracker runs on a worker thread, ahead of the game, and `read(now)` hands over what it
-has tracked:
+The tracker runs in a process of its own, ahead of the game (on its own core: beside a
+thread, MediaPipe's graph took the GIL and the tick's core, and a tick's p99 rose by a
+third), and `read(now)` hands over what it has tracked:
 - a camera never waits: a slow frame arrives late, a tick is never late;
 - a video plays at its own frame rate on the simulation's clock (frame k at k / fps s) and
   `read(now)` waits until every frame up to `now` is tracked, so a run with a video gives
@@ -20,11 +21,14 @@ camera or video is opened.
 from __future__ import annotations
 
 import math
-import queue
-import threading
+import multiprocessing
+import os
+import select
 import time
 from collections import deque
+from multiprocessing.connection import Connection
 from pathlib import Path
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -33,7 +37,6 @@ from engine.sensors.transports import TransportError
 
 CONFIDENT, UNTRUSTED = 3, 0     # the SKF1 confidence byte of a landmark MediaPipe sees, and of one it does not
 LITE_MODEL = Path("modules", "pose_landmark", "pose_landmark_lite.tflite")   # inside the mediapipe package
-_END = None                     # the worker's last item: the video has ended
 
 
 NO_CAMERA_EXTRA = ("cameras and videos need the camera extra (OpenCV and MediaPipe): "
@@ -91,22 +94,87 @@ def skf1_chunk(seq: int, t: float, tracked: tuple[np.ndarray, np.ndarray] | None
     return skeleton.encode(frame, int16_mm=False)
 
 
+class Tracked(NamedTuple):
+    """One frame as the tracker process hands it over."""
+    t: float              # s: the frame's time (a video's on its own clock, a camera's since it opened)
+    chunk: bytes          # its SKF1 datagram (b"": nobody in it)
+    seconds: float        # how long the tracker took on it
+    at: float             # time.perf_counter() when it was done (CLOCK_MONOTONIC: one clock for every process)
+
+
+class Stopped(NamedTuple):
+    """The tracker process's last item: the video has ended, the camera was closed, or why it failed."""
+    failure: str | None
+
+
+def tracker_core(keep_to_itself: int) -> int | None:
+    """The core the tracker process runs on, alone: the last of this process's, when
+    `keep_to_itself` (data/sensors.toml [camera] tracker_cores) is 1 and the game keeps
+    another (None: it shares every core)."""
+    cores = sorted(os.sched_getaffinity(0))
+    return cores[-1] if keep_to_itself and len(cores) > keep_to_itself else None
+
+
+def track_frames(source: int | str, video: bool, fps: float, min_visibility: float, core: int | None,
+                 make_tracker, make_capture, out, stop) -> None:
+    """The tracker process: read, track and send every frame (Tracked) down the pipe `out`
+    until the video ends or `stop` is set, then Stopped. On its own core (`core`),
+    MediaPipe's graph threads neither share the GIL with the tick nor take its core. A full
+    pipe holds it back: a video is tracked ahead of the game by at most a pipe's worth."""
+    if core is not None:
+        os.sched_setaffinity(0, {core})   # before the graph starts its threads: they keep to it too
+    what = f"video {source}" if video else f"camera {source}"
+    capture = (make_capture or opencv_capture())(source)
+    failure = None
+    try:
+        tracker = (make_tracker or PoseTracker)()
+        start, seq = time.monotonic(), 0
+        while not stop.is_set():
+            ok, frame = capture.read()
+            if not ok:
+                if not video:
+                    failure = f"{what}: no frame (unplugged?)"
+                break
+            t = seq / fps if video else time.monotonic() - start
+            t0 = time.perf_counter()
+            tracked = tracker.track(frame)
+            done = time.perf_counter()
+            out.send(Tracked(t, skf1_chunk(seq, t, tracked, min_visibility), done - t0, done))
+            seq += 1
+    except Exception as exc:  # noqa: BLE001 - whatever the tracker raises, the game goes on without it
+        failure = f"{what}: the tracker failed ({type(exc).__name__}: {exc})"
+    finally:
+        capture.release()
+        out.send(Stopped(failure))
+        out.close()
+
+
+class _Running(NamedTuple):
+    """An open camera's tracker process and what the game holds of it."""
+    process: multiprocessing.process.BaseProcess
+    pipe: Connection     # the tracker's items come down it ...
+    ready: Any           # ... and this select.poll says when one is there
+    stop: Any            # a multiprocessing Event: set, the tracker ends
+
+
 class CameraTransport:
-    """Frames from OpenCV (a camera index, or a video file with `video=True`), tracked on a
-    worker thread into SKF1 chunks; `read(now)` as the module says. `tracker` makes the
-    tracker (on the worker thread: MediaPipe's graph stays on the thread that runs it) and
-    `capture` the frame source (cv2.VideoCapture by default); tests give their own."""
+    """Frames from OpenCV (a camera index, or a video file with `video=True`), tracked in a
+    process of their own into SKF1 chunks; `read(now)` as the module says. `tracker` makes
+    the tracker and `capture` the frame source (cv2.VideoCapture by default), both in that
+    process, so both must pickle (tests give their own). With `tracker_cores` 1 the
+    tracker has the last core to itself and the game's thread keeps off it while the
+    camera is open."""
 
     kind = "camera"
 
-    def __init__(self, source: int | str, video: bool, min_visibility: float, tracker=None, capture=None):
+    def __init__(self, source: int | str, video: bool, min_visibility: float, tracker_cores: int = 1, tracker=None,
+                 capture=None):
         self.source, self.video, self.min_visibility = source, video, min_visibility
-        self._make_tracker = tracker or PoseTracker
-        self._make_capture = capture
-        self._queue: queue.Queue = queue.Queue()
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
-        self._held: list[tuple[float, bytes]] = []   # tracked, not yet due
+        self.tracker_cores = tracker_cores
+        self._make_tracker, self._make_capture = tracker, capture
+        self._running: _Running | None = None
+        self._game_cores: set[int] | None = None    # the game thread's cores before the tracker took one
+        self._held: list[Tracked] = []              # tracked, not yet due
         self._ended = False
         self._failure: str | None = None
         self.tracking_seconds = 0.0                  # the last frame's time in the tracker
@@ -119,62 +187,64 @@ class CameraTransport:
         make = self._make_capture or opencv_capture()
         if make is None:
             raise TransportError(NO_CAMERA_EXTRA)
-        capture = make(self.source)
-        if not capture.isOpened():
-            capture.release()
-            raise TransportError(f"cannot open {self._what()}")
-        if not self.video and hasattr(capture, "set"):
-            capture.set(38, 1)   # cv2.CAP_PROP_BUFFERSIZE: a slow tracker gets the newest frame, not a queue of old ones
-        fps = float(capture.get(5)) if self.video else 0.0   # 5: cv2.CAP_PROP_FPS
-        if self.video and not (math.isfinite(fps) and fps > 0):
-            capture.release()
-            raise TransportError(f"{self._what()}: no frame rate")
-        self._queue, self._held, self._ended, self._failure = queue.Queue(), [], False, None
-        self._stop.clear()
-        self._thread = threading.Thread(target=self._work, args=(capture, fps), name="footvolley-tracker", daemon=True)
-        self._thread.start()
-
-    def _work(self, capture, fps: float) -> None:
-        """The worker: read, track and queue every frame until the video ends or close()."""
+        capture = make(self.source)   # opened here to say at once what is wrong; the tracker opens its own
         try:
-            tracker = self._make_tracker()
-            start, seq = time.monotonic(), 0
-            while not self._stop.is_set():
-                ok, frame = capture.read()
-                if not ok:
-                    if not self.video:
-                        self._failure = f"{self._what()}: no frame (unplugged?)"
-                    break
-                t = seq / fps if self.video else time.monotonic() - start
-                t0 = time.perf_counter()
-                tracked = tracker.track(frame)
-                self.tracking_seconds = time.perf_counter() - t0
-                self._tracked_at.append(time.perf_counter())
-                self._queue.put((t, skf1_chunk(seq, t, tracked, self.min_visibility)))
-                seq += 1
-        except Exception as exc:  # noqa: BLE001 - whatever the tracker raises, the game goes on without it
-            self._failure = f"{self._what()}: the tracker failed ({type(exc).__name__}: {exc})"
+            if not capture.isOpened():
+                raise TransportError(f"cannot open {self._what()}")
+            fps = float(capture.get(5)) if self.video else 0.0   # 5: cv2.CAP_PROP_FPS
+            if self.video and not (math.isfinite(fps) and fps > 0):
+                raise TransportError(f"{self._what()}: no frame rate")
         finally:
             capture.release()
-            self._queue.put(_END)
+        spawn = multiprocessing.get_context("spawn")   # (a fork would copy the game's threads and GL context)
+        pipe, sending = spawn.Pipe(duplex=False)
+        stop = spawn.Event()
+        self._held, self._ended, self._failure = [], False, None
+        core = tracker_core(self.tracker_cores)
+        process = spawn.Process(target=track_frames, name="footvolley-tracker", daemon=True,
+                                args=(self.source, self.video, fps, self.min_visibility, core, self._make_tracker,
+                                      self._make_capture, sending, stop))
+        process.start()
+        sending.close()   # the tracker's end only: the pipe then ends when its process does
+        ready = select.poll()
+        ready.register(pipe.fileno(), select.POLLIN)
+        self._running = _Running(process=process, pipe=pipe, ready=ready, stop=stop)
+        if core is not None:
+            self._game_cores = os.sched_getaffinity(0)
+            os.sched_setaffinity(0, self._game_cores - {core})
+
+    def _next(self, wait: bool):
+        """The tracker's next item; None when there is none now (`wait`: until there is one).
+        A tracker process that died without a word (a crash inside MediaPipe) is Stopped."""
+        run = self._running
+        if run is None:
+            return Stopped(f"{self._what()}: not open")
+        if not run.ready.poll(-1 if wait else 0):   # one system call on a tick with nothing new (Connection.poll
+            return None                             # makes a selector each time: 5 us)
+        try:
+            return run.pipe.recv()
+        except EOFError:
+            run.process.join()
+            return Stopped(f"{self._what()}: the tracker stopped (exit code {run.process.exitcode})")
 
     def read(self, now: float) -> list[bytes]:
         out = []
         while True:
             if self._held:
-                if self.video and self._held[0][0] > now:
+                if self.video and self._held[0].t > now:
                     break
-                out.append(self._held.pop(0)[1])
+                out.append(self._held.pop(0).chunk)
                 continue
             if self._ended:
                 break
-            try:   # a video waits for the frames up to `now`; a camera takes what is there
-                item = self._queue.get(block=self.video)
-            except queue.Empty:
+            item = self._next(wait=self.video)   # a video waits for the frames up to `now`; a camera takes what is there
+            if item is None:
                 break
-            if item is _END:
-                self._ended = True
+            if isinstance(item, Stopped):
+                self._ended, self._failure = True, item.failure
                 continue
+            self.tracking_seconds = item.seconds
+            self._tracked_at.append(item.at)
             self._held.append(item)
         if self._ended and self._failure is not None and not out:   # the frames before it are handed over first
             failure, self._failure = self._failure, None
@@ -196,10 +266,21 @@ class CameraTransport:
         """Nothing is sent to a camera."""
 
     def close(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join()
-            self._thread = None
+        """Stop the tracker process. What it still sends is read and let go while it ends
+        (a process blocked on a full pipe cannot see `stop`); what was read before is kept."""
+        run, self._running = self._running, None
+        if run is not None:
+            run.stop.set()
+            try:
+                while True:
+                    run.pipe.recv()
+            except EOFError:
+                pass
+            run.process.join()
+            run.pipe.close()
+        if self._game_cores is not None:
+            os.sched_setaffinity(0, self._game_cores)
+            self._game_cores = None
 
 
 def video_problem(path: str, capture=None) -> str | None:

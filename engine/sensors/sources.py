@@ -49,6 +49,7 @@ class SourceSettings:
     setup_timeout_ms: int      # a set-up reply later than this: the subcommand is sent again ...
     setup_attempts: int        # ... this many times, then the device counts as lost
     min_visibility: float      # a camera's landmark MediaPipe sees less surely than this is untrusted
+    tracker_cores: int         # cores a camera's tracker process keeps to itself (0: it shares the game's)
 
 
 @dataclass

@@ -50,6 +50,7 @@ def load_sensors(path: str | Path = SENSORS_FILE) -> SensorConfig:
         setup_timeout_ms=jc.integer("setup_timeout_ms", 1, 10_000),
         setup_attempts=jc.integer("setup_attempts", 1, 100),
         min_visibility=cam.number("min_visibility", 0, 1),
+        tracker_cores=cam.integer("tracker_cores", 0, 1),
     )
     estimator = ImuKickParams(
         rest_gyro_dps=est.number("rest_gyro_dps", 0, 1000, low_open=True),

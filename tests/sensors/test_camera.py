@@ -1,10 +1,12 @@
 """A camera or a video as the sensor: real MediaPipe Pose on a real photograph of a person
-(matplotlib's sample of Grace Hopper), written into a real video by OpenCV; the worker
-thread's hand-over (a camera never waits, a video waits for its frames) with a scripted
-tracker and capture."""
+(matplotlib's sample of Grace Hopper), written into a real video by OpenCV; the tracker
+process's hand-over (a camera never waits, a video waits for its frames, a crash is one
+clear error) with a scripted tracker and capture, made in that process."""
 
 import json
-import threading
+import multiprocessing
+import os
+from functools import partial
 
 import numpy as np
 import pytest
@@ -101,27 +103,47 @@ class ScriptedCapture:
         pass
 
 
-class ScriptedTracker:
-    """Finds a person in every frame, each only once `go` is set."""
+def scripted_capture(frames: int, fps: float, asked_after_last, source):
+    return ScriptedCapture(frames, fps, asked_after_last)
 
-    def __init__(self, go: threading.Event):
+
+class ScriptedTracker:
+    """Finds a person in every frame, each only once `go` is set; notes the cores it runs on."""
+
+    def __init__(self, go, cores=None):
         self.go = go
+        if cores is not None:
+            cores.put(sorted(os.sched_getaffinity(0)))
 
     def track(self, frame):
         self.go.wait()
         return np.zeros((33, 3)) + frame[0, 0, 0], np.ones(33)
 
 
-def test_a_camera_never_makes_a_tick_wait_for_its_tracker():
-    go, asked = threading.Event(), threading.Event()
-    camera = CameraTransport(0, False, 0.5, tracker=lambda: ScriptedTracker(go),
-                             capture=lambda source: ScriptedCapture(1, asked_after_last=asked))
+class CrashingTracker:
+    """A tracker whose process dies at its first frame, as a crash inside MediaPipe's C++ would."""
+
+    def track(self, frame):
+        os._exit(3)
+
+
+SPAWN = multiprocessing.get_context("spawn")   # the tracker's own kind of process
+
+
+def test_a_camera_never_makes_a_tick_wait_for_its_tracker_which_has_a_core_of_its_own():
+    go, asked, cores = SPAWN.Event(), SPAWN.Event(), SPAWN.Queue()
+    game = os.sched_getaffinity(0)
+    camera = CameraTransport(0, False, 0.5, tracker=partial(ScriptedTracker, go, cores),
+                             capture=partial(scripted_capture, 1, 10.0, asked))
     camera.open()
     try:
+        tracker = set(cores.get(timeout=60))
+        if len(game) > 1:   # its own core, and the game's thread keeps off it while the camera is open
+            assert tracker == {max(game)} and os.sched_getaffinity(0) == game - tracker
         assert camera.read(0.0) == []                 # the tracker is still on its frame: the tick goes on
         go.set()
-        assert asked.wait(10)                          # the worker has queued the frame and read past the end
-        camera.close()
+        assert asked.wait(60)                          # the tracker has read past the last frame ...
+        camera._running.process.join(60)               # ... and ended, its frame and its end sent
         (chunk,) = camera.read(1.0)
         assert chunk and chunk[:4] == b"SKF1"
         with pytest.raises(TransportError, match="no frame"):   # a camera that stops giving frames is lost
@@ -129,13 +151,14 @@ def test_a_camera_never_makes_a_tick_wait_for_its_tracker():
     finally:
         go.set()
         camera.close()
+    assert os.sched_getaffinity(0) == game            # closed: the game has its cores back
 
 
 def test_a_video_waits_for_every_frame_up_to_now_and_no_later():
-    go = threading.Event()
+    go = SPAWN.Event()
     go.set()
-    video = CameraTransport("clip.avi", True, 0.5, tracker=lambda: ScriptedTracker(go),
-                            capture=lambda source: ScriptedCapture(5, fps=10.0))
+    video = CameraTransport("clip.avi", True, 0.5, tracker=partial(ScriptedTracker, go),
+                            capture=partial(scripted_capture, 5, 10.0, None))
     video.open()
     try:
         assert len(video.read(0.25)) == 3 and not video.finished      # frames at 0, 0.1 and 0.2 s
@@ -143,6 +166,25 @@ def test_a_video_waits_for_every_frame_up_to_now_and_no_later():
         assert len(video.read(10.0)) == 2 and video.finished
     finally:
         video.close()
+
+
+def test_a_tracker_that_crashes_is_one_clear_error_and_a_camera_closed_early_stops_its_tracker():
+    crashing = CameraTransport("clip.avi", True, 0.5, tracker=CrashingTracker, capture=partial(scripted_capture, 5, 10.0, None))
+    crashing.open()
+    try:
+        with pytest.raises(TransportError, match=r"video clip.avi: the tracker stopped \(exit code 3\)"):
+            crashing.read(10.0)
+    finally:
+        crashing.close()
+    go = SPAWN.Event()
+    go.set()
+    busy = CameraTransport("clip.avi", True, 0.5, tracker=partial(ScriptedTracker, go),
+                           capture=partial(scripted_capture, 100_000, 10.0, None))
+    busy.open()
+    assert len(busy.read(0.05)) == 1
+    process = busy._running.process
+    busy.close()                                   # a full queue does not keep its process alive
+    assert not process.is_alive() and process.exitcode == 0
 
 
 def test_a_frame_with_nobody_is_an_empty_chunk_and_unseen_landmarks_are_untrusted():
