@@ -45,21 +45,28 @@ def ball_centre(contact: np.ndarray, foot_velocity: np.ndarray, radius: float) -
 @kernel
 def closest_candidate(contacts: np.ndarray, foot_velocities: np.ndarray, gain: float, target: np.ndarray,
                       phys: BallPhysics, dt: float, max_steps: int) -> tuple[int, int, float]:
-    """(index, ticks to the closest approach, its distance) over every candidate launch.
+    """(index, ticks to the closest approach, its distance) over every candidate launch
+    (ties: the lower index, then the earlier tick).
 
     A candidate stops early once it cannot come closer: its horizontal path is a straight
     line (bounces and drag change the speed, not the direction), so once it moves away
     from the target horizontally, and cannot reach the net that could turn it back, every
-    later point is farther than the horizontal distance now.
+    later point is farther than the horizontal distance now. And it skips, in one exact
+    flight, the ticks in which it cannot come within the best distance so far
+    (`ticks_out_of_reach`). The candidates are tried from the last (the fastest foot,
+    usually the closest) so that distance is small early.
     """
     decay, ph = np.exp(-phys.drag * dt), phi(phys.drag, dt)
     best_i, best_step, best_d = -1, -1, np.inf
     v = np.empty(3)
-    for i in range(contacts.shape[0]):
+    n = contacts.shape[0]
+    for back in range(n):
+        i = n - 1 - back
         p = ball_centre(contacts[i], foot_velocities[i], phys.radius)
         for a in range(3):
             v[a] = gain * foot_velocities[i, a]
-        for s in range(1, max_steps + 1):
+        s = 1
+        while s <= max_steps:
             # advance(p, v, ...) written out: this loop is hot, and array arguments cost.
             x, y, z, vx, vy, vz, clear = free_step(p[0], p[1], p[2], v[0], v[1], v[2], phys, dt, decay, ph)
             if clear:
@@ -68,13 +75,32 @@ def closest_candidate(contacts: np.ndarray, foot_velocities: np.ndarray, gain: f
                 fly(p, v, phys, dt, 16)
             dx, dy, dz = target[0] - p[0], target[1] - p[1], target[2] - p[2]
             d = np.sqrt(dx * dx + dy * dy + dz * dz)
-            if d < best_d:
+            if d < best_d or (d == best_d and i < best_i):
                 best_i, best_step, best_d = i, s, d
             away = v[0] * dx + v[2] * dz <= 0.0
             net_ahead = phys.net_height > 0.0 and v[0] * (phys.net_x - p[0]) > 0.0
             if away and not net_ahead and dx * dx + dz * dz >= best_d * best_d:
                 break
+            skip = min(ticks_out_of_reach(d - best_d, p[1], v, phys, dt), max_steps - s)
+            if skip > 1:
+                fly(p, v, phys, skip * dt, SKIP_EVENTS)
+                s += skip
+            s += 1
     return best_i, best_step, best_d
+
+
+@kernel
+def ticks_out_of_reach(gap: float, height: float, v: np.ndarray, phys: BallPhysics, dt: float) -> int:
+    """How many ticks a ball `gap` m farther from a point than wanted surely stays farther: it
+    moves at most its top speed a tick, and its speed never exceeds what its energy allows,
+    sqrt(|v|^2 + 2 g (height - radius)) (drag and bounces only take energy away)."""
+    top = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + 2.0 * phys.gravity * max(0.0, height - phys.radius))
+    if not gap > 0.0 or top * dt <= 0.0:
+        return 0
+    return int(min(gap / (top * dt), 1e9))
+
+
+SKIP_EVENTS = 64  # bounces and net contacts a skipped stretch may hold (a ball lies still long before)
 
 
 @dataclass(frozen=True)

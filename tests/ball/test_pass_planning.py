@@ -7,7 +7,7 @@ import pytest
 
 from components.rally import KickClass
 from engine.ball.ballistics import sample_path
-from engine.ball.pass_planning import PassPlan, ball_centre, plan_pass
+from engine.ball.pass_planning import PassPlan, ball_centre, choose, plan_pass, ticks_out_of_reach
 from engine.ball.trajectory import Rule, SolveFailure
 from engine.motion import motion_db
 from game.config import load_motions, load_sport
@@ -62,6 +62,34 @@ def test_table_1_between_two_real_kicks(setup):
     contact_error = np.linalg.norm(path[-1] - receiver.positions[f_h2]) - phys.radius
     assert abs(contact_error) < 0.02
     assert abs(plan.travel_ticks - ticks) <= 60  # near the closest approach's time
+
+
+def test_the_closest_candidate_is_the_brute_force_one_over_the_net_and_on_the_ground(setup):
+    """The search skips ticks and stops early; it finds what following every candidate over
+    every tick finds: real windows of every kick class, the net up, targets in the air, on
+    the ground and far off (balls kicked into the sand that roll for seconds)."""
+    sport, db = setup
+    phys, gain = sport.physics, sport.contact.gain
+    hits = [int(np.flatnonzero(db.hits.kick_class == c)[k]) for c in range(3) for k in (0, -1)]
+    for hit in hits:
+        for facing, stand, target in ((90.0, (-6.0, 0.0), (4.0, 0.5, 1.0)), (90.0, (-6.0, 1.0), (-2.0, 0.11, -1.5)),
+                                      (0.0, (-3.0, -2.0), (-3.5, 1.2, 6.0))):
+            window = db.hit_window(hit, facing, stand)
+            miss, row, ticks = brute_force_choice(window, np.array(target), gain, phys, 480)
+            assert choose(window, target, gain, phys, DT, 480) == (row, ticks, pytest.approx(miss, abs=1e-9)), (hit, target)
+
+
+def test_a_ball_stays_out_of_reach_as_long_as_its_top_speed_allows():
+    phys = load_sport().physics
+    rolling = np.array([10.0, 0.0, 0.0])                      # 10 m/s along the sand: 1/12 m a tick at most
+    assert ticks_out_of_reach(1.0, phys.radius, rolling, phys, DT) == 12
+    falling = np.array([0.0, 0.0, 0.0])                       # at rest 2 m up: it can reach sqrt(2 g (2 - r))
+    top = np.sqrt(2 * phys.gravity * (2.0 - phys.radius))
+    assert ticks_out_of_reach(1.0, 2.0, falling, phys, DT) == int(1.0 / (top * DT))
+    path, _ = sample_path(np.array([0.0, 2.0, 0.0]), falling, phys, DT, ticks_out_of_reach(1.0, 2.0, falling, phys, DT))
+    assert 2.0 - path[-1, 1] <= 1.0                           # it has not come a metre nearer the ground
+    assert ticks_out_of_reach(-0.1, 2.0, falling, phys, DT) == 0                     # already near enough
+    assert ticks_out_of_reach(1.0, phys.radius, np.zeros(3), phys, DT) == 0          # lying still: nothing to skip
 
 
 def test_table_1_reports_a_pass_it_cannot_make(setup):
