@@ -286,6 +286,8 @@ def _lift(ctx, recv: Kicker, row: int, wanted: float) -> Lift:
     db = t.db
     hit, facing, stand, window = recv.hit, recv.facing, recv.stand, recv.window
     leg = _leg_of(feet, int(db.hits.bone[hit]))
+    if wanted <= 0.0:   # a ground kick: nothing to lift
+        return Lift(0.0, leg)
     hip, knee, ankle = _joints_at(db, hit, facing, stand, row, feet.legs[leg, :3])
     length = float(np.linalg.norm(knee - hip) + np.linalg.norm(ankle - knee))
     centre = ball_centre(window.positions[row], window.velocities[row], ctx.resource(BallPhysics).radius)
@@ -295,8 +297,9 @@ def _lift(ctx, recv: Kicker, row: int, wanted: float) -> Lift:
     rise, fall = _lift_span(t, hit, contact)
     last = min(contact + fall, int(db.clip_start[int(db.hits.clip[hit]) + 1]) - 1)  # (what follows, in its clip)
     for _ in range(LIFT_TRIES):  # a fast kick lifted high would swing the knee faster than any clip
-        if not lift_pops(t.positions, contact - rise, contact, last, height, feet.legs[leg], feet.moves_with_ankle[leg],
-                         feet.params.max_reach, feet.step_limits, feet.params.max_step_ratio):
+        if height <= 0.0 or not lift_pops(t.positions, contact - rise, contact, last, height, feet.legs[leg],
+                                          feet.moves_with_ankle[leg], feet.params.max_reach, feet.step_limits,
+                                          feet.params.max_step_ratio):
             return Lift(height, leg)
         height *= LIFT_BACK_OFF
     return Lift(0.0, leg)
@@ -476,10 +479,12 @@ def _serve(ctx, match: int, r) -> None:
 
     min_ticks, max_ticks, apex = _window(ctx, s.kick_class)
 
-    def planned(lift: Lift):
-        return plan_pass(s.window, _lifted(recv, lift).window, next_target, gain, physics, ctx.dt, flight.bounces,
+    def planned(lift: Lift):   # step 3 over the longest flight, as every reception's (the next pass's class is not known)
+        window = _lifted(recv, lift).window
+        row = first_row if lift.height == 0.0 else choose(window, next_target, gain, physics, ctx.dt, longest)[0]
+        return plan_pass(s.window, window, next_target, gain, physics, ctx.dt, flight.bounces,
                          rules.max_launch_speed[s.kick_class], max(min_ticks, lead), max_ticks, flight.rule,
-                         flight.bounce_fraction, apex)
+                         flight.bounce_fraction, apex, receiver_row=row)
 
     first_row, _, _ = choose(recv.window, next_target, gain, physics, ctx.dt, longest)  # step 3, on the ground
     lift = _lift(ctx, recv, first_row, wanted)

@@ -136,10 +136,11 @@ def choose(window: HitWindow, target: npt.ArrayLike, gain: float, phys: BallPhys
 def plan_pass(passer: HitWindow, receiver: HitWindow, next_target: npt.ArrayLike, gain: float, phys: BallPhysics, dt: float,
               bounces: int, max_speed: float, min_ticks: int, max_ticks: int,
               rule: Rule = Rule.BOUNCE_FRACTION, fraction: float = 0.5,
-              apex: tuple[float, float] = (-np.inf, np.inf)) -> PassPlan | SolveFailure:
+              apex: tuple[float, float] = (-np.inf, np.inf), receiver_row: int | None = None) -> PassPlan | SolveFailure:
     """Table 1 for one pass; a SolveFailure when no flight meets it within the limits (its
-    time within [min_ticks, max_ticks], its apex within `apex`)."""
-    f_h2, _, _ = choose(receiver, next_target, gain, phys, dt, max_ticks)          # step 3
+    time within [min_ticks, max_ticks], its apex within `apex`). `receiver_row`: step 3's
+    F_H2 where the caller has chosen it already (else it is chosen here, over max_ticks)."""
+    f_h2 = choose(receiver, next_target, gain, phys, dt, max_ticks)[0] if receiver_row is None else receiver_row  # step 3
     p_h2 = ball_centre(receiver.positions[f_h2], receiver.velocities[f_h2], phys.radius)
     f_h1, ticks, miss = choose(passer, p_h2, gain, phys, dt, max_ticks)            # steps 1-2
     p_h1 = ball_centre(passer.positions[f_h1], passer.velocities[f_h1], phys.radius)
