@@ -37,9 +37,10 @@ from engine.ball.trajectory import FlightChoice, SolveFailure
 from engine.ecs import system
 from engine.ecs.jit import kernel
 from engine.motion.foot_ik import FootTables
+from engine.motion.motion_db import placed_joint
 from engine.motion.motion_tables import MotionTables
 from engine.motion.motion_warp import lift_pops, reachable_lift
-from engine.motion.placement import HitWindow, root_at, turn_on_ground, wrap_degrees, yaw_degrees
+from engine.motion.placement import HitWindow, root_at, turned_vectors, wrap_degrees, yaw_degrees
 from engine.motion.planned_bodies import PLAYING, QUEUED, PlannedBodies, least_clearance_of
 
 
@@ -156,7 +157,7 @@ def _kicker(ctx, m: _Match, number: int, position: int, touch: int, facing_now: 
         hit, d_m, aim = int(rows[ctx.rng.integers(rows.shape[0])]), float("nan"), float("nan")
     here = m.ground_when_free(number)   # (a ball sent straight back finds its passer still following through)
     facing = _facing(db, hit, here, m.ground(target))
-    stand, window = _keep_home(ctx, m, number, hit, facing, _stand(tables, hit, facing, here))
+    stand, window = _placed_kick(ctx, m.spot(number), hit, facing, here)
     variant = db.nearest_variant(int(db.hits.clip[hit]), float(wrap_degrees(facing - facing_now)))
     return Kicker(number=number, hit=hit, kick_class=kick_class, d_m=d_m, aim=aim, target=target, facing=facing,
                   stand=stand, window=window, variant=variant)
@@ -207,20 +208,6 @@ def _segment_first(tables, hit: int) -> int:
     db = tables.db
     clip_start = int(db.clip_start[int(db.hits.clip[hit])])
     return max(clip_start, int(db.hits.first[hit]) - tables.playback.hit_pre_roll_frames)
-
-
-def _stand(tables, hit: int, facing: float, here: np.ndarray) -> np.ndarray:
-    """Where the root at the hit's S_B start lands when the hit's first played frame has its
-    root at `here` (the player's position now): the run-up then starts from where the
-    player stands, instead of the player being thrown back to where it would have begun."""
-    db, root = tables.db, tables.root
-    d = tables.positions[int(db.hits.S_B_first[hit]), root] - tables.positions[_segment_first(tables, hit), root]
-    return here + _turned(db, hit, facing, d[None])[0]
-
-
-def _turned(db, hit: int, facing: float, d: np.ndarray) -> np.ndarray:
-    """Root displacements (n, 3) of a hit's clip as the hit played at `facing` places them."""
-    return turn_on_ground(d, facing - float(db.clips.forward_yaw[int(db.hits.clip[hit])]))
 
 
 def _facing(db, hit: int, frm: np.ndarray, to: np.ndarray) -> float:
@@ -391,28 +378,49 @@ def _longest(ctx) -> int:
     return int(ctx.resource(FlightChoice).longest_seconds / ctx.dt)
 
 
-def _keep_home(ctx, m: _Match, number: int, hit: int, facing: float, stand: np.ndarray) -> tuple[np.ndarray, HitWindow]:
-    """The stand moved, where a hit's run-up would carry the player too far: within
-    spot_radius of its home spot, and with the hit bone's whole S_B on its own side of the
-    net (a ball's width from it). The player then starts its run-up from farther back.
-    With the hit's window (its S_B placed there)."""
+def _placed_kick(ctx, spot: np.ndarray, hit: int, facing: float, here: np.ndarray) -> tuple[np.ndarray, HitWindow]:
+    """A hit played at `facing` from where the player is (`here`), placed: its stand (the
+    root's ground point at the S_B start) and its window (placed_kick)."""
     tables, physics = ctx.resource(MotionTables), ctx.resource(BallPhysics)
-    spot = m.spot(number)
-    # The root's path up to the contact (run-up and strike), from the stand, stays inside
-    # spot_radius; after the contact player_motion holds the player inside.
-    db, root = tables.db, tables.root
-    first, contact_end = _segment_first(tables, hit), int(db.hits.S_B_last[hit])
-    d = tables.positions[first:contact_end + 1, root] - tables.positions[int(db.hits.S_B_first[hit]), root]
-    stand = inside_radius(_turned(db, hit, facing, d), stand, spot[0], spot[1],
-                          tables.playback.spot_radius - tables.playback.run_up_margin)
-    window = db.hit_window(hit, facing, (stand[0], stand[2]))
-    if physics.net_height > 0:
-        side = 1.0 if spot[0] > physics.net_x else -1.0
-        over = float(np.max(side * (physics.net_x - window.positions[:, 0]))) + physics.radius  # > 0: past the net
-        if over > 0:
+    db, pb = tables.db, tables.playback
+    clip = int(db.hits.clip[hit])
+    c, s = db.clip_turn(clip, facing)
+    stand, positions, velocities = placed_kick(
+        tables.positions, tables.root, _segment_first(tables, hit), int(db.hits.S_B_first[hit]),
+        int(db.hits.S_B_last[hit]), int(db.hits.bone[hit]), int(db.clip_start[clip]), int(db.clip_start[clip + 1]),
+        float(db.clips.fps[clip]), c, s, here, float(spot[0]), float(spot[1]), pb.spot_radius - pb.run_up_margin,
+        physics.net_x, physics.net_height, physics.radius)
+    return stand, HitWindow(positions, velocities)
+
+
+@kernel
+def placed_kick(positions, root, first, sb_first, sb_last, bone, clip_start, clip_stop, fps, c, s, here, sx, sz,
+                radius, net_x, net_height, ball_radius):
+    """(stand, window positions, window velocities) of a hit whose first played frame
+    (`first`) has its root at `here`, turned by R(yaw) (c, s): the run-up starts from where
+    the player stands, so the stand is where the root at the S_B start (sb_first) then
+    lands. Moved where the run-up would carry the player too far: the root's path up to the
+    contact (run-up and strike) within `radius` of its home spot (sx, sz) (after the contact
+    player_motion holds the player inside), and the hit bone's whole S_B on its own side of
+    the net, a ball's width from it (the player then starts its run-up from farther back)."""
+    run_up = np.empty((sb_last + 1 - first, 3))
+    for i in range(run_up.shape[0]):
+        for a in range(3):
+            run_up[i, a] = positions[first + i, root, a] - positions[sb_first, root, a]
+    path = turned_vectors(run_up, c, s)   # from the S_B start, on the ground
+    path[:, 1] = 0.0
+    stand = here - path[0]                # the first frame's root on `here`
+    stand = inside_radius(path, stand, sx, sz, radius)
+    window, velocities = placed_joint(positions, clip_start, clip_stop, sb_first, sb_last + 1, bone, root, fps, c, s,
+                                      stand[0], stand[2])
+    if net_height > 0.0:
+        side = 1.0 if sx > net_x else -1.0
+        over = np.max(side * (net_x - window[:, 0])) + ball_radius   # > 0: past the net
+        if over > 0.0:
             stand = stand + np.array([side * over, 0.0, 0.0])
-            window = db.hit_window(hit, facing, (stand[0], stand[2]))
-    return stand, window
+            window, velocities = placed_joint(positions, clip_start, clip_stop, sb_first, sb_last + 1, bone, root, fps,
+                                              c, s, stand[0], stand[2])
+    return stand, window, velocities
 
 
 @kernel
@@ -602,12 +610,14 @@ def _clearest(ctx, m: _Match, sides, launch: int, found, solve_at):
     numbers = sorted(m.entity)
     bodies = _bodies_as_queued(ctx, m, numbers)   # the same for every flight tried
     best, best_gap = found, _body_clearance(ctx, numbers, bodies, sides, found[0], found[1], launch)
+    tried = {found[0]}   # (a time asked for may come back to one already checked: the same flight)
     for shift in pb.body_retry_ticks:
         if best_gap >= pb.body_margin:
             break
         other = solve_at(found[0] + shift)
-        if isinstance(other, SolveFailure):
+        if isinstance(other, SolveFailure) or other[0] in tried:
             continue
+        tried.add(other[0])
         gap = _body_clearance(ctx, numbers, bodies, sides, other[0], other[1], launch)
         if gap > best_gap:
             best, best_gap = other, gap

@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from engine.ecs.atomic import atomic_path
+from engine.ecs.jit import kernel
 from engine.ecs.schema import ANY, Field, Table
 from engine.motion.bvh import Motion, Skeleton, read_bvh
 from engine.motion.errors import MotionError
@@ -40,7 +41,7 @@ from engine.motion.foot_ik import FootLockParams
 from engine.motion.hit_analysis import Hit, HitParams, arc_timing, find_hits, link_sections, motion_vector
 from engine.motion.kinematics import central_velocity, motion_positions
 from engine.motion.motion_edit import crop, mirror, time_scale, turn
-from engine.motion.placement import HitWindow, turn_about_y, wrap_degrees, yaw_degrees
+from engine.motion.placement import HitWindow, on_ground_point, turned_vectors, wrap_degrees, yaw_degrees
 from engine.motion.pose_features import held_facing, pose_features
 from engine.motion.transitions import best_transitions
 
@@ -205,6 +206,19 @@ _TABLES = (("clip_", "clips", ClipTable), ("hit_", "hits", HitTable), ("link_", 
            ("variant_", "variants", VariantTable))
 
 
+@kernel
+def placed_joint(positions, clip_start, clip_stop, lo, hi, joint, root, fps, c, s, stand_x, stand_z):
+    """MotionDatabase.placed of database frames lo..hi-1 of a clip (clip_start..clip_stop-1):
+    the joint's positions turned (c, s) and put with the root's ground point at frame lo on
+    (stand_x, stand_z), and its velocities (central differences inside the clip) turned."""
+    pad_lo, pad_hi = max(lo - 1, clip_start), min(hi + 1, clip_stop)
+    pos = np.ascontiguousarray(positions[pad_lo:pad_hi, joint])
+    vel = central_velocity(pos, fps)[lo - pad_lo:hi - pad_lo]
+    placed = on_ground_point(pos[lo - pad_lo:hi - pad_lo], positions[lo, root, 0], positions[lo, root, 2], c, s,
+                             stand_x, stand_z)
+    return placed, turned_vectors(vel, c, s)
+
+
 @dataclass
 class MotionDatabase:
     """The database: frame arrays (a row per frame of the concatenated base clips), typed
@@ -238,6 +252,10 @@ class MotionDatabase:
         self.skeleton_parents = a["skeleton_parents"]
         self.skeleton_offsets = a["skeleton_offsets"]
         self.skeleton_is_end = a["skeleton_is_end"]
+        self.root = int(np.flatnonzero(self.skeleton_parents < 0)[0])   # the root joint
+        # each clip's directional variants (rows of `variants`) and their directions, looked up per kick
+        self._variant_rows = [np.flatnonzero(self.variants.clip == c) for c in range(self.clips.forward_yaw.shape[0])]
+        self._variant_directions = [self.variants.direction[rows] for rows in self._variant_rows]
 
     def counts(self) -> dict[str, int]:
         return {
@@ -263,9 +281,8 @@ class MotionDatabase:
         the same way over the same time while standing (engine.online_hits)."""
         first = int(self.links.first[0])
         last = min(int(self.links.last[0]), first + frames - 1)
-        root = int(np.flatnonzero(self.skeleton_parents < 0)[0])
         span = self.positions[first:last + 1]
-        d = np.concatenate([np.linalg.norm(span[:, f] - span[:, root], axis=1) for f in feet])
+        d = np.concatenate([np.linalg.norm(span[:, f] - span[:, self.root], axis=1) for f in feet])
         return float(np.median(d))
 
     def skeleton(self) -> Skeleton:
@@ -282,25 +299,27 @@ class MotionDatabase:
         clip turned so its forward direction is `facing_yaw` (degrees from +Z towards +X)
         and moved so the root's ground point at the first frame is at `stand_xz`."""
         base = self.clip_frames(clip)
-        lo, hi = base.start + frames.start, base.start + frames.stop
-        pad_lo, pad_hi = max(lo - 1, base.start), min(hi + 1, base.stop)
-        pos = self.positions[pad_lo:pad_hi, joint]
-        vel = central_velocity(np.ascontiguousarray(pos), float(self.clips.fps[clip]))[lo - pad_lo:hi - pad_lo]
-        yaw = facing_yaw - float(self.clips.forward_yaw[clip])
-        return self.on_stand(pos[lo - pad_lo:hi - pad_lo], lo, clip, facing_yaw, stand_xz), turn_about_y(vel, yaw)
+        c, s = self.clip_turn(clip, facing_yaw)
+        return placed_joint(self.positions, base.start, base.stop, base.start + frames.start, base.start + frames.stop,
+                            joint, self.root, float(self.clips.fps[clip]), c, s, float(stand_xz[0]), float(stand_xz[1]))
+
+    def clip_turn(self, clip: int, facing_yaw: float) -> tuple[float, float]:
+        """R(yaw)'s cosine and sine that turn `clip` to face `facing_yaw` (degrees)."""
+        a = np.deg2rad(facing_yaw - float(self.clips.forward_yaw[clip]))
+        return float(np.cos(a)), float(np.sin(a))
 
     def on_stand(self, pos: np.ndarray, frame: int, clip: int, facing_yaw: float, stand_xz) -> np.ndarray:
         """Database positions (n, 3) of `clip` placed as `placed` places them: turned so the
         clip faces `facing_yaw`, the root's ground point at database frame `frame` on `stand_xz`."""
-        root = self.positions[frame, int(np.flatnonzero(self.skeleton_parents < 0)[0])]
-        rel = pos - np.array([root[0], 0.0, root[2]])
-        return turn_about_y(rel, facing_yaw - float(self.clips.forward_yaw[clip])) + np.array([stand_xz[0], 0.0, stand_xz[1]])
+        root = self.positions[frame, self.root]
+        c, s = self.clip_turn(clip, facing_yaw)
+        return on_ground_point(np.ascontiguousarray(pos), float(root[0]), float(root[2]), c, s, float(stand_xz[0]),
+                               float(stand_xz[1]))
 
     def nearest_variant(self, clip: int, direction: float) -> int:
         """The clip's directional variant whose direction is nearest `direction` (degrees)."""
-        rows = np.flatnonzero(self.variants.clip == clip)
-        gap = np.abs(wrap_degrees(self.variants.direction[rows] - direction))
-        return int(rows[np.argmin(gap)])
+        gap = np.abs(wrap_degrees(self._variant_directions[clip] - direction))
+        return int(self._variant_rows[clip][np.argmin(gap)])
 
     def hit_window(self, hit: int, facing_yaw: float, stand_xz):
         """The hit bone over a hit's S_B, placed in the world (see `placed`)."""

@@ -32,7 +32,7 @@ class MotionTables:
         self.link_of_frame = np.full(db.positions.shape[0], -1, np.int64)
         for k, (a, b) in enumerate(zip(self.link_first, self.link_last)):
             self.link_of_frame[a:b + 1] = k
-        self.root = int(np.flatnonzero(db.skeleton_parents < 0)[0])
+        self.root = db.root
         self.parents = db.skeleton_parents.astype(np.int64)
         child = np.flatnonzero(self.parents >= 0)
         self.bone_lengths = np.zeros(self.parents.shape[0])  # any frame of the rigid clips gives them

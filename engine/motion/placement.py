@@ -47,15 +47,29 @@ def turn_xz(x, z, c, s):
 def turn_about_y(d: np.ndarray, yaw: float) -> np.ndarray:
     """Vectors (n, 3) turned by R(yaw) about the vertical; heights kept."""
     a = np.deg2rad(yaw)
-    return _turned_vectors(d, np.cos(a), np.sin(a))
+    return turned_vectors(d, np.cos(a), np.sin(a))
 
 
 @kernel
-def _turned_vectors(d, c, s):
+def turned_vectors(d, c, s):
+    """Vectors (n, 3) turned by R(yaw), c and s its cosine and sine; heights kept."""
     out = np.empty((d.shape[0], 3))
     for i in range(d.shape[0]):
         out[i, 0], out[i, 2] = turn_xz(d[i, 0], d[i, 2], c, s)
         out[i, 1] = d[i, 1]
+    return out
+
+
+@kernel
+def on_ground_point(pos, root_x, root_z, c, s, stand_x, stand_z):
+    """Positions (n, 3) turned by R(yaw) (c, s) about the ground point (root_x, root_z) and
+    moved so that point is on (stand_x, stand_z): a clip placed by its root's ground point."""
+    out = np.empty((pos.shape[0], 3))
+    for i in range(pos.shape[0]):
+        x, z = turn_xz(pos[i, 0] - root_x, pos[i, 2] - root_z, c, s)
+        out[i, 0] = x + stand_x
+        out[i, 1] = (pos[i, 1] - 0.0) + 0.0   # (as the arrays' sums: a -0.0 height comes out 0.0)
+        out[i, 2] = z + stand_z
     return out
 
 
