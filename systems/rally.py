@@ -110,7 +110,8 @@ class _Match:
 def _kick_class(ctx, match: _Match, kicker: int, target: int) -> KickClass:
     if match.team(kicker) != match.team(target):
         return KickClass.ATTACK
-    near = np.linalg.norm(match.ground(target) - match.ground(kicker)) < ctx.resource(RallyRules).near_distance
+    d = match.ground(target) - match.ground(kicker)
+    near = np.sqrt(d.dot(d)) < ctx.resource(RallyRules).near_distance   # (np.linalg.norm's own sum, without its checks)
     return KickClass.TOSS if near else KickClass.PASS
 
 
@@ -153,7 +154,7 @@ def _kicker(ctx, m: _Match, number: int, position: int, touch: int, facing_now: 
     else:
         target = _next_in_order(rules.order, position, onward)
         kick_class = _kick_class(ctx, m, number, target)
-        rows = np.flatnonzero(db.hits.kick_class == kick_class)
+        rows = db.hits_of_class[kick_class]
         hit, d_m, aim = int(rows[ctx.rng.integers(rows.shape[0])]), float("nan"), float("nan")
     here = m.ground_when_free(number)   # (a ball sent straight back finds its passer still following through)
     facing = _facing(db, hit, here, m.ground(target))
@@ -508,11 +509,11 @@ def _serve(ctx, match: int, r) -> None:
     s_contact = int(db.hits.S_B_first[s.hit]) + plan.launch_frame
     launch = ctx.tick + 2 + wait + (s_contact - _segment_first(tables, s.hit))
     _queue_hit(ctx, m, server.number, s.hit, s.facing, s.stand, launch, s_contact)
-    ball = ctx.rows_of(Ball, np.array([r.ball]))[0]
-    ctx.column(Ball.in_flight)[ball] = False  # held by the server's pending hit
-    ctx.column(Ball.dead)[ball] = False
-    ctx.column(Position.value)[ctx.rows_of(Position, np.array([r.ball]))[0]] = plan.trajectory.p0
-    ctx.column(Velocity.value)[ctx.rows_of(Velocity, np.array([r.ball]))[0]] = 0.0
+    ball = ctx.row_view(Ball, r.ball)
+    ball.in_flight = False  # held by the server's pending hit
+    ball.dead = False
+    ctx.row_view(Position, r.ball).value = plan.trajectory.p0
+    ctx.row_view(Velocity, r.ball).value = 0.0
     kick = PasserKick(hit=s.hit, variant=s.variant, kick_class=s.kick_class, d_m=s.d_m, aim=s.aim)
     _commit(ctx, m, match, r, server, kick, recv, lift, plan.receiver_frame, launch, plan.travel_ticks,
             plan.trajectory, _winner(ctx, m, server.number, receiver))

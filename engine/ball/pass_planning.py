@@ -166,9 +166,9 @@ def solve_nearest_time(p0: npt.ArrayLike, target: npt.ArrayLike, preferred: int,
     """
     p0 = np.asarray(p0, np.float64)
     target = np.asarray(target, np.float64)
-    start = int(np.clip(preferred, min_ticks, max_ticks))
     if min_ticks > max_ticks:
         return SolveFailure(Status.BAD_TIME)
+    start = int(min(max(preferred, min_ticks), max_ticks))   # (np.clip on one number costs 20 us)
     status, ticks, v0, t1 = _nearest(p0, target, start, int(min_ticks), int(max_ticks), float(dt), int(bounces), phys,
                                      float(max_speed), int(rule), float(fraction),
                                      np.asarray(direction, np.float64), float(apex[0]), float(apex[1]), COARSE)

@@ -256,6 +256,7 @@ class MotionDatabase:
         # each clip's directional variants (rows of `variants`) and their directions, looked up per kick
         self._variant_rows = [np.flatnonzero(self.variants.clip == c) for c in range(self.clips.forward_yaw.shape[0])]
         self._variant_directions = [self.variants.direction[rows] for rows in self._variant_rows]
+        self.hits_of_class = [np.flatnonzero(self.hits.kick_class == k) for k in range(len(self.class_names))]
 
     def counts(self) -> dict[str, int]:
         return {
