@@ -55,7 +55,8 @@ class _Match:
         nums = ctx.column(PlayerNumber.number)[rows[mine]].tolist()
         self.entity = dict(zip(nums, q.entities[mine].tolist()))
         self._player_row = dict(zip(nums, q.rows[Player][mine].tolist()))
-        self._pose_row = dict(zip(nums, q.rows[DrawnPose][mine].tolist()))
+        roots = ctx.column(DrawnPose.joints)[q.rows[DrawnPose][mine], ctx.resource(MotionTables).root]
+        self._ground = {n: np.array([p[0], 0.0, p[2]]) for n, p in zip(nums, roots)}   # asked for often: not to be written
         self.plan_row = dict(zip(nums, q.rows[HitPlan][mine].tolist()))
         self.state_row = dict(zip(nums, q.rows[PoseState][mine].tolist()))
         self.lift_row = dict(zip(nums, q.rows[KickLift][mine].tolist()))
@@ -64,9 +65,7 @@ class _Match:
 
     def ground(self, number: int) -> np.ndarray:
         """The player's root on the ground, now."""
-        root = self.ctx.resource(MotionTables).root
-        p = self.ctx.column(DrawnPose.joints)[self._pose_row[number], root]
-        return np.array([p[0], 0.0, p[2]])
+        return self._ground[number]
 
     def ground_when_free(self, number: int) -> np.ndarray:
         """Where the player's root will be on the ground when the hit it plays ends (its last
