@@ -44,12 +44,6 @@ def turn_xz(x, z, c, s):
     return c * x + s * z, -s * x + c * z
 
 
-def turn_about_y(d: np.ndarray, yaw: float) -> np.ndarray:
-    """Vectors (n, 3) turned by R(yaw) about the vertical; heights kept."""
-    a = np.deg2rad(yaw)
-    return turned_vectors(d, np.cos(a), np.sin(a))
-
-
 @kernel
 def turned_vectors(d, c, s):
     """Vectors (n, 3) turned by R(yaw), c and s its cosine and sine; heights kept."""
@@ -71,13 +65,6 @@ def on_ground_point(pos, root_x, root_z, c, s, stand_x, stand_z):
         out[i, 1] = (pos[i, 1] - 0.0) + 0.0   # (as the arrays' sums: a -0.0 height comes out 0.0)
         out[i, 2] = z + stand_z
     return out
-
-
-def turn_on_ground(d: np.ndarray, yaw: float) -> np.ndarray:
-    """Displacements (n, 3) turned by R(yaw), put on the ground (y = 0)."""
-    turned = turn_about_y(d, yaw)
-    turned[:, 1] = 0.0
-    return turned
 
 
 @kernel
