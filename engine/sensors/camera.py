@@ -102,6 +102,11 @@ class Tracked(NamedTuple):
     at: float             # time.perf_counter() when it was done (CLOCK_MONOTONIC: one clock for every process)
 
 
+def _described(source: int | str, video: bool) -> str:
+    """How errors name a camera or a video."""
+    return f"video {source}" if video else f"camera {source}"
+
+
 class Stopped(NamedTuple):
     """The tracker process's last item: the video has ended, the camera was closed, or why it failed."""
     failure: str | None
@@ -123,10 +128,10 @@ def track_frames(source: int | str, video: bool, fps: float, min_visibility: flo
     pipe holds it back: a video is tracked ahead of the game by at most a pipe's worth."""
     if core is not None:
         os.sched_setaffinity(0, {core})   # before the graph starts its threads: they keep to it too
-    what = f"video {source}" if video else f"camera {source}"
-    capture = (make_capture or opencv_capture())(source)
-    failure = None
+    what = _described(source, video)
+    capture, failure = None, None
     try:
+        capture = (make_capture or opencv_capture())(source)
         tracker = (make_tracker or PoseTracker)()
         start, seq = time.monotonic(), 0
         while not stop.is_set():
@@ -144,7 +149,8 @@ def track_frames(source: int | str, video: bool, fps: float, min_visibility: flo
     except Exception as exc:  # noqa: BLE001 - whatever the tracker raises, the game goes on without it
         failure = f"{what}: the tracker failed ({type(exc).__name__}: {exc})"
     finally:
-        capture.release()
+        if capture is not None:
+            capture.release()
         out.send(Stopped(failure))
         out.close()
 
@@ -181,7 +187,7 @@ class CameraTransport:
         self._tracked_at: deque[float] = deque(maxlen=32)   # when the last frames were tracked (wall clock)
 
     def _what(self) -> str:
-        return f"video {self.source}" if self.video else f"camera {self.source}"
+        return _described(self.source, self.video)
 
     def open(self) -> None:
         make = self._make_capture or opencv_capture()
