@@ -115,7 +115,9 @@ class Stopped(NamedTuple):
 def tracker_core(keep_to_itself: int) -> int | None:
     """The core the tracker process runs on, alone: the last of this process's, when
     `keep_to_itself` (data/sensors.toml [camera] tracker_cores) is 1 and the game keeps
-    another (None: it shares every core)."""
+    another (None: it shares every core; always where the system has no affinities, as macOS)."""
+    if not hasattr(os, "sched_getaffinity"):
+        return None
     cores = sorted(os.sched_getaffinity(0))
     return cores[-1] if keep_to_itself and len(cores) > keep_to_itself else None
 
