@@ -12,7 +12,7 @@ from pathlib import Path
 from components.user import UserJoints
 from engine.motion.kick_matching import KickMatcher
 from engine.sensors.body import BodyStream
-from engine.sensors.camera import video_problem
+from engine.sensors.camera import camera_problem, video_problem
 from engine.sensors.capture import is_capture
 from engine.sensors.spec import SensorSpec, open_source, parse_spec
 from game.config import SensorConfig, load_sensors
@@ -22,11 +22,13 @@ from game.user_motion import load_user_motion
 
 
 def sensor_spec(text: str, config: SensorConfig) -> SensorSpec:
-    """A --sensor value, with the data file's defaults; a replayed file must exist."""
+    """A --sensor value, with the data file's defaults; a replayed file must exist, a video
+    play and a camera open."""
     spec = parse_spec(text, {"skf1-serial": config.skf1_baud, "imu-serial": config.imu_baud}, config.skf1_udp_port)
     if spec.kind in ("replay", "video") and not Path(spec.path).is_file():
         raise UsageError(f"--sensor {text}: no such file {spec.path}")
-    problem = video_problem(spec.path) if spec.kind == "video" else None
+    problem = video_problem(spec.path) if spec.kind == "video" else camera_problem(spec.camera) if spec.kind == "camera" \
+        else None
     if problem is not None:
         raise UsageError(f"--sensor {text}: {problem}")
     return spec

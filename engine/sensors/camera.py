@@ -307,6 +307,23 @@ def video_problem(path: str, capture=None) -> str | None:
         video.release()
 
 
+def camera_problem(index: int, capture=None, devices: Path = Path("/dev")) -> str | None:
+    """Why camera `index` cannot be opened (None: it can): checked before a run starts, as a
+    video is, so a missing camera is an error rather than a device that never connects. On
+    Linux a camera is /dev/videoN: an index with none is refused without asking OpenCV
+    (which would print its own warnings)."""
+    capture = capture or opencv_capture()
+    if capture is None:
+        return NO_CAMERA_EXTRA
+    if devices.is_dir() and not (devices / f"video{index}").exists():
+        return f"no camera {index} (no {devices / f'video{index}'}; `footvolley sensors` lists the cameras)"
+    camera = capture(index)
+    try:
+        return None if camera.isOpened() else f"cannot open camera {index}"
+    finally:
+        camera.release()
+
+
 def list_cameras(indices=None, capture=None) -> list[dict]:
     """The cameras OpenCV can open (`--sensor camera:INDEX`), with their frame size: of
     `indices`, by default the /dev/videoN there are; empty without the camera extra."""

@@ -7,11 +7,20 @@ import json
 import multiprocessing
 import os
 from functools import partial
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from engine.sensors.camera import CameraTransport, PoseTracker, list_cameras, model_complexity, skf1_chunk, video_problem
+from engine.sensors.camera import (
+    CameraTransport,
+    PoseTracker,
+    camera_problem,
+    list_cameras,
+    model_complexity,
+    skf1_chunk,
+    video_problem,
+)
 from engine.sensors.transports import TransportError
 from tests.support import run_cli
 
@@ -200,11 +209,29 @@ def test_a_frame_with_nobody_is_an_empty_chunk_and_unseen_landmarks_are_untruste
 def test_bad_camera_and_video_specs_are_one_clear_error(tmp_path):
     text = tmp_path / "notes.avi"
     text.write_text("not a video")
+    absent = [("camera:0", "no camera 0")] if not Path("/dev/video0").exists() else []   # the case, where it holds
     for spec, needle in ((f"video:{tmp_path / 'missing.avi'}", "no such file"), (f"video:{text}", "not a video"),
-                         ("camera:front", "expected camera[:INDEX]"), ("video:", "video needs a file")):
+                         ("camera:front", "expected camera[:INDEX]"), ("video:", "video needs a file"),
+                         ("camera:63", "no camera 63"), *absent):
         done = run_cli("simulate", "--ticks", 10, "--sensor", spec)
         assert done.returncode == 2 and needle in done.stderr and len(done.stderr.strip().splitlines()) == 1, spec
     assert video_problem(str(text)) == "not a video OpenCV can read"
+
+
+def test_a_camera_is_checked_before_the_run_through_its_device_and_opencv(tmp_path):
+    class Device(ScriptedCapture):
+        def __init__(self, index):
+            super().__init__(1)
+            self.index = index
+
+        def isOpened(self):  # noqa: N802
+            return self.index == 1
+
+    (tmp_path / "video0").touch()   # a device node that OpenCV cannot open (a capture card with no signal, say)
+    (tmp_path / "video1").touch()
+    assert camera_problem(1, Device, tmp_path) is None
+    assert camera_problem(0, Device, tmp_path) == "cannot open camera 0"
+    assert camera_problem(2, Device, tmp_path).startswith(f"no camera 2 (no {tmp_path / 'video2'}")
 
 
 def test_the_cameras_listed_are_those_opencv_opens():
