@@ -5,8 +5,8 @@ match are the skeleton path's own (engine.sensors.skeleton). A landmark whose vi
 is below `min_visibility` gets confidence 0, which the skeleton path does not trust.
 
 The tracker runs in a process of its own, ahead of the game (on its own core: beside a
-thread, MediaPipe's graph took the GIL and the tick's core, and a tick's p99 rose by a
-third), and `read(now)` hands over what it has tracked:
+thread, MediaPipe's graph took the GIL and the tick's core: a tick's p99 rose 1.4x, the
+tracker fell to 20 frames/s), and `read(now)` hands over what it has tracked:
 - a camera never waits: a slow frame arrives late, a tick is never late;
 - a video plays at its own frame rate on the simulation's clock (frame k at k / fps s) and
   `read(now)` waits until every frame up to `now` is tracked, so a run with a video gives
@@ -134,6 +134,8 @@ def track_frames(source: int | str, video: bool, fps: float, min_visibility: flo
     capture, failure = None, None
     try:
         capture = (make_capture or opencv_capture())(source)
+        if not video and hasattr(capture, "set"):
+            capture.set(38, 1)   # cv2.CAP_PROP_BUFFERSIZE: a slow tracker gets the newest frame, not a queue of old ones
         tracker = (make_tracker or PoseTracker)()
         start, seq = time.monotonic(), 0
         while not stop.is_set():
