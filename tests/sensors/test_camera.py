@@ -218,35 +218,31 @@ def test_bad_camera_and_video_specs_are_one_clear_error(tmp_path):
     assert video_problem(str(text)) == "not a video OpenCV can read"
 
 
+class ScriptedCameras(ScriptedCapture):
+    """Camera `index` (640x480) of a machine on which only camera `present` opens."""
+
+    def __init__(self, present: int, index: int):
+        super().__init__(1)
+        self.present, self.index = present, index
+
+    def isOpened(self):  # noqa: N802 - OpenCV's name
+        return self.index == self.present
+
+    def get(self, prop):
+        return {3: 640.0, 4: 480.0}[prop]
+
+
 def test_a_camera_is_checked_before_the_run_through_its_device_and_opencv(tmp_path):
-    class Device(ScriptedCapture):
-        def __init__(self, index):
-            super().__init__(1)
-            self.index = index
-
-        def isOpened(self):  # noqa: N802
-            return self.index == 1
-
+    cameras = partial(ScriptedCameras, 1)
     (tmp_path / "video0").touch()   # a device node that OpenCV cannot open (a capture card with no signal, say)
     (tmp_path / "video1").touch()
-    assert camera_problem(1, Device, tmp_path) is None
-    assert camera_problem(0, Device, tmp_path) == "cannot open camera 0"
-    assert camera_problem(2, Device, tmp_path).startswith(f"no camera 2 (no {tmp_path / 'video2'}")
+    assert camera_problem(1, cameras, tmp_path) is None
+    assert camera_problem(0, cameras, tmp_path) == "cannot open camera 0"
+    assert camera_problem(2, cameras, tmp_path).startswith(f"no camera 2 (no {tmp_path / 'video2'}")
 
 
 def test_the_cameras_listed_are_those_opencv_opens():
-    class Device(ScriptedCapture):
-        def __init__(self, index):
-            super().__init__(1)
-            self.index = index
-
-        def isOpened(self):  # noqa: N802
-            return self.index == 2
-
-        def get(self, prop):
-            return {3: 640.0, 4: 480.0}[prop]
-
-    assert list_cameras(range(4), Device) == [{"index": 2, "width": 640, "height": 480, "sensor": "camera:2"}]
+    assert list_cameras(range(4), partial(ScriptedCameras, 2)) == [{"index": 2, "width": 640, "height": 480, "sensor": "camera:2"}]
     done = run_cli("sensors", "--json")
     assert done.returncode == 0 and json.loads(done.stdout)["cameras"] == list_cameras()
 
