@@ -32,7 +32,7 @@ from components.players import HIT, DrawnPose, HitPlan, KickLift, Player, PoseSt
 from components.rally import PLAY, SERVE, KickClass, PassPlanned, PlanBudget, PlayerNumber, Rally, RallyRules
 from components.user import KickChoice
 from engine.ball.ballistics import BallPhysics, sample_path
-from engine.ball.pass_planning import ContactModel, ball_centre, choose, plan_pass, solve_nearest_time
+from engine.ball.pass_planning import ContactModel, SolvedTimes, ball_centre, choose, plan_pass, solve_nearest_time
 from engine.ball.trajectory import FlightChoice, SolveFailure
 from engine.ecs import system
 from engine.ecs.jit import kernel
@@ -530,8 +530,9 @@ def _next_pass(ctx, match: int, r) -> None:
                       aim=float(r.next_aim))
     winner = _winner(ctx, m, passer.number, receiver)
     best = None
+    tried: dict = {}   # a hit drawn again is the same reception: planned once
     for _ in range(1 + pb.body_retry_hits):  # a flight through somebody: the receiver tries another of its hits
-        planned = _reception(ctx, m, r, passer, receiver, kick_class, winner)
+        planned = _reception(ctx, m, r, passer, receiver, kick_class, winner, tried)
         if planned is not None and (best is None or planned[0] > best[0]):
             best = planned
         if best is not None and (best[0] >= pb.body_margin or winner or not np.isnan(best[1].d_m)):  # (a user's kick
@@ -540,7 +541,7 @@ def _next_pass(ctx, match: int, r) -> None:
     if best is not None and best[0] < pb.body_unplayable and not winner and _has_winners(ctx, m, passer.number, receiver):
         # an attack no reception meets without the ball going through the receiver: it is a winner
         winner = True
-        best = _reception(ctx, m, r, passer, receiver, kick_class, winner) or best
+        best = _reception(ctx, m, r, passer, receiver, kick_class, winner, tried) or best
     if best is None:
         r.state = SERVE  # a dead ball: the next serve is the receiver's
         r.turn = _position_after(order, passer.position, receiver)
@@ -560,18 +561,31 @@ def _has_winners(ctx, m: _Match, passer: int, receiver: int) -> bool:
     return m.team(receiver) != m.team(passer) and ctx.resource(RallyRules).winner_chance > 0.0
 
 
-def _reception(ctx, m: _Match, r, passer: Touch, receiver: int, kick_class: KickClass, winner: bool):
+def _reception(ctx, m: _Match, r, passer: Touch, receiver: int, kick_class: KickClass, winner: bool, tried: dict):
     """Steps 3-4 for the pass leaving now: (its least body clearance, the receiver's lifted
     side, the lift, the receiver's contact row, (ticks, Trajectory)), or None when no
     flight can be made. A winner is aimed winner_miss beside where the receiver's foot
-    would meet it, and the receiver stands."""
+    would meet it, and the receiver stands. `tried`: this pass's receptions so far, by what
+    decides them (the generator's draws are made all the same, so what follows is too)."""
+    recv, lead, next_target = _receiver_side(ctx, m, passer, receiver, int(r.launch_tick))
+    wanted = _wanted_height(ctx, recv.hit)
+    key = (recv.hit, recv.target, recv.facing, recv.stand.tobytes(), np.array([recv.d_m, recv.aim]).tobytes(), lead, wanted,
+           winner)   # (as bytes, NaN equals NaN)
+    if key not in tried:
+        tried[key] = _planned_reception(ctx, m, r, passer, recv, lead, next_target, wanted, kick_class, winner)
+    return tried[key]
+
+
+def _planned_reception(ctx, m: _Match, r, passer: Touch, recv: Kicker, lead: int, next_target: np.ndarray,
+                       wanted: float, kick_class: KickClass, winner: bool):
+    """_reception's plan for the receiver's kick `recv` (_receiver_side's) met at ball height `wanted`."""
     rules, flight, phys = ctx.resource(RallyRules), ctx.resource(FlightChoice), ctx.resource(BallPhysics)
     gain = ctx.resource(ContactModel).gain
     longest = _longest(ctx)
     min_ticks, max_ticks, apex = _window(ctx, kick_class)
-    recv, lead, next_target = _receiver_side(ctx, m, passer, receiver, int(r.launch_tick))
+    receiver = recv.number
     f_h2, _, _ = choose(recv.window, next_target, gain, phys, ctx.dt, longest)  # step 3
-    lift = _lift(ctx, recv, f_h2, _wanted_height(ctx, recv.hit))                   # in the air, as the sport wants
+    lift = _lift(ctx, recv, f_h2, wanted)                                        # in the air, as the sport wants
     recv = _lifted(recv, lift)
     r_window = recv.window
     p_h2 = ball_centre(r_window.positions[f_h2], r_window.velocities[f_h2], phys.radius)
@@ -580,10 +594,12 @@ def _reception(ctx, m: _Match, r, passer: Touch, receiver: int, kick_class: Kick
     here = HitWindow(np.array([r.launch_bone]), np.array([r.launch_foot_velocity]))
     _, ticks, _ = choose(here, p_h2, gain, phys, ctx.dt, longest)
 
+    solved = SolvedTimes.up_to(max_ticks)   # (the body check's retries ask again with other times)
+
     def solve_at(preferred: int):   # step 4: the exact flight nearest `preferred` ticks
         return solve_nearest_time(np.array(r.launch_point), p_h2, preferred, max(min_ticks, lead), max_ticks, ctx.dt,
                                   flight.bounces, phys, rules.max_launch_speed[kick_class], flight.rule,
-                                  flight.bounce_fraction, np.array(r.launch_foot_velocity), apex)
+                                  flight.bounce_fraction, np.array(r.launch_foot_velocity), apex, solved)
 
     found = solve_at(ticks)
     if isinstance(found, SolveFailure):

@@ -151,10 +151,25 @@ def plan_pass(passer: HitWindow, receiver: HitWindow, next_target: npt.ArrayLike
     return PassPlan(int(f_h1), int(f_h2), found[0], float(miss), found[1])
 
 
+@dataclass(frozen=True)
+class SolvedTimes:
+    """The exact solves (solve_within) of one request (launch, target and limits fixed) by
+    flight time in ticks, for searches that try several preferred times of it: a time
+    solved once is not solved again. status -1: not solved yet."""
+    status: np.ndarray   # (ticks + 1,) int64
+    v0: np.ndarray       # (ticks + 1, 3)
+    t1: np.ndarray       # (ticks + 1,)
+
+    @classmethod
+    def up_to(cls, max_ticks: int) -> SolvedTimes:
+        n = max(int(max_ticks), 0) + 1
+        return cls(np.full(n, -1, np.int64), np.zeros((n, 3)), np.zeros(n))
+
+
 def solve_nearest_time(p0: npt.ArrayLike, target: npt.ArrayLike, preferred: int, min_ticks: int, max_ticks: int,
                        dt: float, bounces: int, phys: BallPhysics, max_speed: float, rule: Rule, fraction: float,
-                       direction: npt.ArrayLike, apex: tuple[float, float] = (-np.inf, np.inf)
-                       ) -> tuple[int, Trajectory] | SolveFailure:
+                       direction: npt.ArrayLike, apex: tuple[float, float] = (-np.inf, np.inf),
+                       solved: SolvedTimes | None = None) -> tuple[int, Trajectory] | SolveFailure:
     """(ticks, Trajectory) for a flight time near `preferred` ticks that can be met, within
     [min_ticks, max_ticks] and peaking within `apex` (m); else the first SolveFailure met.
 
@@ -162,28 +177,45 @@ def solve_nearest_time(p0: npt.ArrayLike, target: npt.ArrayLike, preferred: int,
     the first one, and the ticks between it and the last coarse miss are then tried from the
     preferred side, so the answer is within one tick of the nearest feasible time in almost
     every case, at a tenth of the solves of a tick-by-tick search. The search runs in one
-    numba call (a pass plan tries twenty-odd times).
+    numba call (a pass plan tries twenty-odd times). `solved`: the same request's solves
+    so far (SolvedTimes.up_to(max_ticks)), for a caller that asks again with another
+    preferred time; the answer is the same with or without.
     """
     p0 = np.asarray(p0, np.float64)
     target = np.asarray(target, np.float64)
     if min_ticks > max_ticks:
         return SolveFailure(Status.BAD_TIME)
     start = int(min(max(preferred, min_ticks), max_ticks))   # (np.clip on one number costs 20 us)
+    solved = SolvedTimes.up_to(max_ticks) if solved is None else solved
     status, ticks, v0, t1 = _nearest(p0, target, start, int(min_ticks), int(max_ticks), float(dt), int(bounces), phys,
                                      float(max_speed), int(rule), float(fraction),
-                                     np.asarray(direction, np.float64), float(apex[0]), float(apex[1]), COARSE)
+                                     np.asarray(direction, np.float64), float(apex[0]), float(apex[1]), COARSE,
+                                     solved.status, solved.v0, solved.t1)
     if status != Status.OK:
         return SolveFailure(Status(status))
     return ticks, Trajectory(p0, v0, target, ticks * dt, int(bounces), t1)
 
 
 @kernel
+def _solved(p0: np.ndarray, target: np.ndarray, ticks: int, dt: float, bounces: int, phys: BallPhysics,
+            max_speed: float, rule: int, fraction: float, direction: np.ndarray, min_apex: float, max_apex: float,
+            known: np.ndarray, known_v0: np.ndarray, known_t1: np.ndarray) -> tuple[int, np.ndarray, float]:
+    """solve_within for a flight of `ticks`, solved once (SolvedTimes' arrays): (its Status, v0, t1)."""
+    if known[ticks] < 0:
+        status, v0, t1 = solve_within(p0, target, ticks * dt, bounces, phys, max_speed, rule, fraction, direction,
+                                      min_apex, max_apex)
+        known[ticks], known_v0[ticks], known_t1[ticks] = status, v0, t1
+    return known[ticks], known_v0[ticks].copy(), known_t1[ticks]
+
+
+@kernel
 def _nearest(p0: np.ndarray, target: np.ndarray, start: int, low: int, high: int, dt: float, bounces: int,
              phys: BallPhysics, max_speed: float, rule: int, fraction: float, direction: np.ndarray,
-             min_apex: float, max_apex: float, coarse: int) -> tuple[Status, int, np.ndarray, float]:
+             min_apex: float, max_apex: float, coarse: int, known: np.ndarray, known_v0: np.ndarray,
+             known_t1: np.ndarray) -> tuple[int, int, np.ndarray, float]:
     """(status, ticks, v0, first bounce time) of solve_nearest_time's search: start, then
     start + k, start - k for k = coarse, 2 coarse, ... within [low, high]."""
-    failure = Status.OK
+    failure: int = Status.OK
     k = 0
     while k < high - low + coarse:
         for side in range(2):
@@ -192,8 +224,8 @@ def _nearest(p0: np.ndarray, target: np.ndarray, start: int, low: int, high: int
             ticks = start + k if side == 0 else start - k
             if ticks < low or ticks > high:
                 continue
-            status, v0, t1 = solve_within(p0, target, ticks * dt, bounces, phys, max_speed, rule, fraction, direction,
-                                          min_apex, max_apex)
+            status, v0, t1 = _solved(p0, target, ticks, dt, bounces, phys, max_speed, rule, fraction, direction,
+                                     min_apex, max_apex, known, known_v0, known_t1)
             if status != Status.OK:
                 if failure == Status.OK:
                     failure = status
@@ -203,8 +235,8 @@ def _nearest(p0: np.ndarray, target: np.ndarray, start: int, low: int, high: int
             if k > coarse:  # refine between the last miss on this side and the hit
                 step = 1 if side == 0 else -1
                 for t in range(ticks - step * (coarse - 1), ticks, step):
-                    s2, v2, t2 = solve_within(p0, target, t * dt, bounces, phys, max_speed, rule, fraction, direction,
-                                              min_apex, max_apex)
+                    s2, v2, t2 = _solved(p0, target, t, dt, bounces, phys, max_speed, rule, fraction, direction,
+                                         min_apex, max_apex, known, known_v0, known_t1)
                     if s2 == Status.OK:
                         return Status.OK, t, v2, t2
             return Status.OK, ticks, v0, t1

@@ -7,7 +7,7 @@ import pytest
 
 from components.rally import KickClass
 from engine.ball.ballistics import sample_path
-from engine.ball.pass_planning import PassPlan, ball_centre, choose, plan_pass, ticks_out_of_reach
+from engine.ball.pass_planning import PassPlan, SolvedTimes, ball_centre, choose, plan_pass, solve_nearest_time, ticks_out_of_reach
 from engine.ball.trajectory import Rule, SolveFailure
 from engine.motion import motion_db
 from game.config import load_motions, load_sport
@@ -77,6 +77,31 @@ def test_the_closest_candidate_is_the_brute_force_one_over_the_net_and_on_the_gr
             window = db.hit_window(hit, facing, stand)
             miss, row, ticks = brute_force_choice(window, np.array(target), gain, phys, 480)
             assert choose(window, target, gain, phys, DT, 480) == (row, ticks, pytest.approx(miss, abs=1e-9)), (hit, target)
+
+
+def test_a_request_asked_again_at_other_times_is_answered_as_afresh_and_solved_once_per_time(setup):
+    """The body check asks one request (launch, target, limits) at several preferred times;
+    with SolvedTimes a time is solved once, and every answer is the one a fresh search gives."""
+    sport, db = setup
+    phys, flight = sport.physics, sport.flight
+    passer = db.hit_window(first_hit(db, "10_03"), 90.0, (-6.0, 0.0))
+    p0 = ball_centre(passer.positions[7], passer.velocities[7], phys.radius)
+    target = np.array([4.0, 0.6, 1.0])   # over the net
+    request = (p0, target)
+    limits = (48, 480, DT, flight.bounces, phys, 20.0, flight.rule, flight.bounce_fraction, passer.velocities[7])
+    solved = SolvedTimes.up_to(480)
+    for preferred in (480, 300, 324, 276, 348, 300, 40, 600):
+        again = solve_nearest_time(*request, preferred, *limits, solved=solved)
+        afresh = solve_nearest_time(*request, preferred, *limits)
+        assert type(again) is type(afresh)
+        if isinstance(afresh, SolveFailure):
+            assert again.status == afresh.status
+        else:
+            assert again[0] == afresh[0] and np.array_equal(again[1].v0, afresh[1].v0), preferred
+    tried = int((solved.status >= 0).sum())
+    assert 0 < tried < 480 - 48
+    solve_nearest_time(*request, 324, *limits, solved=solved)   # a time asked before: nothing solved again
+    assert int((solved.status >= 0).sum()) == tried
 
 
 def test_a_ball_stays_out_of_reach_as_long_as_its_top_speed_allows():
