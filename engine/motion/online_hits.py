@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from engine.ecs.jit import kernel
 from engine.motion.hit_analysis import SH_FIRST, SH_LAST, HitParams, hit_numbers, hit_table
 from engine.motion.kick_matching import KickFeatures, kick_features
 from engine.motion.kinematics import central_velocity
@@ -87,43 +88,17 @@ class OnlineHitDetector:
         """One sample: joints (5, 3) in metres, Y up, in JOINTS order. Returns kicks now final."""
         s = self.s
         joints = np.asarray(joints, np.float64)
-        if (joints.shape != (len(JOINTS), 3) or not math.isfinite(t)
-                or not np.abs(joints).max() <= MAX_COORDINATE):   # (false for a NaN or an infinity too)
+        if joints.shape != (len(JOINTS), 3) or not math.isfinite(t):
             s.rejected += 1
             return []
-        if not s.has_last:
-            s.start_time, s.last_time, s.last_joints, s.has_last = t, t, joints, True
-            self._append(joints[None])
-            return self._calibrate_and_detect()
-        t0, j0 = s.last_time, np.array(s.last_joints)
-        if t <= t0:
+        taken, s.count, s.base, s.start_time, s.last_time = take_sample(
+            float(t), joints, s.frames, s.last_joints, bool(s.has_last), int(s.count), int(s.base),
+            float(s.start_time), float(s.last_time), self.fps)
+        if taken == REJECTED:
             s.rejected += 1
             return []
-        weights = []   # of every grid time in (t0, t]
-        k = s.base + s.count   # the next grid frame (sliding keeps base + count)
-        while (g := s.start_time + k / self.fps) <= t + 1e-12:
-            weights.append((g - t0) / (t - t0))
-            k += 1
-        s.last_time, s.last_joints = t, joints
-        if not weights:
-            return []
-        self._append(j0 + (joints - j0) * np.array(weights)[:, None, None])
-        return self._calibrate_and_detect()
-
-    def _append(self, frames: np.ndarray) -> None:
-        """Frames (n, joints, 3) onto the window; a full window first drops its older half."""
-        s = self.s
-        done = 0
-        while done < frames.shape[0]:
-            if s.count == self.capacity:
-                keep = self.capacity // 2  # slide: drop the older half
-                s.frames[:keep] = s.frames[s.count - keep:s.count]
-                s.base += s.count - keep
-                s.count = keep
-            n = min(frames.shape[0] - done, self.capacity - s.count)
-            s.frames[s.count:s.count + n] = frames[done:done + n]
-            s.count += n
-            done += n
+        s.has_last = True
+        return self._calibrate_and_detect() if taken == APPENDED else []
 
     def _calibrate_and_detect(self) -> list[UserKick]:
         s = self.s
@@ -146,18 +121,11 @@ class OnlineHitDetector:
         return self._detect() if self._may_have_new_hit() else []
 
     def _may_have_new_hit(self) -> bool:
-        """Whether some foot may have a hit not reported yet, cheaply, so the analysis runs
-        only then (most samples come between kicks): a new hit's first F_H comes after the
-        foot's reported frame, and as a smoothed height it is at least height_threshold, so
-        some frame within half the smoothing window of it is that high."""
+        """Whether some foot may have a hit not reported yet (may_have_new_hit)."""
         s, p = self.s, self.params
-        half = p.height_smoothing_frames // 2
-        lo = self._analysed_from()
-        for joint, reported in ((LEFT_FOOT, s.reported_left), (RIGHT_FOOT, s.reported_right)):
-            since = max(lo, reported + 1 - half - s.base)
-            if since < s.count and s.frames[since:s.count, joint, 1].max() * s.scale >= p.height_threshold:
-                return True
-        return False
+        return may_have_new_hit(s.frames, int(s.count), self._analysed_from(), int(s.reported_left) - int(s.base),
+                                int(s.reported_right) - int(s.base), p.height_smoothing_frames // 2, float(s.scale),
+                                p.height_threshold)
 
     def _analysed_from(self) -> int:
         """The buffer row the analysis starts at. Only the newest half of the window is
@@ -199,3 +167,66 @@ class OnlineHitDetector:
             out.append(UserKick(foot=foot, first_frame=first, last_frame=last, final_frame=s.base + lo + newest,
                                 v_max=v_max / s.scale, features=features))
         return out
+
+REJECTED, NO_NEW_FRAME, APPENDED = -1, 0, 1   # what take_sample did with a sample
+
+
+@kernel
+def take_sample(t, joints, frames, last_joints, has_last, count, base, start_time, last_time, fps):
+    """One sample (time t, joints (5, 3)) into the resampled window `frames` (rows
+    [0, count); row r is grid frame base + r, at start_time + (base + r) / fps): each grid
+    time in (last_time, t] gets the joints interpolated linearly from the last sample's
+    (`last_joints`, updated in place); the first sample starts the grid. A full window first
+    drops its older half. A sample out of order, or with a joint farther than MAX_COORDINATE
+    or not finite, is rejected. Returns (REJECTED | NO_NEW_FRAME | APPENDED, count, base,
+    start_time, last_time)."""
+    for j in range(joints.shape[0]):
+        for a in range(3):
+            if not abs(joints[j, a]) <= MAX_COORDINATE:   # (false for a NaN too)
+                return REJECTED, count, base, start_time, last_time
+    if not has_last:
+        count, base = _appended(frames, count, base, joints)
+        last_joints[:] = joints
+        return APPENDED, count, base, t, t
+    if t <= last_time:
+        return REJECTED, count, base, start_time, last_time
+    j0 = last_joints.copy()
+    last_joints[:] = joints
+    frame = np.empty_like(joints)
+    taken = NO_NEW_FRAME
+    k = base + count   # the next grid frame (sliding keeps base + count)
+    while start_time + k / fps <= t + 1e-12:
+        w = (start_time + k / fps - last_time) / (t - last_time)
+        for j in range(joints.shape[0]):
+            for a in range(3):
+                frame[j, a] = j0[j, a] + (joints[j, a] - j0[j, a]) * w
+        count, base = _appended(frames, count, base, frame)
+        taken = APPENDED
+        k += 1
+    return taken, count, base, start_time, t
+
+
+@kernel
+def _appended(frames, count, base, frame):
+    """(count, base) once `frame` is on the window; a full window first drops its older half."""
+    if count == frames.shape[0]:
+        keep = frames.shape[0] // 2
+        frames[:keep] = frames[count - keep:count].copy()
+        base += count - keep
+        count = keep
+    frames[count] = frame
+    return count + 1, base
+
+
+@kernel
+def may_have_new_hit(frames, count, lo, left_reported, right_reported, half, scale, threshold):
+    """Whether some foot may have a hit not reported yet (its last reported S_H frame is on
+    window row left_reported or right_reported; rows from `lo` are analysed), so the analysis
+    runs only then (most samples come between kicks): a new hit's first F_H comes after the
+    foot's reported frame, and as a height smoothed over 2 half + 1 frames it is at least
+    `threshold`, so some frame within `half` of it is that high."""
+    for joint, reported in ((LEFT_FOOT, left_reported), (RIGHT_FOOT, right_reported)):
+        for row in range(max(lo, reported + 1 - half), count):
+            if frames[row, joint, 1] * scale >= threshold:
+                return True
+    return False

@@ -6,7 +6,7 @@ import pytest
 from components.user import USER_WINDOW_FRAMES
 from engine.motion import motion_db
 from engine.motion.kick_matching import match_kick
-from engine.motion.online_hits import DetectorState, OnlineHitDetector
+from engine.motion.online_hits import APPENDED, NO_NEW_FRAME, REJECTED, DetectorState, OnlineHitDetector, take_sample
 from game.config import load_motions
 
 
@@ -210,3 +210,29 @@ def test_the_analysis_runs_only_while_a_new_kick_may_be_there_and_cuts_the_same_
         assert all(np.array_equal(a.features.motion, b.features.motion) for a, b in zip(gated, always))
         assert len(always) == 1
         assert runs["analysed"] < 0.5 * len(times), (clip, runs["analysed"], len(times))
+
+
+def test_samples_are_resampled_onto_the_frame_grid_and_a_full_window_keeps_its_newer_half():
+    """A known answer: 10 frames/s, a window of 4 frames; samples of every joint at 0, 1
+    and 2 at 0 s, 0.25 s and 0.5 s."""
+    frames, last = np.zeros((4, 5, 3)), np.zeros((5, 3))
+    state = (False, 0, 0, 0.0, 0.0)   # has_last, count, base, start_time, last_time
+
+    def sample(t, value):
+        nonlocal state
+        has_last, count, base, start, last_time = state
+        taken, count, base, start, last_time = take_sample(t, np.full((5, 3), value), frames, last, has_last, count,
+                                                           base, start, last_time, 10.0)
+        if taken != REJECTED:
+            state = (True, count, base, start, last_time)
+        return taken
+
+    assert sample(0.0, 0.0) == APPENDED and state[1:3] == (1, 0)
+    assert sample(0.05, 0.5) == NO_NEW_FRAME                          # no grid time in (0, 0.05]
+    assert sample(0.25, 1.0) == APPENDED and state[1:3] == (3, 0)      # 0.1 s and 0.2 s, from the 0.05 s sample
+    assert np.allclose(frames[1:3, :, :], np.array([0.625, 0.875])[:, None, None])
+    assert sample(0.2, 9.0) == REJECTED and sample(0.3, np.nan) == REJECTED and sample(0.3, 2e3) == REJECTED
+    assert sample(0.5, 2.0) == APPENDED                                # 0.3, 0.4, 0.5 s: the window slides once
+    assert state[1:] == (4, 2, 0.0, 0.5)                               # rows are grid frames 2..5
+    assert np.allclose(frames[:, 0, 0], [0.875, 1.2, 1.6, 2.0]) and np.array_equal(last, np.full((5, 3), 2.0))
+
