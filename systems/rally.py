@@ -44,14 +44,30 @@ from engine.motion.placement import HitWindow, root_at, turned_vectors, wrap_deg
 from engine.motion.planned_bodies import PLAYING, QUEUED, PlannedBodies, least_clearance_of
 
 
+class _Players:
+    """Every match's players, grouped by match once a tick (a world of many matches plans
+    several of them in one tick)."""
+
+    def __init__(self, ctx):
+        self.query = ctx.query(PlayerNumber, Player, DrawnPose, HitPlan, PoseState, KickLift)
+        match_of = ctx.column(PlayerNumber.match)[self.query.rows[PlayerNumber]]
+        self._by_match = np.argsort(match_of, kind="stable")   # (stable: each match's in query order)
+        self._match_of = match_of[self._by_match]
+
+    def of(self, match: int) -> np.ndarray:
+        """The query positions (ascending) of one match's players."""
+        lo, hi = np.searchsorted(self._match_of, [match, match + 1])
+        return self._by_match[lo:hi]
+
+
 class _Match:
     """One match's players as the planner sees them this tick (their rows found once: no
     structural change happens inside the system)."""
 
-    def __init__(self, ctx, match: int):
-        q = ctx.query(PlayerNumber, Player, DrawnPose, HitPlan, PoseState, KickLift)
+    def __init__(self, ctx, players: _Players, match: int):
+        q = players.query
         rows = q.rows[PlayerNumber]
-        mine = ctx.where(q, PlayerNumber.match, match)  # one match of many
+        mine = players.of(match)
         nums = ctx.column(PlayerNumber.number)[rows[mine]].tolist()
         self.entity = dict(zip(nums, q.entities[mine].tolist()))
         self._player_row = dict(zip(nums, q.rows[Player][mine].tolist()))
@@ -329,14 +345,15 @@ def rally(ctx):
     plans = kicks_to_plan(q.rows[Rally], ctx.column(Rally.state), ctx.column(Rally.serve_tick), ctx.column(Rally.pending),
                           ctx.column(Rally.due), ctx.column(Rally.launch_tick), launched, ctx.tick,
                           ctx.resource(PlanBudget).kicks_per_tick)
+    players = _Players(ctx) if plans[0].shape[0] else None
     for i, serving in zip(plans[0].tolist(), plans[1].tolist()):  # only the matches with a kick to plan now
         match = int(q.entities[i])
         r = ctx.row_view(Rally, match)
         if serving:
-            _serve(ctx, match, r)
+            _serve(ctx, _Match(ctx, players, match), match, r)
         else:
             r.due = -1
-            _next_pass(ctx, match, r)
+            _next_pass(ctx, _Match(ctx, players, match), match, r)
 
 
 @kernel
@@ -470,13 +487,12 @@ def _touch_after(ctx, m: _Match, passer: Touch, receiver: int) -> tuple[int, int
     return _position_after(order, passer.position, receiver), touch
 
 
-def _serve(ctx, match: int, r) -> None:
+def _serve(ctx, m: _Match, match: int, r) -> None:
     tables = ctx.resource(MotionTables)
     db = tables.db
     rules, flight, physics = ctx.resource(RallyRules), ctx.resource(FlightChoice), ctx.resource(BallPhysics)
     longest = _longest(ctx)
     order = rules.order
-    m = _Match(ctx, match)
     server = Touch(number=order[r.turn % len(order)], position=r.turn % len(order), touch=1)
     s = _kicker(ctx, m, server.number, server.position, server.touch, m.home_yaw(server.number))
     receiver = s.target
@@ -518,11 +534,10 @@ def _serve(ctx, match: int, r) -> None:
             plan.trajectory, _winner(ctx, m, server.number, receiver))
 
 
-def _next_pass(ctx, match: int, r) -> None:
+def _next_pass(ctx, m: _Match, match: int, r) -> None:
     tables, rules = ctx.resource(MotionTables), ctx.resource(RallyRules)
     db, pb = tables.db, tables.playback
     order = rules.order
-    m = _Match(ctx, match)
     passer = Touch(number=order[r.turn % len(order)], position=r.turn % len(order), touch=int(r.touch))
     receiver = int(r.next_receiver)
     kick_class = KickClass(int(db.hits.kick_class[r.next_hit]))  # chosen for this kick when it was received

@@ -163,7 +163,7 @@ class SolvedTimes:
     @classmethod
     def up_to(cls, max_ticks: int) -> SolvedTimes:
         n = max(int(max_ticks), 0) + 1
-        return cls(np.full(n, -1, np.int64), np.zeros((n, 3)), np.zeros(n))
+        return cls(np.full(n, -1, np.int64), np.empty((n, 3)), np.empty(n))   # (read only where solved)
 
 
 def solve_nearest_time(p0: npt.ArrayLike, target: npt.ArrayLike, preferred: int, min_ticks: int, max_ticks: int,
