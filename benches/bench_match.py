@@ -2,7 +2,8 @@
 
 One 6-player match tick, all systems, no rendering (aim <= 100 us), with the split per
 system; and 1,000 concurrent 6-player matches in one world (aims: mean <= 8.3 ms per tick, issue 16's
-6 ms, and p99 <= 8.3 ms).
+6 ms, and p99 <= 8.3 ms), twice: from tick 120, while the first serves are still being planned,
+and from tick 600, every match in play (receptions that retry for the body check cost the most).
 """
 
 import statistics
@@ -34,11 +35,13 @@ def main():
            f"median {statistics.median(times) * 1e6:.0f} us, mean {statistics.mean(times) * 1e6:.0f} us, "
            f"p99 {sorted(times)[int(0.99 * len(times))] * 1e6:.0f} us per tick", "mean 100 us, p99 300 us")
     print("  per system (mean):", ", ".join(f"{k} {v * 1e6:.1f} us" for k, v in split.items()))
-    times, split, passes = run(1000, 120, 120)
-    figure(f"match: 1,000 6-player matches in one world ({passes} passes planned)",
-           f"median {statistics.median(times) * 1e3:.2f} ms, mean {statistics.mean(times) * 1e3:.2f} ms, "
-           f"p99 {sorted(times)[int(0.99 * len(times))] * 1e3:.2f} ms per tick", "mean 8.3 ms (issue 16: 6), p99 8.3 ms")
-    print("  per system (mean):", ", ".join(f"{k} {v * 1e3:.2f} ms" for k, v in split.items()))
+    for warm, when in ((120, "ticks 120-240, the serves"), (600, "ticks 600-720, in play")):
+        times, split, passes = run(1000, warm, 120)
+        figure(f"match: 1,000 6-player matches in one world, {when} ({passes} passes planned)",
+               f"median {statistics.median(times) * 1e3:.2f} ms, mean {statistics.mean(times) * 1e3:.2f} ms, "
+               f"p99 {sorted(times)[int(0.99 * len(times))] * 1e3:.2f} ms per tick",
+               "mean 8.3 ms (issue 16: 6), p99 8.3 ms")
+        print("  per system (mean):", ", ".join(f"{k} {v * 1e3:.2f} ms" for k, v in split.items()))
 
 
 if __name__ == "__main__":
