@@ -18,3 +18,4 @@ class PendingPass(Component):
     bounces = Field(np.int64)
     receiver_joint = Field(np.int64)  # the receiver's hit bone (-1: no receiver), for the contact error
     receiver_frame = Field(np.int64)  # the database frame the receiver shows when the ball arrives
+    last = Field(np.bool_)            # no pass follows it (none could be planned): its ball is dead once it has arrived

@@ -2,7 +2,9 @@
 
 After tick t's ball phase the world is at time (t + 1) dt, so a pass with arrival tick A
 arrives in tick A - 1: BallArrived reports the miss distance and the pass is despawned
-through the command buffer. A winner's ball (nobody plays it) is dead from then on.
+through the command buffer. A winner's ball (nobody plays it) is dead from then on, and so
+is the ball of a rally's last pass (PendingPass.last: its receiver met it, and no pass
+from there could be planned).
 """
 
 import numpy as np
@@ -17,12 +19,12 @@ from engine.ecs.jit import kernel
 
 
 @kernel
-def measure_arrivals(done, pass_rows, target, receiver_joint, receiver_frame, ball_at, ball_rows, pose_rows, state_rows,
-                     joints, frame, dead, radius, error, contact, frame_error):
+def measure_arrivals(done, pass_rows, target, receiver_joint, receiver_frame, last, ball_at, ball_rows, pose_rows,
+                     state_rows, joints, frame, dead, radius, error, contact, frame_error):
     """For each arriving pass i (its row pass_rows[done[i]]; its ball's and receiver's rows
     given): the ball's miss of the target, its contact error (the ball's surface to the
-    receiver's hit bone; NaN for a winner, whose ball is dead from now on) and the
-    receiver's frame error."""
+    receiver's hit bone; NaN for a winner, whose ball is dead from now on, as a rally's
+    last pass's is) and the receiver's frame error."""
     for i in range(done.shape[0]):
         r = pass_rows[done[i]]
         p = ball_at[i]
@@ -35,6 +37,8 @@ def measure_arrivals(done, pass_rows, target, receiver_joint, receiver_frame, ba
         bone = joints[pose_rows[i], j]
         contact[i] = np.sqrt((p[0] - bone[0]) ** 2 + (p[1] - bone[1]) ** 2 + (p[2] - bone[2]) ** 2) - radius
         frame_error[i] = frame[state_rows[i]] - receiver_frame[r]
+        if last[r]:
+            dead[ball_rows[i]] = True
 
 
 @system(reads=(PendingPass, Position, DrawnPose, PoseState), writes=(Ball,), emits=(BallArrived,),
@@ -54,7 +58,8 @@ def pass_arrival(ctx):
     error, contact = np.empty(done.shape[0]), np.empty(done.shape[0])
     frame_error = np.empty(done.shape[0], np.int64)
     measure_arrivals(done, rows, ctx.column(PendingPass.target), ctx.column(PendingPass.receiver_joint),
-                     ctx.column(PendingPass.receiver_frame), ball_at, ctx.rows_of(Ball, balls), pose_rows, state_rows,
+                     ctx.column(PendingPass.receiver_frame), ctx.column(PendingPass.last), ball_at,
+                     ctx.rows_of(Ball, balls), pose_rows, state_rows,
                      ctx.column(DrawnPose.joints), ctx.column(PoseState.frame), ctx.column(Ball.dead),
                      ctx.resource(BallPhysics).radius, error, contact, frame_error)
     ctx.events(BallArrived).emit_many(pending_pass=q.entities[done], ball=balls, tick=ctx.tick + 1, error=error,

@@ -5,8 +5,9 @@ A serve runs the whole of Table 1: the server's S_B candidates (steps 1-2), the
 receiver's (step 3), the exact flight (step 4) and the receiver's schedule (step 5). Each
 later pass is planned on the tick the previous one leaves: its passer's contact is that
 pass's target, fixed by its step 3, so steps 3-5 remain, with the passer's foot velocity
-there giving the flight time. A pass that cannot be made ends the rally; the next serve
-comes `restart_delay_seconds` later.
+there giving the flight time. A pass that cannot be made ends the rally: the pass in
+flight is still met by its receiver, its ball then lies where it lands, and the next serve
+comes `restart_delay_seconds` after it has arrived.
 
 Which hit section a player plays, and to whom: the user's last matched kick if the user
 drives that player (KickChoice), sent to the player its aim picks among those the rules
@@ -333,7 +334,8 @@ def _lifted(recv: Kicker, lift: Lift) -> Kicker:
     return replace(recv, window=HitWindow(raised, recv.window.velocities))
 
 
-@system(reads=(Player, PlayerNumber, DrawnPose, PoseState, KickLift), writes=(Rally, HitPlan, KickChoice, Ball, Position, Velocity),
+@system(reads=(Player, PlayerNumber, DrawnPose, PoseState, KickLift),
+        writes=(Rally, HitPlan, KickChoice, Ball, Position, Velocity, PendingPass),
         listens=(PassLaunched,), emits=(PassPlanned,),
         resources=(MotionTables, FootTables, BallPhysics, ContactModel, FlightChoice, RallyRules, PlanBudget),
         commands=True, rng=True)
@@ -557,10 +559,11 @@ def _next_pass(ctx, m: _Match, match: int, r) -> None:
         # an attack no reception meets without the ball going through the receiver: it is a winner
         winner = True
         best = _reception(ctx, m, r, passer, receiver, kick_class, winner, tried) or best
-    if best is None:
-        r.state = SERVE  # a dead ball: the next serve is the receiver's
+    if best is None:   # a dead ball: the pass in flight is the rally's last; the next serve is its receiver's
+        r.state = SERVE
         r.turn = _position_after(order, passer.position, receiver)
-        r.serve_tick = ctx.tick + 1 + int(rules.restart_delay_seconds / ctx.dt)
+        r.serve_tick = int(r.launch_tick) + 1 + int(rules.restart_delay_seconds / ctx.dt)   # (once it has arrived)
+        ctx.row_view(PendingPass, int(r.pending)).last = True
         return
     _, recv, lift, f_h2, (travel, trajectory) = best
     _commit(ctx, m, match, r, passer, kick, recv, lift, f_h2, r.launch_tick, travel, trajectory, winner)

@@ -223,6 +223,41 @@ def test_an_attack_no_reception_meets_clear_of_the_receiver_is_a_winner(monkeypa
                    for p in attacks), sport
 
 
+def test_a_pass_that_cannot_be_passed_on_is_still_met_and_the_serve_waits_for_it(monkeypatch):
+    """When no flight on from the receiver can be made (the planner made to find none for
+    one pass), the ball in flight is not taken away for the next serve: the receiver meets
+    it, it lies where it lands, and the serve comes restart_delay_seconds after it arrived."""
+    import systems.rally as rally
+    from components.rally import RallyRules
+
+    real, failed = rally._planned_reception, []
+
+    def none_once(ctx, *args):   # every reception planned on the first planning tick from 600 on: no flight
+        if ctx.tick >= 600 and failed in ([], [ctx.tick]):
+            failed[:] = [ctx.tick]
+            return None
+        return real(ctx, *args)
+
+    monkeypatch.setattr(rally, "_planned_reception", none_once)
+    match = Match(seed=7)
+    w = match.world
+    track = []
+    while not failed or not any(p["launch_tick"] > failed[0] for p in match.passes):
+        assert w.tick < 6000
+        match.step()
+        track.append((w.tick, w.get(match.ball, Position.value).copy(), bool(w.get(match.ball, Ball.in_flight)),
+                      bool(w.get(match.ball, Ball.dead))))
+    last = next(p for p in match.passes if p["launch_tick"] <= failed[0] < p["arrival_tick"])   # in flight then
+    serve = next(p for p in match.passes if p["launch_tick"] > failed[0])
+    assert last["contact_error"] is not None and abs(last["contact_error"]) <= 0.02
+    delay = int(w.resource(RallyRules).restart_delay_seconds / w.dt)
+    assert serve["launch_tick"] >= last["arrival_tick"] + delay
+    flight = [p for t, p, f, _ in track if last["launch_tick"] < t <= last["arrival_tick"]]
+    assert max(np.linalg.norm(np.diff(flight, axis=0), axis=1)) < 0.5   # never moved away mid-flight
+    down = [(p, d) for t, p, f, d in track if last["arrival_tick"] + 60 <= t < serve["launch_tick"] - 200]
+    assert down and all(d for _, d in down) and np.allclose([p for p, _ in down], down[0][0])   # lies still
+
+
 def test_a_world_plans_at_most_its_budget_of_kicks_a_tick_and_none_too_late(monkeypatch):
     """Four matches started together, a budget of one kick a tick: the serves and passes
     wait their turn (the longest-waiting first), each at the latest until the tick before
