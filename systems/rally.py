@@ -525,15 +525,30 @@ def _serve(ctx, m: _Match, match: int, r) -> None:
         return
     s_contact = int(db.hits.S_B_first[s.hit]) + plan.launch_frame
     launch = ctx.tick + 2 + wait + (s_contact - _segment_first(tables, s.hit))
-    _queue_hit(ctx, m, server.number, s.hit, s.facing, s.stand, launch, s_contact)
+    _queue_hit(ctx, m, server.number, s.hit, s.facing, s.stand, launch, s_contact)   # (first: the body check sees it)
+    winner = _winner(ctx, m, server.number, receiver)
+    target = plan.trajectory.target
+    if winner:   # an ace: aimed beside the receiver, who lets it pass
+        target = _beside(m.ground(receiver), target, tables.playback.winner_miss)
+    solved = SolvedTimes.up_to(max_ticks)
+
+    def solve_at(preferred: int):   # step 4 again, nearest `preferred` ticks, as plan_pass solved it
+        return solve_nearest_time(plan.trajectory.p0, target, preferred, max(min_ticks, lead), max_ticks, ctx.dt,
+                                  flight.bounces, physics, rules.max_launch_speed[s.kick_class], flight.rule,
+                                  flight.bounce_fraction, s.window.velocities[plan.launch_frame], apex, solved)
+
+    found = solve_at(plan.travel_ticks) if winner else (plan.travel_ticks, plan.trajectory)
+    if isinstance(found, SolveFailure):   # no ace beside the receiver: the serve is played to her
+        winner, found = False, (plan.travel_ticks, plan.trajectory)
+    _, (travel, trajectory) = _clearest(ctx, m, (server.number, s.hit, -1 if winner else receiver, recv,
+                                                 plan.receiver_frame, lift), launch, found, solve_at)
     ball = ctx.row_view(Ball, r.ball)
     ball.in_flight = False  # held by the server's pending hit
     ball.dead = False
-    ctx.row_view(Position, r.ball).value = plan.trajectory.p0
+    ctx.row_view(Position, r.ball).value = trajectory.p0
     ctx.row_view(Velocity, r.ball).value = 0.0
     kick = PasserKick(hit=s.hit, variant=s.variant, kick_class=s.kick_class, d_m=s.d_m, aim=s.aim)
-    _commit(ctx, m, match, r, server, kick, recv, lift, plan.receiver_frame, launch, plan.travel_ticks,
-            plan.trajectory, _winner(ctx, m, server.number, receiver))
+    _commit(ctx, m, match, r, server, kick, recv, lift, plan.receiver_frame, launch, travel, trajectory, winner)
 
 
 def _next_pass(ctx, m: _Match, match: int, r) -> None:

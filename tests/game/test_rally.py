@@ -258,6 +258,45 @@ def test_a_pass_that_cannot_be_passed_on_is_still_met_and_the_serve_waits_for_it
     assert down and all(d for _, d in down) and np.allclose([p for p, _ in down], down[0][0])   # lies still
 
 
+def test_a_serve_is_checked_against_the_bodies_and_an_ace_passes_beside_its_receiver(monkeypatch, tmp_path):
+    """A serve's flight is checked against every body as a pass's is, and one that is not
+    returned (an ace: here every serve, sent over the net and never returned) is aimed
+    beside its receiver: the ball never comes within what qa counts of her body."""
+    import systems.rally as rally
+    from components.rally import PlayerNumber
+    from game.config import DATA_DIR
+
+    source = (DATA_DIR / "sports" / "footvolley.toml").read_text()
+    sport = tmp_path / "aces.toml"
+    sport.write_text(source.replace('motions = "../motions/', f'motions = "{DATA_DIR}/motions/')
+                     .replace("order = [0, 1, 2, 3]", "order = [0, 2, 1, 3]").replace("winner_chance = 0.3", "winner_chance = 1.0"))
+    checked = []
+    real = rally._clearest
+
+    def recorded(ctx, m, sides, launch, found, solve_at):
+        checked.append((launch, sides[2]))   # (sides[2]: the receiver playing it, -1 for a winner)
+        return real(ctx, m, sides, launch, found, solve_at)
+
+    monkeypatch.setattr(rally, "_clearest", recorded)
+    match = Match(seed=7, sport_file=sport)
+    w = match.world
+    radius, joints = match.sport.physics.radius, len(match.db.joint_names)
+    nearest: dict[int, float] = {}   # launch tick -> the ball's least distance to its receiver's joints
+    while len([p for p in match.passes if "arrived_tick" in p]) < 4:
+        assert w.tick < 6000
+        match.step()
+        ball = w.get(match.ball, Position.value)
+        for p in match.passes:
+            if p["launch_tick"] < w.tick <= p["arrival_tick"]:
+                row = int(np.flatnonzero(w.column(PlayerNumber.number) == p["receiver"])[0])
+                gap = float(np.linalg.norm(w.column(DrawnPose.joints)[row, :joints] - ball, axis=1).min())
+                nearest[p["launch_tick"]] = min(nearest.get(p["launch_tick"], np.inf), gap)
+    aces = [p for p in match.passes if "arrived_tick" in p]
+    assert all(p["point_to"] is not None for p in aces)                         # none returned
+    assert all((p["launch_tick"], -1) in checked for p in aces)                  # each checked, as a winner
+    assert min(nearest[p["launch_tick"]] for p in aces) > radius + 0.04          # none near its receiver
+
+
 def test_a_world_plans_at_most_its_budget_of_kicks_a_tick_and_none_too_late(monkeypatch):
     """Four matches started together, a budget of one kick a tick: the serves and passes
     wait their turn (the longest-waiting first), each at the latest until the tick before
