@@ -23,8 +23,8 @@ def measure_arrivals(done, pass_rows, target, receiver_joint, receiver_frame, la
                      state_rows, joints, frame, dead, radius, error, contact, frame_error):
     """For each arriving pass i (its row pass_rows[done[i]]; its ball's and receiver's rows
     given): the ball's miss of the target, its contact error (the ball's surface to the
-    receiver's hit bone; NaN for a winner, whose ball is dead from now on, as a rally's
-    last pass's is) and the receiver's frame error."""
+    receiver's hit bone; NaN for a winner) and the receiver's frame error. A winner's ball,
+    and a rally's last pass's, is dead from now on."""
     for i in range(done.shape[0]):
         r = pass_rows[done[i]]
         p = ball_at[i]

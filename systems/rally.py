@@ -530,13 +530,8 @@ def _serve(ctx, m: _Match, match: int, r) -> None:
     target = plan.trajectory.target
     if winner:   # an ace: aimed beside the receiver, who lets it pass
         target = _beside(m.ground(receiver), target, tables.playback.winner_miss)
-    solved = SolvedTimes.up_to(max_ticks)
-
-    def solve_at(preferred: int):   # step 4 again, nearest `preferred` ticks, as plan_pass solved it
-        return solve_nearest_time(plan.trajectory.p0, target, preferred, max(min_ticks, lead), max_ticks, ctx.dt,
-                                  flight.bounces, physics, rules.max_launch_speed[s.kick_class], flight.rule,
-                                  flight.bounce_fraction, s.window.velocities[plan.launch_frame], apex, solved)
-
+    solve_at = _flight_solver(ctx, plan.trajectory.p0, target, lead, s.kick_class,   # (step 4 as plan_pass solved it)
+                              s.window.velocities[plan.launch_frame])
     found = solve_at(plan.travel_ticks) if winner else (plan.travel_ticks, plan.trajectory)
     if isinstance(found, SolveFailure):   # no ace beside the receiver: the serve is played to her
         winner, found = False, (plan.travel_ticks, plan.trajectory)
@@ -612,10 +607,9 @@ def _reception(ctx, m: _Match, r, passer: Touch, receiver: int, kick_class: Kick
 def _planned_reception(ctx, m: _Match, r, passer: Touch, recv: Kicker, lead: int, next_target: np.ndarray,
                        wanted: float, kick_class: KickClass, winner: bool):
     """_reception's plan for the receiver's kick `recv` (_receiver_side's) met at ball height `wanted`."""
-    rules, flight, phys = ctx.resource(RallyRules), ctx.resource(FlightChoice), ctx.resource(BallPhysics)
+    phys = ctx.resource(BallPhysics)
     gain = ctx.resource(ContactModel).gain
     longest = _longest(ctx)
-    min_ticks, max_ticks, apex = _window(ctx, kick_class)
     receiver = recv.number
     f_h2, _, _ = choose(recv.window, next_target, gain, phys, ctx.dt, longest)  # step 3
     lift = _lift(ctx, recv, f_h2, wanted)                                        # in the air, as the sport wants
@@ -626,20 +620,29 @@ def _planned_reception(ctx, m: _Match, r, passer: Touch, recv: Kicker, lead: int
         p_h2 = _beside(m.ground(receiver), p_h2, ctx.resource(MotionTables).playback.winner_miss)
     here = HitWindow(np.array([r.launch_bone]), np.array([r.launch_foot_velocity]))
     _, ticks, _ = choose(here, p_h2, gain, phys, ctx.dt, longest)
-
-    solved = SolvedTimes.up_to(max_ticks)   # (the body check's retries ask again with other times)
-
-    def solve_at(preferred: int):   # step 4: the exact flight nearest `preferred` ticks
-        return solve_nearest_time(np.array(r.launch_point), p_h2, preferred, max(min_ticks, lead), max_ticks, ctx.dt,
-                                  flight.bounces, phys, rules.max_launch_speed[kick_class], flight.rule,
-                                  flight.bounce_fraction, np.array(r.launch_foot_velocity), apex, solved)
-
+    solve_at = _flight_solver(ctx, np.array(r.launch_point), p_h2, lead, kick_class, np.array(r.launch_foot_velocity))
     found = solve_at(ticks)
     if isinstance(found, SolveFailure):
         return None
     gap, found = _clearest(ctx, m, (passer.number, r.next_hit, -1 if winner else receiver, recv, f_h2, lift),
                            r.launch_tick, found, solve_at)
     return gap, recv, lift, f_h2, found
+
+
+def _flight_solver(ctx, p0: np.ndarray, target: np.ndarray, lead: int, kick_class: KickClass, direction: np.ndarray):
+    """Step 4 for one launch and target: preferred ticks -> the exact flight nearest them
+    (solve_nearest_time) within the kick class's window and no sooner than `lead` ticks,
+    each flight time solved once (the body check's retries ask again with other times)."""
+    rules, flight, phys = ctx.resource(RallyRules), ctx.resource(FlightChoice), ctx.resource(BallPhysics)
+    min_ticks, max_ticks, apex = _window(ctx, kick_class)
+    solved = SolvedTimes.up_to(max_ticks)
+
+    def solve_at(preferred: int):
+        return solve_nearest_time(p0, target, preferred, max(min_ticks, lead), max_ticks, ctx.dt, flight.bounces, phys,
+                                  rules.max_launch_speed[kick_class], flight.rule, flight.bounce_fraction, direction,
+                                  apex, solved)
+
+    return solve_at
 
 
 def _beside(body: np.ndarray, point: np.ndarray, miss: float) -> np.ndarray:

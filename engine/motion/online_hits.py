@@ -168,6 +168,7 @@ class OnlineHitDetector:
                                 v_max=v_max / s.scale, features=features))
         return out
 
+
 REJECTED, NO_NEW_FRAME, APPENDED = -1, 0, 1   # what take_sample did with a sample
 
 
