@@ -9,6 +9,7 @@ from __future__ import annotations
 from components.players import MAX_JOINTS
 from components.rally import PlanBudget
 from components.user import Control, KeyKick, UserJoints
+from engine.ball.trajectory import MEMO_SLOTS, FirstBounceMemo
 from engine.ecs import Plugin
 from engine.ecs.jit import Cores
 from engine.motion.foot_ik import FootTables
@@ -37,8 +38,10 @@ def user_plugin(db: MotionDatabase, spec: MotionSpec) -> Plugin:
 
 
 def rally_plugin(sport: SportConfig, budget: PlanBudget) -> Plugin:
-    """The rally: who kicks next, Table 1's plan (at most budget's kicks a tick), points."""
-    return Plugin("rally", systems=(rally,), resources=(sport.contact, sport.flight, sport.rally, budget))
+    """The rally: who kicks next, Table 1's plan (at most budget's kicks a tick), points; the
+    first-bounce times its flights share, one slot per flight time."""
+    return Plugin("rally", systems=(rally,), resources=(sport.contact, sport.flight, sport.rally, budget,
+                                                         FirstBounceMemo.with_slots(MEMO_SLOTS)))
 
 
 def passes_plugin() -> Plugin:

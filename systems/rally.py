@@ -34,7 +34,7 @@ from components.rally import PLAY, SERVE, KickClass, PassPlanned, PlanBudget, Pl
 from components.user import KickChoice
 from engine.ball.ballistics import BallPhysics, sample_path
 from engine.ball.pass_planning import ContactModel, SolvedTimes, ball_centre, choose, plan_pass, solve_nearest_time
-from engine.ball.trajectory import FlightChoice, SolveFailure
+from engine.ball.trajectory import FirstBounceMemo, FlightChoice, SolveFailure
 from engine.ecs import system
 from engine.ecs.jit import kernel
 from engine.motion.foot_ik import FootTables
@@ -337,7 +337,8 @@ def _lifted(recv: Kicker, lift: Lift) -> Kicker:
 @system(reads=(Player, PlayerNumber, DrawnPose, PoseState, KickLift),
         writes=(Rally, HitPlan, KickChoice, Ball, Position, Velocity, PendingPass),
         listens=(PassLaunched,), emits=(PassPlanned,),
-        resources=(MotionTables, FootTables, BallPhysics, ContactModel, FlightChoice, RallyRules, PlanBudget),
+        resources=(MotionTables, FootTables, BallPhysics, ContactModel, FlightChoice, RallyRules, PlanBudget,
+                   FirstBounceMemo),
         commands=True, rng=True)
 def rally(ctx):
     q = ctx.query(Rally)
@@ -632,15 +633,16 @@ def _planned_reception(ctx, m: _Match, r, passer: Touch, recv: Kicker, lead: int
 def _flight_solver(ctx, p0: np.ndarray, target: np.ndarray, lead: int, kick_class: KickClass, direction: np.ndarray):
     """Step 4 for one launch and target: preferred ticks -> the exact flight nearest them
     (solve_nearest_time) within the kick class's window and no sooner than `lead` ticks,
-    each flight time solved once (the body check's retries ask again with other times)."""
+    each flight time solved once (the body check's retries ask again with other times), the
+    first-bounce times of each once in the world (FirstBounceMemo: every ground kick shares them)."""
     rules, flight, phys = ctx.resource(RallyRules), ctx.resource(FlightChoice), ctx.resource(BallPhysics)
     min_ticks, max_ticks, apex = _window(ctx, kick_class)
-    solved = SolvedTimes.up_to(max_ticks)
+    solved, memo = SolvedTimes.up_to(max_ticks), ctx.resource(FirstBounceMemo)
 
     def solve_at(preferred: int):
         return solve_nearest_time(p0, target, preferred, max(min_ticks, lead), max_ticks, ctx.dt, flight.bounces, phys,
                                   rules.max_launch_speed[kick_class], flight.rule, flight.bounce_fraction, direction,
-                                  apex, solved)
+                                  apex, solved, memo)
 
     return solve_at
 

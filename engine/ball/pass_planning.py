@@ -24,7 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from engine.ball.ballistics import BallPhysics, fly, free_step, phi
-from engine.ball.trajectory import Rule, SolveFailure, Status, Trajectory, solve_within
+from engine.ball.trajectory import FirstBounceMemo, Rule, SolveFailure, Status, Trajectory, solve_within
 from engine.ecs.jit import kernel
 from engine.motion.placement import HitWindow
 
@@ -169,7 +169,8 @@ class SolvedTimes:
 def solve_nearest_time(p0: npt.ArrayLike, target: npt.ArrayLike, preferred: int, min_ticks: int, max_ticks: int,
                        dt: float, bounces: int, phys: BallPhysics, max_speed: float, rule: Rule, fraction: float,
                        direction: npt.ArrayLike, apex: tuple[float, float] = (-np.inf, np.inf),
-                       solved: SolvedTimes | None = None) -> tuple[int, Trajectory] | SolveFailure:
+                       solved: SolvedTimes | None = None,
+                       memo: FirstBounceMemo | None = None) -> tuple[int, Trajectory] | SolveFailure:
     """(ticks, Trajectory) for a flight time near `preferred` ticks that can be met, within
     [min_ticks, max_ticks] and peaking within `apex` (m); else the first SolveFailure met.
 
@@ -179,7 +180,8 @@ def solve_nearest_time(p0: npt.ArrayLike, target: npt.ArrayLike, preferred: int,
     every case, at a tenth of the solves of a tick-by-tick search. The search runs in one
     numba call (a pass plan tries twenty-odd times). `solved`: the same request's solves
     so far (SolvedTimes.up_to(max_ticks)), for a caller that asks again with another
-    preferred time; the answer is the same with or without.
+    preferred time; the answer is the same with or without. `memo`: first-bounce times kept
+    across requests (FirstBounceMemo, one slot per flight time), the same answer again.
     """
     p0 = np.asarray(p0, np.float64)
     target = np.asarray(target, np.float64)
@@ -190,7 +192,7 @@ def solve_nearest_time(p0: npt.ArrayLike, target: npt.ArrayLike, preferred: int,
     status, ticks, v0, t1 = _nearest(p0, target, start, int(min_ticks), int(max_ticks), float(dt), int(bounces), phys,
                                      float(max_speed), int(rule), float(fraction),
                                      np.asarray(direction, np.float64), float(apex[0]), float(apex[1]), COARSE,
-                                     solved.status, solved.v0, solved.t1)
+                                     solved.status, solved.v0, solved.t1, None if memo is None else memo.arrays)
     if status != Status.OK:
         return SolveFailure(Status(status))
     return ticks, Trajectory(p0, v0, target, ticks * dt, int(bounces), t1)
@@ -199,11 +201,17 @@ def solve_nearest_time(p0: npt.ArrayLike, target: npt.ArrayLike, preferred: int,
 @kernel
 def _solved(p0: np.ndarray, target: np.ndarray, ticks: int, dt: float, bounces: int, phys: BallPhysics,
             max_speed: float, rule: int, fraction: float, direction: np.ndarray, min_apex: float, max_apex: float,
-            known: np.ndarray, known_v0: np.ndarray, known_t1: np.ndarray) -> tuple[int, np.ndarray, float]:
-    """solve_within for a flight of `ticks`, solved once (SolvedTimes' arrays): (its Status, v0, t1)."""
+            known: np.ndarray, known_v0: np.ndarray, known_t1: np.ndarray,
+            memo: tuple[np.ndarray, np.ndarray, np.ndarray] | None) -> tuple[int, np.ndarray, float]:
+    """solve_within for a flight of `ticks`, solved once (SolvedTimes' arrays): (its Status, v0, t1).
+    memo: FirstBounceMemo.arrays or None, its slot the ticks."""
     if known[ticks] < 0:
-        status, v0, t1 = solve_within(p0, target, ticks * dt, bounces, phys, max_speed, rule, fraction, direction,
-                                      min_apex, max_apex)
+        if memo is None:
+            status, v0, t1 = solve_within(p0, target, ticks * dt, bounces, phys, max_speed, rule, fraction, direction,
+                                          min_apex, max_apex)
+        else:
+            status, v0, t1 = solve_within(p0, target, ticks * dt, bounces, phys, max_speed, rule, fraction, direction,
+                                          min_apex, max_apex, (memo[0], memo[1], memo[2], ticks % memo[1].shape[0]))
         known[ticks], known_v0[ticks], known_t1[ticks] = status, v0, t1
     return known[ticks], known_v0[ticks].copy(), known_t1[ticks]
 
@@ -212,7 +220,8 @@ def _solved(p0: np.ndarray, target: np.ndarray, ticks: int, dt: float, bounces: 
 def _nearest(p0: np.ndarray, target: np.ndarray, start: int, low: int, high: int, dt: float, bounces: int,
              phys: BallPhysics, max_speed: float, rule: int, fraction: float, direction: np.ndarray,
              min_apex: float, max_apex: float, coarse: int, known: np.ndarray, known_v0: np.ndarray,
-             known_t1: np.ndarray) -> tuple[int, int, np.ndarray, float]:
+             known_t1: np.ndarray,
+             memo: tuple[np.ndarray, np.ndarray, np.ndarray] | None) -> tuple[int, int, np.ndarray, float]:
     """(status, ticks, v0, first bounce time) of solve_nearest_time's search: start, then
     start + k, start - k for k = coarse, 2 coarse, ... within [low, high]."""
     failure: int = Status.OK
@@ -225,7 +234,7 @@ def _nearest(p0: np.ndarray, target: np.ndarray, start: int, low: int, high: int
             if ticks < low or ticks > high:
                 continue
             status, v0, t1 = _solved(p0, target, ticks, dt, bounces, phys, max_speed, rule, fraction, direction,
-                                     min_apex, max_apex, known, known_v0, known_t1)
+                                     min_apex, max_apex, known, known_v0, known_t1, memo)
             if status != Status.OK:
                 if failure == Status.OK:
                     failure = status
@@ -236,7 +245,7 @@ def _nearest(p0: np.ndarray, target: np.ndarray, start: int, low: int, high: int
                 step = 1 if side == 0 else -1
                 for t in range(ticks - step * (coarse - 1), ticks, step):
                     s2, v2, t2 = _solved(p0, target, t, dt, bounces, phys, max_speed, rule, fraction, direction,
-                                         min_apex, max_apex, known, known_v0, known_t1)
+                                         min_apex, max_apex, known, known_v0, known_t1, memo)
                     if s2 == Status.OK:
                         return Status.OK, t, v2, t2
             return Status.OK, ticks, v0, t1

@@ -164,9 +164,12 @@ def solve_fast(p0: np.ndarray, target: np.ndarray, T: float, n: int, phys: BallP
 
 @kernel
 def solve_within(p0: np.ndarray, target: np.ndarray, T: float, n: int, phys: BallPhysics, max_speed: float, rule: int,
-                 fraction: float, direction: np.ndarray, min_apex: float, max_apex: float) -> tuple[Status, np.ndarray, float]:
+                 fraction: float, direction: np.ndarray, min_apex: float, max_apex: float,
+                 memo: tuple[np.ndarray, np.ndarray, np.ndarray, int] | None = None) -> tuple[Status, np.ndarray, float]:
     """solve_fast among the flights whose apex (the ball centre's highest) is within
-    [min_apex, max_apex]: the rule picks among those roots only."""
+    [min_apex, max_apex]: the rule picks among those roots only. `memo`: a FirstBounceMemo's
+    arrays and the slot (the flight time in ticks, say) where this request's first-bounce
+    times are looked up first and kept."""
     v0 = np.zeros(3)
     status = _check_request(p0, target, T, n, phys)
     if status != Status.OK:
@@ -177,7 +180,10 @@ def solve_within(p0: np.ndarray, target: np.ndarray, T: float, n: int, phys: Bal
         if status == Status.OK and not _apex_within(p0, v0, T, phys, min_apex, max_apex):
             status = Status.APEX
         return status, v0, -1.0
-    roots = _first_bounce_roots(p0[1], target[1], T, n, phys)
+    if memo is None:
+        roots = _first_bounce_roots(p0[1], target[1], T, n, phys)
+    else:
+        roots = _remembered_roots(memo, p0[1], target[1], T, n, phys)
     best_score, best_t1, best_v0 = np.inf, -1.0, np.zeros(3)
     seen_net = False
     seen_fast = False
@@ -202,6 +208,53 @@ def solve_within(p0: np.ndarray, target: np.ndarray, T: float, n: int, phys: Bal
             return Status.APEX, v0, -1.0
         return (Status.TOO_FAST if seen_fast else (Status.NET if seen_net else Status.BAD_BOUNCES)), v0, -1.0
     return Status.OK, best_v0, best_t1
+
+
+@dataclass(frozen=True)
+class FirstBounceMemo:
+    """The first-bounce times of flights already solved (the roots of solve_within: its
+    costly half, which only the launch and target heights, the time, the bounces and the
+    physics decide), one slot per flight time in ticks. Every ground kick of a world starts
+    and ends at one radius, so a world's planner finds each time's roots once. A slot holds
+    the last request put there (its key); another request's roots replace them, so the
+    answers are the same with a memo as without."""
+    keys: np.ndarray     # (slots, 8): y0, y_target, T, n, gravity, drag, restitution, radius; NaN: empty
+    counts: np.ndarray   # (slots,) int64: how many roots
+    roots: np.ndarray    # (slots, MEMO_ROOTS)
+
+    @classmethod
+    def with_slots(cls, slots: int) -> FirstBounceMemo:
+        return cls(np.full((slots, 8), np.nan), np.zeros(slots, np.int64), np.empty((slots, MEMO_ROOTS)))
+
+    @property
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """What a kernel takes: solve_within's `memo` is these and a slot."""
+        return self.keys, self.counts, self.roots
+
+
+MEMO_ROOTS = 8   # a request with more roots than this (some with several bounces) is not kept
+MEMO_SLOTS = 1024   # one per flight time up to 8.5 s at 120 ticks/s (a longer one shares a slot)
+
+
+@kernel
+def _remembered_roots(memo: tuple[np.ndarray, np.ndarray, np.ndarray, int], y0: float, y_target: float, T: float,
+                      n: int, phys: BallPhysics) -> list[float]:
+    """_first_bounce_roots, from the memo's slot when it holds this request, else found and kept there."""
+    keys, counts, stored, slot = memo
+    key = (y0, y_target, T, float(n), phys.gravity, phys.drag, phys.restitution, phys.radius)
+    same = True
+    for a in range(8):
+        same = same and keys[slot, a] == key[a]
+    if same:
+        return [stored[slot, i] for i in range(counts[slot])]
+    roots = _first_bounce_roots(y0, y_target, T, n, phys)
+    if len(roots) <= MEMO_ROOTS:
+        for a in range(8):
+            keys[slot, a] = key[a]
+        counts[slot] = len(roots)
+        for i in range(len(roots)):
+            stored[slot, i] = roots[i]
+    return roots
 
 
 @kernel

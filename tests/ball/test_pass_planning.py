@@ -8,7 +8,7 @@ import pytest
 from components.rally import KickClass
 from engine.ball.ballistics import sample_path
 from engine.ball.pass_planning import PassPlan, SolvedTimes, ball_centre, choose, plan_pass, solve_nearest_time, ticks_out_of_reach
-from engine.ball.trajectory import Rule, SolveFailure
+from engine.ball.trajectory import MEMO_SLOTS, FirstBounceMemo, Rule, SolveFailure
 from engine.motion import motion_db
 from game.config import load_motions, load_sport
 from tests.support import run_cli
@@ -102,6 +102,36 @@ def test_a_request_asked_again_at_other_times_is_answered_as_afresh_and_solved_o
     assert 0 < tried < 480 - 48
     solve_nearest_time(*request, 324, *limits, solved=solved)   # a time asked before: nothing solved again
     assert int((solved.status >= 0).sum()) == tried
+
+
+def test_first_bounce_times_kept_across_requests_give_the_same_answers_and_are_found_once(setup):
+    """FirstBounceMemo keeps each flight time's first-bounce roots for requests of the same
+    heights (every ground kick's): a request moved along the ground is answered as afresh
+    and finds nothing new to keep; a request of other heights put in the same slots is
+    answered as afresh too, not with the roots kept there."""
+    sport, _ = setup
+    phys, flight = sport.physics, sport.flight
+    limits = (48, 480, DT, 1, phys, 20.0, flight.rule, flight.bounce_fraction, np.array([1.0, 0.5, 0.0]))
+    ground = (np.array([-2.4, phys.radius, 0.0]), np.array([4.0, phys.radius, 0.3]))   # a lob over the net
+    moved = tuple(p + np.array([0.0, 0.0, 25.0]) for p in ground)                      # the same, 25 m along
+    raised = (np.array([-2.4, 0.6, 0.0]), np.array([4.0, 0.9, 0.3]))                   # other heights
+    memo = FirstBounceMemo.with_slots(MEMO_SLOTS)
+
+    def same_as_afresh(request, preferred):
+        kept = solve_nearest_time(*request, preferred, *limits, memo=memo)
+        afresh = solve_nearest_time(*request, preferred, *limits)
+        assert not isinstance(afresh, SolveFailure)
+        assert kept[0] == afresh[0] and np.array_equal(kept[1].v0, afresh[1].v0), (request, preferred)
+        assert kept[1].first_bounce_time == afresh[1].first_bounce_time
+
+    same_as_afresh(ground, 100)
+    filled = memo.keys.copy()
+    assert 5 < int((~np.isnan(filled[:, 0])).sum()) < 480 - 48   # the times the search tried
+    same_as_afresh(moved, 100)
+    assert np.array_equal(memo.keys, filled, equal_nan=True)      # nothing new: the same times, the same heights
+    same_as_afresh(raised, 100)
+    assert not np.array_equal(memo.keys, filled, equal_nan=True)  # its own roots replaced the ground kick's
+    same_as_afresh(ground, 100)
 
 
 def test_a_ball_stays_out_of_reach_as_long_as_its_top_speed_allows():
