@@ -8,6 +8,7 @@ ticks, on the real clips played as a 30 Hz Kinect.
 """
 
 import itertools
+import os
 import time
 
 import numpy as np
@@ -181,16 +182,20 @@ def ticks_beside_a_tracker(pairs: int = 12, ticks: int = 3000, fps: float = 30.0
     than the tracker could change it, so blocks of `ticks` ticks alternate, alone then beside,
     and each pair gives the ratios beside / alone of the ticks' median, mean and p99: their
     median over the pairs (1.0: no worse), and the tracker's frames per second and ms a frame.
-    The machine's own floor beside it: the same ratio for a loop of plain arithmetic, which
-    shares nothing with the tracker but the machine. None without the camera extra."""
+    The machine's own floors beside it: the same ratio for a loop of plain arithmetic (do the
+    two processes share a core's time?), and the tick's ratio beside a stranger that streams
+    through memory for as long a share of each frame as the tracker works, on the tracker's
+    core (what any such neighbour costs a tick on this machine: the cores share their last
+    cache and memory). None without the camera extra."""
     try:
         import cv2  # noqa: F401 - the camera extra
     except ImportError:
         return None
+    import multiprocessing
     from functools import partial
 
-    from benches.paced_camera import PacedPhotograph
-    from engine.sensors.camera import CameraTransport
+    from benches.paced_camera import PacedPhotograph, stream_memory
+    from engine.sensors.camera import CameraTransport, tracker_core
 
     match = Match(seed=0)
     match.run(240)
@@ -214,7 +219,22 @@ def ticks_beside_a_tracker(pairs: int = 12, ticks: int = 3000, fps: float = 30.0
             x += i
         return time.perf_counter() - t0
 
-    ratios, rates, costs, floor = [], [], [], []
+    def beside_a_stranger(busy: float) -> np.ndarray:
+        spawn = multiprocessing.get_context("spawn")
+        stop, core = spawn.Event(), tracker_core(CONFIG.source.tracker_cores)
+        stranger = spawn.Process(target=stream_memory, args=(stop, core, busy, 1.0 / fps, STRANGER_MB), daemon=True)
+        game_cores = os.sched_getaffinity(0)
+        stranger.start()
+        try:
+            if core is not None:   # as the camera keeps the game off the tracker's core
+                os.sched_setaffinity(0, game_cores - {core})
+            return block()
+        finally:
+            os.sched_setaffinity(0, game_cores)
+            stop.set()
+            stranger.join()
+
+    ratios, rates, costs, floor, strangers = [], [], [], [], []
     for _ in range(pairs):
         alone, plain = block(), min(arithmetic() for _ in range(5))
         camera = CameraTransport(0, False, CONFIG.source.min_visibility, CONFIG.source.tracker_cores,
@@ -230,9 +250,14 @@ def ticks_beside_a_tracker(pairs: int = 12, ticks: int = 3000, fps: float = 30.0
         finally:
             camera.close()
         ratios.append(summary(beside) / summary(alone))
+        strangers.append(summary(beside_a_stranger(min(costs[-1] / 1e3, 1.0 / fps))) / summary(block()))
     median, mean, p99 = np.median(ratios, axis=0)
     return {"median": median, "mean": mean, "p99": p99, "fps": float(np.median(rates)), "ms": float(np.median(costs)),
-            "alone_us": float(np.median(alone) * 1e6), "floor": float(np.median(floor))}
+            "alone_us": float(np.median(alone) * 1e6), "floor": float(np.median(floor)),
+            "stranger": np.median(strangers, axis=0)}
+
+
+STRANGER_MB = 16   # what the stranger streams through: half this machine's last-level cache
 
 
 def main():
@@ -247,8 +272,10 @@ def main():
     figure("sensors: one match's tick beside that tracker / alone (median over alternating blocks of the ratios)",
            "no camera extra" if beside is None else
            f"median {beside['median']:.2f}x, mean {beside['mean']:.2f}x, p99 {beside['p99']:.2f}x "
-           f"(alone: median {beside['alone_us']:.0f} us; the machine's floor, plain arithmetic beside it: "
-           f"{beside['floor']:.2f}x)", "no worse beside: 1.0x")
+           f"(alone: median {beside['alone_us']:.0f} us; the machine's floors: plain arithmetic beside the tracker "
+           f"{beside['floor']:.2f}x, the tick beside a memory-streaming stranger as busy as the tracker "
+           f"median {beside['stranger'][0]:.2f}x, mean {beside['stranger'][1]:.2f}x, p99 {beside['stranger'][2]:.2f}x)",
+           "no worse beside: 1.0x")
     decode, udp_decode, push = skeleton_cost()
     figure("sensors: SKF1 Kinect v2 frame, serial (COBS + CRC + joints), decode", f"{decode:.1f} us", "20 us with ingest")
     figure("sensors: SKF1 Kinect v2 frame, UDP datagram, decode", f"{udp_decode:.1f} us", "20 us with ingest")
