@@ -217,7 +217,8 @@ class FirstBounceMemo:
     physics decide), one slot per flight time in ticks. Every ground kick of a world starts
     and ends at one radius, so a world's planner finds each time's roots once. A slot holds
     the last request put there (its key); another request's roots replace them, so the
-    answers are the same with a memo as without."""
+    answers are the same with a memo as without. Not the world's state: it only ever holds
+    what a solve would find, so a rollback or a restored snapshot may keep it."""
     keys: np.ndarray     # (slots, 8): y0, y_target, T, n, gravity, drag, restitution, radius; NaN: empty
     counts: np.ndarray   # (slots,) int64: how many roots
     roots: np.ndarray    # (slots, MEMO_ROOTS)
