@@ -49,7 +49,8 @@ def test_schedule_prints_phases_in_order_with_each_system_s_resources():
     phases = [line for line in r.stdout.splitlines() if line.startswith("[")]
     assert phases == ["[input]", "[sensor]", "[plan]", "[motion]", "[ball]", "[rules]"]  # no phase without systems
     rally = next(line for line in r.stdout.splitlines() if line.strip().startswith("rally:"))
-    assert "resources BallPhysics, ContactModel, FlightChoice, FootTables, MotionTables, PlanBudget, RallyRules" in rally
+    assert ("resources BallPhysics, ContactModel, FirstBounceMemo, FlightChoice, FootTables, MotionTables, PlanBudget, "
+            "RallyRules" in rally)
 
 
 def test_credits_carry_the_cmu_acknowledgement():
