@@ -100,6 +100,17 @@ def _leg(names: list[str], parents: np.ndarray, joint: str) -> np.ndarray:
     return np.array(chain, np.int64)
 
 
+def event_role(passes: list[dict], player: int, tick: int) -> str:
+    """Who the ball went into on `tick`, for the pass then in flight (the last to leave):
+    its "passer", its "receiver", a "bystander"; or "dead ball" when no pass is in flight
+    (after a rally's last pass arrives, the ball rolls on)."""
+    flying = [p for p in passes if p["launch_tick"] <= tick <= p["arrival_tick"]]
+    if not flying:
+        return "dead ball"
+    p = max(flying, key=lambda p: p["launch_tick"])
+    return "passer" if p["passer"] == player else "receiver" if p["receiver"] == player else "bystander"
+
+
 def _contacts(scene: Scene) -> list[dict]:
     """Every contact of a player with the ball: each pass's launch and its reception."""
     out = []
@@ -140,7 +151,8 @@ def measure(scene: Scene, limits: np.ndarray, cfg: QaConfig, sport: SportConfig)
         for a, b in q.runs(inside, 1):
             m = a + int(np.argmin(gap.gap[a:b + 1]))
             events.append({"player": k, "first_tick": scene.first_tick + a, "last_tick": scene.first_tick + b,
-                           "bone": names[int(gap.bone[m])], "clearance": float(gap.gap[m] - radius)})
+                           "bone": names[int(gap.bone[m])], "clearance": float(gap.gap[m] - radius),
+                           "role": event_role(scene.manifest["passes"], k, scene.first_tick + a)})
         steps = q.joint_steps(pos)
         players.append({
             "name": scene.manifest["players"][k]["name"],
@@ -288,7 +300,7 @@ def describe(report: dict) -> str:
                      f"{p['pop_frames']} pop frames; {p['ball_body_events']} ball-in-body events")
     for e in report["ball_body_events"]:
         lines.append(f"  ball in player {e['player']}'s {e['bone']} at ticks {e['first_tick']}..{e['last_tick']} "
-                     f"({e['clearance'] * cm:+.1f} cm)")
+                     f"({e['clearance'] * cm:+.1f} cm; {e['role']})")
     lines.append(f"  contacts: error {stat(report['contact_error'])}; ball height {stat(report['contact_height'])}")
     for name, c in report["kick_classes"].items():
         lines.append(f"  {name}: flight {stat(c['flight_seconds'], 1.0, 's')}; apex {stat(c['apex'], 1.0, 'm')}")

@@ -9,7 +9,7 @@ import pytest
 from engine.motion import motion_db
 from game.config import load_motions
 from game.export import SceneInfo, ScenePlayer, write_scene
-from game.qa import run_qa
+from game.qa import event_role, run_qa
 from tests.support import run_cli
 
 TICKS = 240
@@ -71,7 +71,16 @@ def test_qa_reports_the_known_pop_and_the_ball_in_the_body(scene):
     assert len(events) == 1 and events[0]["player"] == 1
     assert first_tick + 40 <= events[0]["first_tick"] <= events[0]["last_tick"] <= first_tick + 60
     assert events[0]["clearance"] < 0.0                       # the ball's centre inside the body
+    assert events[0]["role"] == "receiver"                    # B receives the pass in flight
     assert report["aims"]["ball_body_events"] == {"value": 1, "aim": 0, "met": False}
+
+
+def test_an_event_s_role_is_who_the_ball_went_into_for_the_pass_then_in_flight():
+    passes = [{"passer": 0, "receiver": 1, "launch_tick": 10, "arrival_tick": 100},
+              {"passer": 1, "receiver": 2, "launch_tick": 100, "arrival_tick": 180}]
+    assert [event_role(passes, p, 50) for p in (0, 1, 2)] == ["passer", "receiver", "bystander"]
+    assert event_role(passes, 1, 100) == "passer"             # its reception is the next pass's launch
+    assert event_role(passes, 0, 181) == event_role(passes, 0, 5) == "dead ball"
 
 
 def test_qa_reports_contact_errors_and_heights_at_both_ends_of_the_pass(scene):
