@@ -206,12 +206,8 @@ def _solved(p0: np.ndarray, target: np.ndarray, ticks: int, dt: float, bounces: 
     """solve_within for a flight of `ticks`, solved once (SolvedTimes' arrays): (its Status, v0, t1).
     memo: FirstBounceMemo.arrays or None, its slot the ticks."""
     if known[ticks] < 0:
-        if memo is None:
-            status, v0, t1 = solve_within(p0, target, ticks * dt, bounces, phys, max_speed, rule, fraction, direction,
-                                          min_apex, max_apex)
-        else:
-            status, v0, t1 = solve_within(p0, target, ticks * dt, bounces, phys, max_speed, rule, fraction, direction,
-                                          min_apex, max_apex, (memo[0], memo[1], memo[2], ticks % memo[1].shape[0]))
+        status, v0, t1 = solve_within(p0, target, ticks * dt, bounces, phys, max_speed, rule, fraction, direction,
+                                      min_apex, max_apex, memo, ticks)
         known[ticks], known_v0[ticks], known_t1[ticks] = status, v0, t1
     return known[ticks], known_v0[ticks].copy(), known_t1[ticks]
 

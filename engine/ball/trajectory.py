@@ -165,11 +165,12 @@ def solve_fast(p0: np.ndarray, target: np.ndarray, T: float, n: int, phys: BallP
 @kernel
 def solve_within(p0: np.ndarray, target: np.ndarray, T: float, n: int, phys: BallPhysics, max_speed: float, rule: int,
                  fraction: float, direction: np.ndarray, min_apex: float, max_apex: float,
-                 memo: tuple[np.ndarray, np.ndarray, np.ndarray, int] | None = None) -> tuple[Status, np.ndarray, float]:
+                 memo: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+                 slot: int = 0) -> tuple[Status, np.ndarray, float]:
     """solve_fast among the flights whose apex (the ball centre's highest) is within
     [min_apex, max_apex]: the rule picks among those roots only. `memo`: a FirstBounceMemo's
-    arrays and the slot (the flight time in ticks, say) where this request's first-bounce
-    times are looked up first and kept."""
+    arrays, where this request's first-bounce times are looked up first and kept, in `slot`
+    (the flight time in ticks, say)."""
     v0 = np.zeros(3)
     status = _check_request(p0, target, T, n, phys)
     if status != Status.OK:
@@ -183,7 +184,7 @@ def solve_within(p0: np.ndarray, target: np.ndarray, T: float, n: int, phys: Bal
     if memo is None:
         roots = _first_bounce_roots(p0[1], target[1], T, n, phys)
     else:
-        roots = _remembered_roots(memo, p0[1], target[1], T, n, phys)
+        roots = _remembered_roots(memo, slot, p0[1], target[1], T, n, phys)
     best_score, best_t1, best_v0 = np.inf, -1.0, np.zeros(3)
     seen_net = False
     seen_fast = False
@@ -229,7 +230,7 @@ class FirstBounceMemo:
 
     @property
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """What a kernel takes: solve_within's `memo` is these and a slot."""
+        """What a kernel takes (solve_within's `memo`)."""
         return self.keys, self.counts, self.roots
 
 
@@ -238,10 +239,12 @@ MEMO_SLOTS = 1024   # one per flight time up to 8.5 s at 120 ticks/s (a longer o
 
 
 @kernel
-def _remembered_roots(memo: tuple[np.ndarray, np.ndarray, np.ndarray, int], y0: float, y_target: float, T: float,
-                      n: int, phys: BallPhysics) -> list[float]:
-    """_first_bounce_roots, from the memo's slot when it holds this request, else found and kept there."""
-    keys, counts, stored, slot = memo
+def _remembered_roots(memo: tuple[np.ndarray, np.ndarray, np.ndarray], slot: int, y0: float, y_target: float,
+                      T: float, n: int, phys: BallPhysics) -> list[float]:
+    """_first_bounce_roots, from the memo's slot (modulo its slots) when it holds this
+    request, else found and kept there."""
+    keys, counts, stored = memo
+    slot %= counts.shape[0]
     key = (y0, y_target, T, float(n), phys.gravity, phys.drag, phys.restitution, phys.radius)
     same = True
     for a in range(8):
