@@ -511,7 +511,7 @@ def _serve(ctx, m: _Match, match: int, r) -> None:
         row = first_row if lift.height == 0.0 else choose(window, next_target, gain, physics, ctx.dt, longest)[0]
         return plan_pass(s.window, window, next_target, gain, physics, ctx.dt, flight.bounces,
                          rules.max_launch_speed[s.kick_class], max(min_ticks, lead), max_ticks, flight.rule,
-                         flight.bounce_fraction, apex, receiver_row=row)
+                         flight.bounce_fraction, apex, receiver_row=row, memo=ctx.resource(FirstBounceMemo))
 
     first_row, _, _ = choose(recv.window, next_target, gain, physics, ctx.dt, longest)  # step 3, on the ground
     lift = _lift(ctx, recv, first_row, wanted)

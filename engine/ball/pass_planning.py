@@ -136,16 +136,18 @@ def choose(window: HitWindow, target: npt.ArrayLike, gain: float, phys: BallPhys
 def plan_pass(passer: HitWindow, receiver: HitWindow, next_target: npt.ArrayLike, gain: float, phys: BallPhysics, dt: float,
               bounces: int, max_speed: float, min_ticks: int, max_ticks: int,
               rule: Rule = Rule.BOUNCE_FRACTION, fraction: float = 0.5,
-              apex: tuple[float, float] = (-np.inf, np.inf), receiver_row: int | None = None) -> PassPlan | SolveFailure:
+              apex: tuple[float, float] = (-np.inf, np.inf), receiver_row: int | None = None,
+              memo: FirstBounceMemo | None = None) -> PassPlan | SolveFailure:
     """Table 1 for one pass; a SolveFailure when no flight meets it within the limits (its
     time within [min_ticks, max_ticks], its apex within `apex`). `receiver_row`: step 3's
-    F_H2 where the caller has chosen it already (else it is chosen here, over max_ticks)."""
+    F_H2 where the caller has chosen it already (else it is chosen here, over max_ticks).
+    `memo`: step 4's first-bounce times kept across requests (solve_nearest_time's)."""
     f_h2 = choose(receiver, next_target, gain, phys, dt, max_ticks)[0] if receiver_row is None else receiver_row  # step 3
     p_h2 = ball_centre(receiver.positions[f_h2], receiver.velocities[f_h2], phys.radius)
     f_h1, ticks, miss = choose(passer, p_h2, gain, phys, dt, max_ticks)            # steps 1-2
     p_h1 = ball_centre(passer.positions[f_h1], passer.velocities[f_h1], phys.radius)
     found = solve_nearest_time(p_h1, p_h2, ticks, min_ticks, max_ticks, dt, bounces, phys, max_speed, rule,
-                               fraction, passer.velocities[f_h1], apex)            # step 4
+                               fraction, passer.velocities[f_h1], apex, memo=memo)  # step 4
     if isinstance(found, SolveFailure):
         return found
     return PassPlan(int(f_h1), int(f_h2), found[0], float(miss), found[1])

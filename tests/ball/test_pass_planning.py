@@ -134,6 +134,23 @@ def test_first_bounce_times_kept_across_requests_give_the_same_answers_and_are_f
     same_as_afresh(ground, 100)
 
 
+def test_table_1_with_a_memo_plans_the_same_pass_and_keeps_its_roots(setup):
+    """plan_pass hands its memo to step 4: the same plan as without, and the times it
+    solved are kept for the next request."""
+    sport, db = setup
+    phys = sport.physics._replace(net_height=0.0)
+    passer = db.hit_window(first_hit(db, "10_03"), 90.0, (-9.0, 0.0))
+    receiver = db.hit_window(first_hit(db, "10_06_mirror"), -90.0, (-2.0, 1.0))
+    limits = (np.array([-9.0, 0.5, 3.0]), sport.contact.gain, phys, DT, 1, 20.0, 48, 480, Rule.BOUNCE_FRACTION, 0.6)
+    memo = FirstBounceMemo.with_slots(MEMO_SLOTS)
+    kept, afresh = plan_pass(passer, receiver, *limits, memo=memo), plan_pass(passer, receiver, *limits)
+    assert isinstance(kept, PassPlan) and isinstance(afresh, PassPlan)
+    assert (kept.launch_frame, kept.receiver_frame, kept.travel_ticks) == \
+        (afresh.launch_frame, afresh.receiver_frame, afresh.travel_ticks)
+    assert np.array_equal(kept.trajectory.v0, afresh.trajectory.v0)
+    assert not np.isnan(memo.keys[kept.travel_ticks % MEMO_SLOTS, 0])   # its flight time's roots are kept
+
+
 def test_a_ball_stays_out_of_reach_as_long_as_its_top_speed_allows():
     phys = load_sport().physics
     rolling = np.array([10.0, 0.0, 0.0])                      # 10 m/s along the sand: 1/12 m a tick at most
