@@ -175,27 +175,25 @@ def tracking_ms() -> tuple[float, float] | None:
     return median * 1e3, best * 1e3
 
 
-def ticks_beside_a_tracker(pairs: int = 12, ticks: int = 3000, fps: float = 30.0) -> dict | None:
-    """One match's tick alone and beside a camera's tracker as the game runs it (its own
-    process, data/sensors.toml's tracker_cores; each tick also reads what it has tracked),
-    tracking the photograph as a 30 fps camera delivers it. The machine's speed drifts more
-    than the tracker could change it, so blocks of `ticks` ticks alternate, alone then beside,
-    and each pair gives the ratios beside / alone of the ticks' median, mean and p99: their
-    median over the pairs (1.0: no worse), and the tracker's frames per second and ms a frame.
-    The machine's own floors beside it: the same ratio for a loop of plain arithmetic (do the
-    two processes share a core's time?), and the tick's ratio beside a stranger that streams
-    through memory for as long a share of each frame as the tracker works, on the tracker's
-    core (what any such neighbour costs a tick on this machine: the cores share their last
-    cache and memory). None without the camera extra."""
+def ticks_beside_a_tracker(pairs: int = 60, ticks: int = 500, fps: float = 30.0) -> dict | None:
+    """One match's tick beside a camera's tracker as the game runs it (its own process on its
+    own core, data/sensors.toml's tracker_cores; each tick also reads what it has tracked),
+    tracking the photograph as a 30 fps camera delivers it, against the same match without
+    it: the tracker's process frozen (SIGSTOP) and not read. The machine's speed drifts by
+    more than the tracker could change a tick, so short blocks of `ticks` ticks alternate
+    (beside, without; then without, beside) `pairs` times: the ratio beside / without of
+    each pair's medians (their median and quartiles; 1.0: no worse), and of all the ticks'
+    mean and p99. Also what a read costs a tick when nothing has been tracked, the
+    tracker's frames per second and ms a frame. None without the camera extra."""
     try:
         import cv2  # noqa: F401 - the camera extra
     except ImportError:
         return None
-    import multiprocessing
+    import signal
     from functools import partial
 
-    from benches.paced_camera import PacedPhotograph, stream_memory
-    from engine.sensors.camera import CameraTransport, tracker_core
+    from benches.paced_camera import PacedPhotograph
+    from engine.sensors.camera import CameraTransport
 
     match = Match(seed=0)
     match.run(240)
@@ -206,58 +204,38 @@ def ticks_beside_a_tracker(pairs: int = 12, ticks: int = 3000, fps: float = 30.0
             t0 = time.perf_counter()
             match.step()
             if camera is not None:
-                camera.read(0.0)
+                camera.read(t0)
             out[k] = time.perf_counter() - t0
         return out
 
-    def summary(t: np.ndarray) -> np.ndarray:
-        return np.array([np.median(t), t.mean(), np.percentile(t, 99)])
-
-    def arithmetic() -> float:
-        t0, x = time.perf_counter(), 0
-        for i in range(200_000):
-            x += i
-        return time.perf_counter() - t0
-
-    def beside_a_stranger(busy: float) -> np.ndarray:
-        spawn = multiprocessing.get_context("spawn")
-        stop, core = spawn.Event(), tracker_core(CONFIG.source.tracker_cores)
-        stranger = spawn.Process(target=stream_memory, args=(stop, core, busy, 1.0 / fps, STRANGER_MB), daemon=True)
-        game_cores = os.sched_getaffinity(0)
-        stranger.start()
-        try:
-            if core is not None:   # as the camera keeps the game off the tracker's core
-                os.sched_setaffinity(0, game_cores - {core})
-            return block()
-        finally:
-            os.sched_setaffinity(0, game_cores)
-            stop.set()
-            stranger.join()
-
-    ratios, rates, costs, floor, strangers = [], [], [], [], []
-    for _ in range(pairs):
-        alone, plain = block(), min(arithmetic() for _ in range(5))
-        camera = CameraTransport(0, False, CONFIG.source.min_visibility, CONFIG.source.tracker_cores,
-                                 capture=partial(PacedPhotograph, fps))
-        camera.open()
-        try:
-            while not camera.read(0.0):   # its graph starts on the first frame (a second or so): not timed beside
-                time.sleep(0.01)
-            beside = block(camera)
-            floor.append(min(arithmetic() for _ in range(5)) / plain)
-            rates.append(camera.tracking_fps)
-            costs.append(camera.tracking_seconds * 1e3)
-        finally:
-            camera.close()
-        ratios.append(summary(beside) / summary(alone))
-        strangers.append(summary(beside_a_stranger(min(costs[-1] / 1e3, 1.0 / fps))) / summary(block()))
-    median, mean, p99 = np.median(ratios, axis=0)
-    return {"median": median, "mean": mean, "p99": p99, "fps": float(np.median(rates)), "ms": float(np.median(costs)),
-            "alone_us": float(np.median(alone) * 1e6), "floor": float(np.median(floor)),
-            "stranger": np.median(strangers, axis=0)}
-
-
-STRANGER_MB = 16   # what the stranger streams through: half this machine's last-level cache
+    camera = CameraTransport(0, False, CONFIG.source.min_visibility, tracker_cores=CONFIG.source.tracker_cores,
+                             check_seconds=CONFIG.source.check_seconds, capture=partial(PacedPhotograph, fps))
+    camera.open()
+    tracker = camera._running.process.pid
+    beside, without = [], []
+    try:
+        while not camera.read(0.0):   # its graph starts on the first frame (a second or so): not timed
+            time.sleep(0.01)
+        for _ in range(4):            # a second or more of frames tracked beside the game
+            block(camera)
+        rate, ms = camera.tracking_fps, camera.tracking_seconds * 1e3
+        for k in range(2 * pairs):
+            running = (k % 4) in (0, 3)
+            os.kill(tracker, signal.SIGCONT if running else signal.SIGSTOP)
+            (beside if running else without).append(block(camera if running else None))
+        os.kill(tracker, signal.SIGSTOP)
+        time.sleep(0.1)
+        camera.read(time.perf_counter())   # what was sent before it stopped
+        read_us = per_call(lambda: camera.read(time.perf_counter()), inner=10_000, repeats=5)[0] * 1e6
+        os.kill(tracker, signal.SIGCONT)
+    finally:
+        camera.close()
+    pair = np.median(beside, axis=1) / np.median(without, axis=1)
+    everything_beside, everything_without = np.concatenate(beside), np.concatenate(without)
+    return {"median": float(np.median(pair)), "quartiles": np.percentile(pair, [25, 75]),
+            "mean": float(everything_beside.mean() / everything_without.mean()),
+            "p99": float(np.percentile(everything_beside, 99) / np.percentile(everything_without, 99)),
+            "without_us": float(np.median(everything_without) * 1e6), "read_us": read_us, "fps": rate, "ms": ms}
 
 
 def main():
@@ -269,12 +247,11 @@ def main():
     figure("sensors: the tracker's process beside a match, tracking a 30 fps camera's frames",
            "no camera extra" if beside is None else f"{beside['fps']:.1f} frames/s, {beside['ms']:.1f} ms a frame",
            "30 fps, 50 ms from frame to queue")
-    figure("sensors: one match's tick beside that tracker / alone (median over alternating blocks of the ratios)",
+    figure("sensors: one match's tick beside that tracker / without it (frozen), in alternating blocks",
            "no camera extra" if beside is None else
-           f"median {beside['median']:.2f}x, mean {beside['mean']:.2f}x, p99 {beside['p99']:.2f}x "
-           f"(alone: median {beside['alone_us']:.0f} us; the machine's floors: plain arithmetic beside the tracker "
-           f"{beside['floor']:.2f}x, the tick beside a memory-streaming stranger as busy as the tracker "
-           f"median {beside['stranger'][0]:.2f}x, mean {beside['stranger'][1]:.2f}x, p99 {beside['stranger'][2]:.2f}x)",
+           f"median {beside['median']:.3f}x (quartiles of the blocks {beside['quartiles'][0]:.2f}-"
+           f"{beside['quartiles'][1]:.2f}), mean {beside['mean']:.3f}x, p99 {beside['p99']:.2f}x "
+           f"(without: median {beside['without_us']:.0f} us; a read with nothing tracked {beside['read_us']:.2f} us)",
            "no worse beside: 1.0x")
     decode, udp_decode, push = skeleton_cost()
     figure("sensors: SKF1 Kinect v2 frame, serial (COBS + CRC + joints), decode", f"{decode:.1f} us", "20 us with ingest")

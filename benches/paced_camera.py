@@ -1,10 +1,7 @@
 """A stand-in camera for the benchmarks: matplotlib's photograph of a person, one frame each
-1/fps s, OpenCV's VideoCapture interface; and a stand-in for the tracker's load on the
-machine (a process that streams through memory as long each frame). A module of its own
-because the tracker's process makes the camera there, and a spawned process imports its
-target's module (a light import)."""
+1/fps s, OpenCV's VideoCapture interface. A module of its own because the tracker's process
+makes the camera there, and a spawned process imports its target's module (a light import)."""
 
-import os
 import time
 
 
@@ -31,20 +28,3 @@ class PacedPhotograph:
 
     def release(self):
         pass
-
-
-def stream_memory(stop, core: int | None, busy: float, period: float, megabytes: int) -> None:
-    """Until `stop` is set: each `period` s, `busy` s of streaming through `megabytes` MB (read
-    and write), on `core` alone. It shares nothing with a match but the machine: its cores'
-    common cache and memory."""
-    import numpy as np
-
-    if core is not None:
-        os.sched_setaffinity(0, {core})
-    buffer = np.zeros(megabytes * 2**20 // 8)
-    due = time.perf_counter()
-    while not stop.is_set():
-        due += period
-        while time.perf_counter() < due - (period - busy):
-            np.add(buffer, 1.0, out=buffer)
-        time.sleep(max(0.0, due - time.perf_counter()))

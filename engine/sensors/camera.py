@@ -123,9 +123,10 @@ def tracker_core(keep_to_itself: int) -> int | None:
 
 
 def track_frames(source: int | str, video: bool, fps: float, min_visibility: float, core: int | None,
-                 make_tracker, make_capture, out, stop) -> None:
+                 make_tracker, make_capture, out, sent, stop) -> None:
     """The tracker process: read, track and send every frame (Tracked) down the pipe `out`
-    until the video ends or `stop` is set, then Stopped. On its own core (`core`),
+    until the video ends or `stop` is set, then Stopped, counting in `sent` (a shared
+    integer) what it has sent. On its own core (`core`),
     MediaPipe's graph threads neither share the GIL with the tick nor take its core. A full
     pipe holds it back: a video is tracked ahead of the game by at most a pipe's worth."""
     if core is not None:
@@ -149,6 +150,7 @@ def track_frames(source: int | str, video: bool, fps: float, min_visibility: flo
             tracked = tracker.track(frame)
             done = time.perf_counter()
             out.send(Tracked(t, skf1_chunk(seq, t, tracked, min_visibility), done - t0, done))
+            sent.value += 1
             seq += 1
     except Exception as exc:  # noqa: BLE001 - whatever the tracker raises, the game goes on without it
         failure = f"{what}: the tracker failed ({type(exc).__name__}: {exc})"
@@ -156,6 +158,7 @@ def track_frames(source: int | str, video: bool, fps: float, min_visibility: flo
         if capture is not None:
             capture.release()
         out.send(Stopped(failure))
+        sent.value += 1
         out.close()
 
 
@@ -163,7 +166,8 @@ class _Running(NamedTuple):
     """An open camera's tracker process and what the game holds of it."""
     process: multiprocessing.process.BaseProcess
     pipe: Connection     # the tracker's items come down it ...
-    ready: Any           # ... and this select.poll says when one is there
+    ready: Any           # ... and this select.poll says when one is there (a system call) ...
+    sent: Any            # ... as this shared integer, the items it has sent, does (a memory read)
     stop: Any            # a multiprocessing Event: set, the tracker ends
 
 
@@ -173,18 +177,22 @@ class CameraTransport:
     the tracker and `capture` the frame source (cv2.VideoCapture by default), both in that
     process, so both must pickle (tests give their own). With `tracker_cores` 1 the
     tracker has the last core to itself and the game's thread keeps off it while the
-    camera is open."""
+    camera is open. A camera's `read` asks the pipe only when the tracker's count of what
+    it has sent has moved, or `check_seconds` after it last asked (by `now`): a tracker that
+    died without a word is noticed that late at most."""
 
     kind = "camera"
 
-    def __init__(self, source: int | str, video: bool, min_visibility: float, tracker_cores: int = 1, tracker=None,
-                 capture=None):
+    def __init__(self, source: int | str, video: bool, min_visibility: float, *, tracker_cores: int,
+                 check_seconds: float, tracker=None, capture=None):
         self.source, self.video, self.min_visibility = source, video, min_visibility
-        self.tracker_cores = tracker_cores
+        self.tracker_cores, self.check_seconds = tracker_cores, check_seconds
         self._make_tracker, self._make_capture = tracker, capture
         self._running: _Running | None = None
         self._game_cores: set[int] | None = None    # the game thread's cores before the tracker took one
         self._held: list[Tracked] = []              # tracked, not yet due
+        self._received = 0                          # the tracker's items taken from the pipe
+        self._asked_at = -math.inf                  # `now` when the pipe was last asked
         self._ended = False
         self._failure: str | None = None
         self.tracking_seconds = 0.0                  # the last frame's time in the tracker
@@ -208,36 +216,44 @@ class CameraTransport:
             capture.release()
         spawn = multiprocessing.get_context("spawn")   # (a fork would copy the game's threads and GL context)
         pipe, sending = spawn.Pipe(duplex=False)
-        stop = spawn.Event()
+        stop, sent = spawn.Event(), spawn.RawValue("Q", 0)   # (only the tracker writes it: no lock)
         self._held, self._ended, self._failure = [], False, None
+        self._received, self._asked_at = 0, -math.inf
         core = tracker_core(self.tracker_cores)
         process = spawn.Process(target=track_frames, name="footvolley-tracker", daemon=True,
                                 args=(self.source, self.video, fps, self.min_visibility, core, self._make_tracker,
-                                      self._make_capture, sending, stop))
+                                      self._make_capture, sending, sent, stop))
         process.start()
         sending.close()   # the tracker's end only: the pipe then ends when its process does
         ready = select.poll()
         ready.register(pipe.fileno(), select.POLLIN)
-        self._running = _Running(process=process, pipe=pipe, ready=ready, stop=stop)
+        self._running = _Running(process=process, pipe=pipe, ready=ready, sent=sent, stop=stop)
         if core is not None:
             self._game_cores = os.sched_getaffinity(0)
             os.sched_setaffinity(0, self._game_cores - {core})
 
-    def _next(self, wait: bool):
+    def _next(self, wait: bool, now: float):
         """The tracker's next item; None when there is none now (`wait`: until there is one).
         A tracker process that died without a word (a crash inside MediaPipe) is Stopped."""
         run = self._running
         if run is None:
             return Stopped(f"{self._what()}: not open")
-        if not run.ready.poll(-1 if wait else 0):   # one system call on a tick with nothing new (Connection.poll
-            return None                             # makes a selector each time: 5 us)
+        self._asked_at = now
+        if not run.ready.poll(-1 if wait else 0):   # (Connection.poll makes a selector each time: 5 us)
+            return None
         try:
-            return run.pipe.recv()
+            item = run.pipe.recv()
+            self._received += 1
+            return item
         except EOFError:
             run.process.join()
             return Stopped(f"{self._what()}: the tracker stopped (exit code {run.process.exitcode})")
 
     def read(self, now: float) -> list[bytes]:
+        run = self._running
+        if (run is not None and not self._held and not self._ended and not self.video
+                and run.sent.value == self._received and 0.0 <= now - self._asked_at < self.check_seconds):
+            return []   # nothing new, by a memory read: asking the pipe is a system call (2 us, 5% of a tick)
         out = []
         while True:
             if self._held:
@@ -247,7 +263,7 @@ class CameraTransport:
                 continue
             if self._ended:
                 break
-            item = self._next(wait=self.video)   # a video waits for the frames up to `now`; a camera takes what is there
+            item = self._next(self.video, now)   # a video waits for the frames up to `now`; a camera takes what is there
             if item is None:
                 break
             if isinstance(item, Stopped):

@@ -50,6 +50,7 @@ class SourceSettings:
     setup_attempts: int        # ... this many times, then the device counts as lost
     min_visibility: float      # a camera's landmark MediaPipe sees less surely than this is untrusted
     tracker_cores: int         # cores a camera's tracker process keeps to itself (0: it shares the game's)
+    check_seconds: float       # a camera asks its pipe at least this often (a dead tracker noticed)
 
 
 @dataclass

@@ -94,7 +94,8 @@ def parse_spec(text: str, default_baud: dict, default_udp_port: int) -> SensorSp
 def transport_for(spec: SensorSpec, settings: SourceSettings, hid_opener=None, enumerate_fn=None):
     if spec.kind in ("camera", "video"):
         return CameraTransport(spec.camera if spec.kind == "camera" else spec.path, spec.kind == "video",
-                               settings.min_visibility, settings.tracker_cores)
+                               settings.min_visibility, tracker_cores=settings.tracker_cores,
+                               check_seconds=settings.check_seconds)
     if spec.kind in ("skf1-serial", "imu-serial"):
         return SerialTransport(spec.port, spec.baud)
     if spec.kind == "skf1-udp":

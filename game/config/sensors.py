@@ -51,6 +51,7 @@ def load_sensors(path: str | Path = SENSORS_FILE) -> SensorConfig:
         setup_attempts=jc.integer("setup_attempts", 1, 100),
         min_visibility=cam.number("min_visibility", 0, 1),
         tracker_cores=cam.integer("tracker_cores", 0, 1),
+        check_seconds=cam.number("check_seconds", 0, 10, low_open=True),
     )
     estimator = ImuKickParams(
         rest_gyro_dps=est.number("rest_gyro_dps", 0, 1000, low_open=True),

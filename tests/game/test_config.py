@@ -124,6 +124,7 @@ def test_shipped_sensor_file_loads():
     ("min_swing_seconds = 0.15", "min_swing_seconds = 2.0", "estimator.min_swing_seconds: expected less than"),
     ("skf1_port = 39600", "skf1_port = 70000", "udp.skf1_port: expected an integer in [0, 65535]"),
     ("tracker_cores = 1", "tracker_cores = 2", "camera.tracker_cores: expected an integer in [0, 1]"),
+    ("check_seconds = 0.25", "check_seconds = 0", "camera.check_seconds: expected a number in (0, 10]"),
     ("stall_seconds = 0.5", "stall_seconds = 0.5\nstal_seconds = 1", "connection.stal_seconds: unknown key"),
 ])
 def test_bad_sensor_files_name_file_and_key(tmp_path, old, new, message):

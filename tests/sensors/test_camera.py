@@ -22,6 +22,7 @@ from engine.sensors.camera import (
     video_problem,
 )
 from engine.sensors.transports import TransportError
+from game.config import load_sensors
 from tests.support import run_cli
 
 cv2 = pytest.importorskip("cv2")   # the camera extra: the set-up installs it, so CI runs these
@@ -130,19 +131,26 @@ class ScriptedTracker:
 
 
 class CrashingTracker:
-    """A tracker whose process dies at its first frame, as a crash inside MediaPipe's C++ would."""
+    """A tracker whose process dies at its first frame (once `go` is set, if given), as a
+    crash inside MediaPipe's C++ would."""
+
+    def __init__(self, go=None):
+        self.go = go
 
     def track(self, frame):
+        if self.go is not None:
+            self.go.wait()
         os._exit(3)
 
 
 SPAWN = multiprocessing.get_context("spawn")   # the tracker's own kind of process
+SHIPPED = dict(tracker_cores=load_sensors().source.tracker_cores, check_seconds=load_sensors().source.check_seconds)
 
 
 def test_a_camera_never_makes_a_tick_wait_for_its_tracker_which_has_a_core_of_its_own():
     go, asked, cores = SPAWN.Event(), SPAWN.Event(), SPAWN.Queue()
     game = os.sched_getaffinity(0)
-    camera = CameraTransport(0, False, 0.5, tracker=partial(ScriptedTracker, go, cores),
+    camera = CameraTransport(0, False, 0.5, **SHIPPED, tracker=partial(ScriptedTracker, go, cores),
                              capture=partial(scripted_capture, 1, 10.0, asked))
     camera.open()
     try:
@@ -166,7 +174,7 @@ def test_a_camera_never_makes_a_tick_wait_for_its_tracker_which_has_a_core_of_it
 def test_a_video_waits_for_every_frame_up_to_now_and_no_later():
     go = SPAWN.Event()
     go.set()
-    video = CameraTransport("clip.avi", True, 0.5, tracker=partial(ScriptedTracker, go),
+    video = CameraTransport("clip.avi", True, 0.5, **SHIPPED, tracker=partial(ScriptedTracker, go),
                             capture=partial(scripted_capture, 5, 10.0, None))
     video.open()
     try:
@@ -178,7 +186,7 @@ def test_a_video_waits_for_every_frame_up_to_now_and_no_later():
 
 
 def test_a_tracker_that_crashes_is_one_clear_error_and_a_camera_closed_early_stops_its_tracker():
-    crashing = CameraTransport("clip.avi", True, 0.5, tracker=CrashingTracker, capture=partial(scripted_capture, 5, 10.0, None))
+    crashing = CameraTransport("clip.avi", True, 0.5, **SHIPPED, tracker=CrashingTracker, capture=partial(scripted_capture, 5, 10.0, None))
     crashing.open()
     try:
         with pytest.raises(TransportError, match=r"video clip.avi: the tracker stopped \(exit code 3\)"):
@@ -187,13 +195,29 @@ def test_a_tracker_that_crashes_is_one_clear_error_and_a_camera_closed_early_sto
         crashing.close()
     go = SPAWN.Event()
     go.set()
-    busy = CameraTransport("clip.avi", True, 0.5, tracker=partial(ScriptedTracker, go),
+    busy = CameraTransport("clip.avi", True, 0.5, **SHIPPED, tracker=partial(ScriptedTracker, go),
                            capture=partial(scripted_capture, 100_000, 10.0, None))
     busy.open()
     assert len(busy.read(0.05)) == 1
     process = busy._running.process
     busy.close()                                   # a full queue does not keep its process alive
     assert not process.is_alive() and process.exitcode == 0
+
+
+def test_a_camera_asks_its_pipe_only_when_the_tracker_has_sent_or_check_seconds_later():
+    go = SPAWN.Event()
+    camera = CameraTransport(0, False, 0.5, tracker_cores=0, check_seconds=1.0, tracker=partial(CrashingTracker, go),
+                             capture=partial(scripted_capture, 1, 10.0, None))
+    camera.open()
+    try:
+        assert camera.read(0.0) == []            # asked: the tracker waits on its first frame
+        go.set()
+        camera._running.process.join(60)         # it died without a word: nothing sent, its count unmoved ...
+        assert camera.read(0.9) == []            # ... so the pipe is not asked again before check_seconds ...
+        with pytest.raises(TransportError, match=r"camera 0: the tracker stopped \(exit code 3\)"):
+            camera.read(1.0)                     # ... and then the death is seen
+    finally:
+        camera.close()
 
 
 def test_a_frame_with_nobody_is_an_empty_chunk_and_unseen_landmarks_are_untrusted():
