@@ -247,12 +247,12 @@ def _write_clip(motion, name: str, spec, folder: Path, foot: str | None, kick_cl
                 source: str) -> LibraryClip:
     """`motion` (on the runtime skeleton) into the library as `name`, the motion first and
     its entry last, each through a temporary name; `source` says where it came from."""
-    from engine.motion.kinematics import central_velocity
+    from engine.motion.kinematics import point_speed
 
     if foot is None:
         positions, _ = motion_positions(motion, spec.metres_per_unit)
-        speed = {f: float(np.linalg.norm(central_velocity(np.ascontiguousarray(
-            positions[:, motion.skeleton.index(hit_bone(spec, f))]), motion.fps), axis=1).max()) for f in FEET}
+        speed = {f: float(point_speed(positions[:, motion.skeleton.index(hit_bone(spec, f))], motion.fps).max())
+                 for f in FEET}
         foot = max(FEET, key=lambda f: (speed[f], f))
     folder.mkdir(parents=True, exist_ok=True)
     bvh, toml = folder / f"{name}.bvh", folder / f"{name}.toml"

@@ -32,7 +32,7 @@ from components.user import Control, KeyKick, UserStream
 from engine.ball.ballistics import sample_path
 from engine.ecs import FixedStepClock, Input
 from engine.motion.hit_analysis import find_hits
-from engine.motion.kinematics import central_velocity
+from engine.motion.kinematics import point_speed
 from engine.motion.online_hits import FEET
 from engine.motion.placement import wrap_degrees
 from engine.render import renderer as r3d
@@ -255,7 +255,7 @@ def user_curves(match: Match) -> PlotCurves | None:
     best = None
     for foot, joint in FEET:  # the livelier foot is the one kicking
         pos = np.ascontiguousarray(frames[:, joint])
-        speed = np.linalg.norm(central_velocity(pos, fps), axis=1)
+        speed = point_speed(pos, fps)
         if best is None or speed.max() > best[2].max():
             best = (foot, pos[:, 1].copy(), speed)
     assert best is not None  # FEET names two feet

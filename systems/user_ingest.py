@@ -22,14 +22,15 @@ def user_ingest(ctx):
         return
     k = ctx.resource(KickMatcher)
     seats = samples["seat"]
-    for seat in sorted(set(seats.tolist())):   # each user's samples, seats in order
+    present = sorted(set(seats.tolist()))
+    for seat in present:   # each user's samples, seats in order
         user = ctx.find(UserStream.seat, seat)
         if user is None:
             continue  # nobody is driven from this seat: the samples are recorded and ignored
         state = ctx.row_copy(UserStream, user)   # read often per sample: plain attributes, stored back below
         detector = OnlineHitDetector(k.spec.hit, 1.0 / ctx.dt, k.spec.motion_samples, k.leg_length,
                                      k.spec.matching.calibration_seconds, k.spec.facing_seconds, state)
-        mine = samples[seats == seat]
+        mine = samples if len(present) == 1 else samples[seats == seat]   # (the mask costs more than the rest)
         kicks = [kick for t, joints in zip(mine["t"].tolist(), mine["joints"]) for kick in detector.push(t, joints)]
         state.write_back()
         for kick in kicks:

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from engine.motion.hit_analysis import arc_timing, motion_vector
-from engine.motion.kinematics import central_velocity
+from engine.motion.kinematics import point_speed
 from engine.motion.motion_db import MatchWeights, MotionDatabase, side_of
 from engine.motion.placement import wrap_degrees, yaw_degrees
 
@@ -44,9 +44,7 @@ def kick_features(foot: str, foot_pos: np.ndarray, root_pos: np.ndarray, facing:
                   samples: int, scale: float, forward_yaw: float) -> KickFeatures:
     """Features of one S_H of a stream at `fps`: positions (frames, 3) in metres; facing the
     unit (x, z) forward of the kick (held_facing); scale = database leg / user leg."""
-    # Contiguous, so the kernel is the one the detector already uses (no new signature to
-    # compile, or load, at the user's first kick).
-    v_max = float(np.linalg.norm(central_velocity(np.ascontiguousarray(foot_pos), fps), axis=1).max())
+    v_max = float(point_speed(foot_pos, fps).max())
     motion = motion_vector(foot_pos, root_pos, facing, samples) * scale
     timing = arc_timing(foot_pos, fps, samples)
     rel = wrap_degrees(float(yaw_degrees(facing)) - forward_yaw)

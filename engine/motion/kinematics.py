@@ -93,6 +93,25 @@ def keep_bone_lengths(out, source, parents, lengths):
 
 
 @kernel
+def point_speed(positions, fps):
+    """(frames,) a point's speed along its track (frames, 3): the length of central_velocity,
+    computed without its per-frame temporaries (the online detector runs it on every
+    sample of a kick)."""
+    n = positions.shape[0]
+    speed = np.zeros(n)
+    if n < 2:
+        return speed
+    for f in range(n):
+        a, b = max(f - 1, 0), min(f + 1, n - 1)
+        k = fps if b - a == 1 else 0.5 * fps
+        dx = (positions[b, 0] - positions[a, 0]) * k
+        dy = (positions[b, 1] - positions[a, 1]) * k
+        dz = (positions[b, 2] - positions[a, 2]) * k
+        speed[f] = np.sqrt(dx * dx + dy * dy + dz * dz)
+    return speed
+
+
+@kernel
 def central_velocity(positions, fps):
     """d/dt by central differences (one-sided at the ends), per frame, any trailing shape."""
     v = np.empty_like(positions)

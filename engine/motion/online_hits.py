@@ -30,7 +30,7 @@ import numpy as np
 from engine.ecs.jit import kernel
 from engine.motion.hit_analysis import SH_FIRST, SH_LAST, HitParams, hit_numbers, hit_table
 from engine.motion.kick_matching import KickFeatures, kick_features
-from engine.motion.kinematics import central_velocity
+from engine.motion.kinematics import point_speed
 from engine.motion.placement import yaw_degrees
 from engine.motion.pose_features import facing_from_hips, held_facing
 
@@ -142,8 +142,8 @@ class OnlineHitDetector:
         p = self.params
         down = {}  # per foot joint: frames at which the foot is down
         for foot, joint in FEET:
-            pos = np.ascontiguousarray(buf[:, joint])
-            speed = np.linalg.norm(central_velocity(pos, self.fps), axis=1)
+            pos = buf[:, joint]
+            speed = point_speed(pos, self.fps)
             _, _, _, hits, down[joint] = hit_table(pos[:, 1], speed, *self._hit_numbers)
             for a, b in hits[:, SH_FIRST:SH_LAST + 1].tolist():
                 v_max = float(speed[a:b + 1].max())

@@ -5,7 +5,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from engine.motion.bvh import read_bvh
-from engine.motion.kinematics import central_velocity, euler_from_matrix, motion_positions
+from engine.motion.kinematics import central_velocity, euler_from_matrix, motion_positions, point_speed
 from tests.support import ROOT
 
 CLIP = ROOT / "data" / "mocap" / "10_02.bvh"
@@ -72,6 +72,17 @@ def test_central_velocity_of_a_parabola_is_exact_inside():
     p = np.stack([3 * t, -4.9 * t ** 2, np.ones_like(t)], axis=1)
     v = central_velocity(p, 120.0)
     assert np.allclose(v[1:-1, 0], 3.0) and np.allclose(v[1:-1, 1], -9.8 * t[1:-1]) and np.allclose(v[:, 2], 0)
+
+
+def test_point_speed_is_the_length_of_central_velocity_to_the_bit_on_a_real_toe():
+    motion = read_bvh(CLIP)
+    toe = motion.skeleton.names.index("RightToeBase")
+    track = motion_positions(motion, 0.05644)[0][:, toe]     # a strided view, as the online detector passes
+    assert np.array_equal(point_speed(track, 120.0), np.linalg.norm(central_velocity(np.ascontiguousarray(track), 120.0),
+                                                                     axis=1))
+    t = np.arange(3) / 120.0
+    line = np.stack([3 * t, 4 * t, 0 * t], axis=1)            # 5 m/s along a line: ends one-sided, exact
+    assert np.allclose(point_speed(line, 120.0), 5.0) and point_speed(line[:1], 120.0).tolist() == [0.0]
 
 
 def test_rotations_between_turn_each_direction_onto_the_other_even_when_opposite():

@@ -15,7 +15,7 @@ import numpy as np
 
 from engine.motion.bvh import read_bvh
 from engine.motion.hit_analysis import find_hits
-from engine.motion.kinematics import central_velocity, motion_positions
+from engine.motion.kinematics import central_velocity, motion_positions, point_speed
 from engine.motion.motion_edit import crop, mirror, turn
 from engine.sensors.imu_kicks import G
 
@@ -49,7 +49,7 @@ def real_kick(clip: str = "10_01", frames=(1, 801), mirrored: bool = False, degr
     fps = 1.0 / motion.frame_time
     from game.config import load_motions
     params = load_motions().hit
-    speed = np.linalg.norm(central_velocity(np.ascontiguousarray(pos[:, toe]), fps), axis=1)
+    speed = point_speed(pos[:, toe], fps)
     hits = find_hits(pos[:, toe, 1], speed, params)[2]
     best = max(hits, key=lambda h: speed[h.S_H[0]:h.S_H[1] + 1].max())
     return Kick(fps, pos, rot, names, toe, best.S_H, float(speed[best.S_H[0]:best.S_H[1] + 1].max()), foot)
