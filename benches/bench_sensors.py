@@ -227,8 +227,8 @@ def ticks_beside_a_tracker(pairs: int = 60, ticks: int = 500, fps: float = 30.0)
         time.sleep(0.1)
         camera.read(time.perf_counter())   # what was sent before it stopped
         read_us = per_call(lambda: camera.read(time.perf_counter()), inner=10_000, repeats=5)[0] * 1e6
-        os.kill(tracker, signal.SIGCONT)
     finally:
+        os.kill(tracker, signal.SIGCONT)   # (a frozen tracker would never see close's stop)
         camera.close()
     pair = np.median(beside, axis=1) / np.median(without, axis=1)
     everything_beside, everything_without = np.concatenate(beside), np.concatenate(without)

@@ -30,7 +30,7 @@ def user_ingest(ctx):
         state = ctx.row_copy(UserStream, user)   # read often per sample: plain attributes, stored back below
         detector = OnlineHitDetector(k.spec.hit, 1.0 / ctx.dt, k.spec.motion_samples, k.leg_length,
                                      k.spec.matching.calibration_seconds, k.spec.facing_seconds, state)
-        mine = samples if len(present) == 1 else samples[seats == seat]   # (the mask costs more than the rest)
+        mine = samples if len(present) == 1 else samples[seats == seat]   # (one seat, the usual case: no mask)
         kicks = [kick for t, joints in zip(mine["t"].tolist(), mine["joints"]) for kick in detector.push(t, joints)]
         state.write_back()
         for kick in kicks:
