@@ -241,15 +241,15 @@ class SystemContext:
 
     def row_view(self, component: type[Component], entity: int) -> Any:
         """One entity's row of a written component as attributes (see engine.ecs.storage.RowView)."""
-        return self.store(component).row_view(self._row_of(component, entity))
+        return self.store(component).row_view(self.row_of(component, entity))
 
     def row_copy(self, component: type[Component], entity: int) -> Any:
         """One entity's row of a written component as plain attributes, stored back by its
         `write_back()` (see engine.ecs.storage.RowCopy)."""
-        return RowCopy(self.store(component), self._row_of(component, entity))
+        return RowCopy(self.store(component), self.row_of(component, entity))
 
-    def _row_of(self, component: type[Component], entity: int) -> int:
-        """rows_of for one entity, without the arrays."""
+    def row_of(self, component: type[Component], entity: int) -> int:
+        """rows_of for one entity, without the arrays (for a kernel over one row)."""
         self._check(component)
         store = self.world.store(component)
         slot = int(entity) & INDEX_MASK

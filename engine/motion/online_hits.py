@@ -22,7 +22,6 @@ motion as measured, so a small user's slow step, scaled up, is no kick.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -54,7 +53,8 @@ class UserKick:
 
 class DetectorState:
     """The detector's whole state, as plain attributes. The game keeps it in a component
-    row instead (components.user.UserStream, through a RowView) so snapshots carry it."""
+    row instead, so snapshots carry it (components.user.UserStream: its samples taken by
+    take_stream_samples on the columns, the analysis given the row as a RowCopy)."""
 
     def __init__(self, window_frames: int, forward_yaw: float | None = None):
         self.frames = np.zeros((window_frames, len(JOINTS), 3))
@@ -88,19 +88,19 @@ class OnlineHitDetector:
         """One sample: joints (5, 3) in metres, Y up, in JOINTS order. Returns kicks now final."""
         s = self.s
         joints = np.asarray(joints, np.float64)
-        if joints.shape != (len(JOINTS), 3) or not math.isfinite(t):
+        if joints.shape != (len(JOINTS), 3):
             s.rejected += 1
             return []
-        taken, s.count, s.base, s.start_time, s.last_time = take_sample(
-            float(t), joints, s.frames, s.last_joints, bool(s.has_last), int(s.count), int(s.base),
-            float(s.start_time), float(s.last_time), self.fps)
-        if taken == REJECTED:
-            s.rejected += 1
-            return []
-        s.has_last = True
-        return self._calibrate_and_detect() if taken == APPENDED else []
+        half, threshold = analysis_gate(self.params)
+        _, due, s.has_last, s.count, s.base, s.start_time, s.last_time, s.rejected = take_samples(
+            np.array([float(t)]), joints[None], s.frames, s.last_joints, bool(s.has_last), int(s.count), int(s.base),
+            float(s.start_time), float(s.last_time), int(s.rejected), self.fps, float(s.scale), int(s.reported_left),
+            int(s.reported_right), half, threshold)
+        return self.analyse() if due else []
 
-    def _calibrate_and_detect(self) -> list[UserKick]:
+    def analyse(self) -> list[UserKick]:
+        """After a sample that asked for it (take_samples): calibrate from the stance, or cut
+        the kicks now final."""
         s = self.s
         if s.scale == 0.0:
             if s.base + s.count < self.calibration_frames:
@@ -122,16 +122,13 @@ class OnlineHitDetector:
 
     def _may_have_new_hit(self) -> bool:
         """Whether some foot may have a hit not reported yet (may_have_new_hit)."""
-        s, p = self.s, self.params
-        return may_have_new_hit(s.frames, int(s.count), self._analysed_from(), int(s.reported_left) - int(s.base),
-                                int(s.reported_right) - int(s.base), p.height_smoothing_frames // 2, float(s.scale),
-                                p.height_threshold)
+        s = self.s
+        half, threshold = analysis_gate(self.params)
+        return may_have_new_hit(s.frames, int(s.count), int(s.reported_left) - int(s.base),
+                                int(s.reported_right) - int(s.base), half, float(s.scale), threshold)
 
     def _analysed_from(self) -> int:
-        """The buffer row the analysis starts at. Only the newest half of the window is
-        analysed: it is what the buffer keeps after sliding (two seconds at 120 Hz), and a
-        kick with its settling time is well under one."""
-        return max(0, self.s.count - self.capacity // 2)
+        return analysed_from(int(self.s.count), self.capacity)
 
     def _detect(self) -> list[UserKick]:
         s = self.s
@@ -170,6 +167,54 @@ class OnlineHitDetector:
 
 
 REJECTED, NO_NEW_FRAME, APPENDED = -1, 0, 1   # what take_sample did with a sample
+
+
+def analysis_gate(params: HitParams) -> tuple[int, float]:
+    """may_have_new_hit's numbers: the height smoothing's half width, the height threshold."""
+    return params.height_smoothing_frames // 2, params.height_threshold
+
+
+@kernel
+def analysed_from(count, capacity):
+    """The window row the analysis starts at. Only the newest half of the window is
+    analysed: it is what the window keeps after sliding (two seconds at 120 Hz), and a
+    kick with its settling time is well under one."""
+    return max(0, count - capacity // 2)
+
+
+@kernel
+def take_samples(ts, joints, frames, last_joints, has_last, count, base, start_time, last_time, rejected, fps, scale,
+                 reported_left, reported_right, half, threshold):
+    """Samples (times ts, joints (n, 5, 3)) into the window in order (take_sample; one with
+    a time that is not finite is rejected too), until one whose new frame asks for the
+    analysis: the stream is not calibrated yet (scale 0), or some foot may have a hit not
+    reported yet (may_have_new_hit; most samples come between kicks). Returns (samples
+    taken, whether the last asks for the analysis, has_last, count, base, start_time,
+    last_time, rejected)."""
+    for k in range(ts.shape[0]):
+        taken = REJECTED
+        if np.isfinite(ts[k]):
+            taken, count, base, start_time, last_time = take_sample(ts[k], joints[k], frames, last_joints, has_last,
+                                                                    count, base, start_time, last_time, fps)
+        if taken == REJECTED:
+            rejected += 1
+            continue
+        has_last = True
+        if taken == APPENDED and (scale == 0.0 or may_have_new_hit(frames, count, reported_left - base,
+                                                                   reported_right - base, half, scale, threshold)):
+            return k + 1, True, has_last, count, base, start_time, last_time, rejected
+    return ts.shape[0], False, has_last, count, base, start_time, last_time, rejected
+
+
+@kernel
+def take_stream_samples(ts, joints, row, frames, last_joints, has_last, count, base, start_time, last_time, rejected,
+                        scale, reported_left, reported_right, fps, half, threshold):
+    """take_samples on row `row` of a stream's columns (components.user.UserStream's), in
+    place: (samples taken, whether the last asks for the analysis)."""
+    taken, due, has_last[row], count[row], base[row], start_time[row], last_time[row], rejected[row] = take_samples(
+        ts, joints, frames[row], last_joints[row], has_last[row], count[row], base[row], start_time[row], last_time[row],
+        rejected[row], fps, scale[row], reported_left[row], reported_right[row], half, threshold)
+    return taken, due
 
 
 @kernel
@@ -220,12 +265,13 @@ def _appended(frames, count, base, frame):
 
 
 @kernel
-def may_have_new_hit(frames, count, lo, left_reported, right_reported, half, scale, threshold):
+def may_have_new_hit(frames, count, left_reported, right_reported, half, scale, threshold):
     """Whether some foot may have a hit not reported yet (its last reported S_H frame is on
-    window row left_reported or right_reported; rows from `lo` are analysed), so the analysis
-    runs only then (most samples come between kicks): a new hit's first F_H comes after the
-    foot's reported frame, and as a height smoothed over 2 half + 1 frames it is at least
-    `threshold`, so some frame within `half` of it is that high."""
+    window row left_reported or right_reported), so the analysis runs only then: a new
+    hit's first F_H comes after the foot's reported frame, and as a height smoothed over
+    2 half + 1 frames it is at least `threshold`, so some frame within `half` of it (and
+    in the analysed rows, analysed_from) is that high."""
+    lo = analysed_from(count, frames.shape[0])
     for joint, reported in ((LEFT_FOOT, left_reported), (RIGHT_FOOT, right_reported)):
         for row in range(max(lo, reported + 1 - half), count):
             if frames[row, joint, 1] * scale >= threshold:

@@ -6,7 +6,16 @@ import pytest
 from components.user import USER_WINDOW_FRAMES
 from engine.motion import motion_db
 from engine.motion.kick_matching import match_kick
-from engine.motion.online_hits import APPENDED, NO_NEW_FRAME, REJECTED, DetectorState, OnlineHitDetector, take_sample
+from engine.motion.online_hits import (
+    APPENDED,
+    NO_NEW_FRAME,
+    REJECTED,
+    DetectorState,
+    OnlineHitDetector,
+    analysis_gate,
+    take_sample,
+    take_stream_samples,
+)
 from game.config import load_motions
 
 
@@ -184,22 +193,25 @@ def test_a_kick_is_matched_within_4_ticks_of_its_foot_coming_down(setup, rate):
 
 def test_the_analysis_runs_only_while_a_new_kick_may_be_there_and_cuts_the_same_kicks(setup, monkeypatch):
     """The detector skips its analysis when no foot has been high enough since its last
-    reported kick (OnlineHitDetector._may_have_new_hit): on every stance kick, jittery at
-    30 Hz, the kicks it reports are those of the analysis run on every sample, and the
+    reported kick (may_have_new_hit, in take_samples): on every stance kick, jittery at
+    30 Hz, the kicks it reports are those of the analysis run after every sample, and the
     analysis runs on fewer than half of the samples."""
     spec, db = setup
     runs = {"analysed": 0}
-    detect_every_sample = OnlineHitDetector._detect
+    detect_every_sample, gated_push = OnlineHitDetector._detect, OnlineHitDetector.push
 
     def counted(self):
         runs["analysed"] += 1
         return detect_every_sample(self)
 
+    def push_then_analyse(self, t, j):   # once calibrated, the analysis after every sample, due or not
+        return gated_push(self, t, j) + (detect_every_sample(self) if self.s.scale else [])
+
     for clip in ALL_STANCE_KICKS:
         times, joints = stream_of(db, clip, rate=30.0)
         joints = joints + np.random.default_rng(3).normal(0.0, 0.01, joints.shape)
         with monkeypatch.context() as m:
-            m.setattr(OnlineHitDetector, "_may_have_new_hit", lambda self: True)
+            m.setattr(OnlineHitDetector, "push", push_then_analyse)
             _, always = detect(spec, db, times, joints)
         runs["analysed"] = 0
         with monkeypatch.context() as m:
@@ -210,6 +222,37 @@ def test_the_analysis_runs_only_while_a_new_kick_may_be_there_and_cuts_the_same_
         assert all(np.array_equal(a.features.motion, b.features.motion) for a, b in zip(gated, always))
         assert len(always) == 1
         assert runs["analysed"] < 0.5 * len(times), (clip, runs["analysed"], len(times))
+
+
+def test_a_stream_row_taken_in_batches_by_the_kernel_is_the_detector_fed_sample_by_sample(setup):
+    """The game's way (systems/user_ingest): a tick's samples into the stream's row of
+    columns by take_stream_samples, the detector only from a sample that asks for the
+    analysis; the same kicks and the same state as push on every sample, with two bad
+    samples (a time that goes back, a NaN time) in the stream."""
+    spec, db = setup
+    times, joints = stream_of(db, "10_02", rate=30.0)
+    times, joints = np.insert(times, [40, 90], [times[39] - 0.5, np.nan]), np.insert(joints, [40, 90], joints[0], axis=0)
+    one, by_push = detect(spec, db, times, joints)
+    det, _ = detect(spec, db, times[:0], joints[:0])
+    s = det.s
+    names = ("frames", "last_joints", "has_last", "count", "base", "start_time", "last_time", "rejected", "scale",
+             "reported_left", "reported_right")
+    columns = [np.array([getattr(s, n)]) for n in names]
+    by_batch, half, threshold = [], *analysis_gate(spec.hit)
+    for lo in range(0, times.shape[0], 3):   # three samples a tick
+        t, j = times[lo:lo + 3], joints[lo:lo + 3]
+        taken, due = take_stream_samples(t, j, 0, *columns, 120.0, half, threshold)
+        if due:
+            for n, c in zip(names, columns):
+                setattr(s, n, c[0] if c.ndim > 1 else c[0].item())
+            by_batch += det.analyse() + [k for tk, jk in zip(t[taken:], j[taken:]) for k in det.push(tk, jk)]
+            for n, c in zip(names, columns):
+                c[0] = getattr(s, n)
+    assert [(k.foot, k.first_frame, k.last_frame, k.final_frame, k.v_max) for k in by_batch] == \
+        [(k.foot, k.first_frame, k.last_frame, k.final_frame, k.v_max) for k in by_push] and len(by_push) == 1
+    assert [c[0].item() if c.ndim == 1 else None for c in columns][2:] == \
+        [getattr(one.s, n) for n in names[2:]] and one.s.rejected == 2
+    assert np.array_equal(columns[0][0], one.s.frames)
 
 
 def test_samples_are_resampled_onto_the_frame_grid_and_a_full_window_keeps_its_newer_half():
