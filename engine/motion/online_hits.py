@@ -133,20 +133,13 @@ class OnlineHitDetector:
     def _detect(self) -> list[UserKick]:
         s = self.s
         lo = self._analysed_from()
-        buf = s.frames[lo:s.count] * s.scale   # at the database's body size: cut as its clips are
         newest = s.count - 1 - lo
-        found = []  # (foot, joint, S_H, v_max at the database's size) of both feet
-        p = self.params
-        down = {}  # per foot joint: frames at which the foot is down
-        for foot, joint in FEET:
-            pos = buf[:, joint]
-            speed = point_speed(pos, self.fps)
-            _, _, _, hits, down[joint] = hit_table(pos[:, 1], speed, *self._hit_numbers)
-            for a, b in hits[:, SH_FIRST:SH_LAST + 1].tolist():
-                v_max = float(speed[a:b + 1].max())
-                # ... and a kick also as the user moved: a small user's slow step scaled up is none.
-                if v_max >= p.min_peak_speed * s.scale and pos[a:b + 1, 1].max() >= p.height_threshold * s.scale:
-                    found.append((foot, joint, (a, b), v_max))
+        sections, peaks, feet_down = feet_sections(s.frames, lo, int(s.count), float(s.scale), self.fps,
+                                                   *self._hit_numbers)
+        found = [("left" if joint == LEFT_FOOT else "right", joint, (a, b), v_max)
+                 for (joint, a, b), v_max in zip(sections.tolist(), peaks.tolist())]
+        down = {LEFT_FOOT: feet_down[0], RIGHT_FOOT: feet_down[1]}
+        buf = None   # the window at the database's body size, for a kick now final
         out = []
         for foot, joint, (a, b), v_max in found:
             first, last = s.base + lo + a, s.base + lo + b
@@ -158,12 +151,43 @@ class OnlineHitDetector:
             setattr(s, reported, last)
             if any(f != foot and g0 <= b and a <= g1 and v > v_max for f, _, (g0, g1), v in found):
                 continue  # the other foot's overlapping section is faster: this is the plant step
+            if buf is None:
+                buf = s.frames[lo:s.count] * s.scale
             facing = held_facing(facing_from_hips(buf[:a + 1, LEFT_HIP], buf[:a + 1, RIGHT_HIP]), a, self.facing_frames)
             features = kick_features(foot, buf[a:b + 1, joint], buf[a:b + 1, ROOT], facing, self.fps,
                                      self.samples, 1.0, s.forward_yaw)
             out.append(UserKick(foot=foot, first_frame=first, last_frame=last, final_frame=s.base + lo + newest,
                                 v_max=v_max / s.scale, features=features))
         return out
+
+
+@kernel
+def feet_sections(frames, lo, count, scale, fps, height_smoothing, speed_smoothing, height_threshold, min_peak_speed,
+                  merge_frames, max_gap, epsilon, landed_height, landed_speed):
+    """Both feet's S_H in window rows [lo, count), cut at the database's body size (the
+    rows times `scale`, as its clips are), that are kicks also as the user moved: a small
+    user's slow step, scaled up, is none. Returns (foot joint, first, last row from lo)
+    (n, 3), the left foot's first; their peak speeds (at the database's size); the rows
+    at which each foot (left, right) is down (2, rows)."""
+    rows = count - lo
+    sections, peaks = np.empty((2 * rows, 3), np.int64), np.empty(2 * rows)
+    down = np.zeros((2, rows), np.bool_)
+    n = 0
+    for f in range(2):
+        joint = LEFT_FOOT if f == 0 else RIGHT_FOOT
+        pos = frames[lo:count, joint] * scale
+        speed = point_speed(pos, fps)
+        _, _, _, hits, foot_down = hit_table(pos[:, 1], speed, height_smoothing, speed_smoothing, height_threshold,
+                                             min_peak_speed, merge_frames, max_gap, epsilon, landed_height,
+                                             landed_speed)
+        down[f, :] = foot_down
+        for h in range(hits.shape[0]):
+            a, b = hits[h, SH_FIRST], hits[h, SH_LAST]
+            v_max = speed[a:b + 1].max()
+            if v_max >= min_peak_speed * scale and pos[a:b + 1, 1].max() >= height_threshold * scale:
+                sections[n, 0], sections[n, 1], sections[n, 2], peaks[n] = joint, a, b, v_max
+                n += 1
+    return sections[:n], peaks[:n], down
 
 
 REJECTED, NO_NEW_FRAME, APPENDED = -1, 0, 1   # what take_sample did with a sample
