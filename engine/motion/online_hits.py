@@ -83,6 +83,7 @@ class OnlineHitDetector:
             raise ValueError("the stream window must hold at least two calibration periods")
         self._lookahead = params.height_smoothing_frames // 2 + 1
         self._hit_numbers = hit_numbers(params)
+        self._gate = analysis_gate(params)
 
     def push(self, t: float, joints: np.ndarray) -> list[UserKick]:
         """One sample: joints (5, 3) in metres, Y up, in JOINTS order. Returns kicks now final."""
@@ -91,11 +92,10 @@ class OnlineHitDetector:
         if joints.shape != (len(JOINTS), 3):
             s.rejected += 1
             return []
-        half, threshold = analysis_gate(self.params)
         _, due, s.has_last, s.count, s.base, s.start_time, s.last_time, s.rejected = take_samples(
             np.array([float(t)]), joints[None], s.frames, s.last_joints, bool(s.has_last), int(s.count), int(s.base),
             float(s.start_time), float(s.last_time), int(s.rejected), self.fps, float(s.scale), int(s.reported_left),
-            int(s.reported_right), half, threshold)
+            int(s.reported_right), *self._gate)
         return self.analyse() if due else []
 
     def analyse(self) -> list[UserKick]:
@@ -118,12 +118,14 @@ class OnlineHitDetector:
                                                                    stance[:, RIGHT_HIP]).mean(axis=0)))
                 s.forward_known = True
             s.reported_left = s.reported_right = s.base + s.count - 1  # nothing from the stance
-        return self._detect() if self._may_have_new_hit() else []
+            if not self._may_have_new_hit():   # (take_samples asked before there was a scale to gate by)
+                return []
+        return self._detect()
 
     def _may_have_new_hit(self) -> bool:
         """Whether some foot may have a hit not reported yet (may_have_new_hit)."""
         s = self.s
-        half, threshold = analysis_gate(self.params)
+        half, threshold = self._gate
         return may_have_new_hit(s.frames, int(s.count), int(s.reported_left) - int(s.base),
                                 int(s.reported_right) - int(s.base), half, float(s.scale), threshold)
 
