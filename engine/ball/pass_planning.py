@@ -54,7 +54,8 @@ def closest_candidate(contacts: np.ndarray, foot_velocities: np.ndarray, gain: f
     later point is farther than the horizontal distance now. And it skips, in one exact
     flight, the ticks in which it cannot come within the best distance so far
     (`ticks_out_of_reach`). The candidates are tried from the last (the fastest foot,
-    usually the closest) so that distance is small early.
+    usually the closest) so that distance is small early, and one whose whole path passes
+    farther than it (path_miss) is not flown at all.
     """
     decay, ph = np.exp(-phys.drag * dt), phi(phys.drag, dt)
     best_i, best_step, best_d = -1, -1, np.inf
@@ -65,6 +66,8 @@ def closest_candidate(contacts: np.ndarray, foot_velocities: np.ndarray, gain: f
         p = ball_centre(contacts[i], foot_velocities[i], phys.radius)
         for a in range(3):
             v[a] = gain * foot_velocities[i, a]
+        if path_miss(p, v, target, phys) > best_d + RAY_SLACK:
+            continue   # its whole path passes farther than the best so far
         s = 1
         while s <= max_steps:
             # advance(p, v, ...) written out: this loop is hot, and array arguments cost.
@@ -100,6 +103,31 @@ def ticks_out_of_reach(gap: float, height: float, v: np.ndarray, phys: BallPhysi
     return int(min(gap / (top * dt), 1e9))
 
 
+@kernel
+def path_miss(p: np.ndarray, v: np.ndarray, target: np.ndarray, phys: BallPhysics) -> float:
+    """How near (m, on the ground plane) a ball at p moving at v can ever come to `target`:
+    its horizontal path is a ray along (v_x, v_z) (drag and bounces change the speed, not
+    the direction), or, off the net, that ray up to the net and then a ray back from it
+    (only v_x turns, by net_restitution). No point of the path in space is nearer."""
+    near = ray_miss(p[0], p[2], v[0], v[2], target)
+    if phys.net_height > 0.0 and v[0] * (phys.net_x - p[0]) > 0.0:
+        z = p[2] + (phys.net_x - p[0]) / v[0] * v[2]
+        near = min(near, ray_miss(phys.net_x, z, -phys.net_restitution * v[0], v[2], target))
+    return near
+
+
+@kernel
+def ray_miss(x: float, z: float, vx: float, vz: float, target: np.ndarray) -> float:
+    """The distance on the ground plane from `target` to the ray from (x, z) along (vx, vz)."""
+    dx, dz = target[0] - x, target[2] - z
+    vv = vx * vx + vz * vz
+    along = (dx * vx + dz * vz) / vv if vv > 0.0 else 0.0
+    if along > 0.0:
+        dx, dz = dx - along * vx, dz - along * vz
+    return float(np.sqrt(dx * dx + dz * dz))
+
+
+RAY_SLACK = 1e-9  # m: ray_miss's rounding against the flown path's, so a skipped candidate could never have won
 SKIP_EVENTS = 64  # bounces and net contacts a skipped stretch may hold (a ball lies still long before)
 
 

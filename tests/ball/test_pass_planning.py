@@ -7,7 +7,16 @@ import pytest
 
 from components.rally import KickClass
 from engine.ball.ballistics import sample_path
-from engine.ball.pass_planning import PassPlan, SolvedTimes, ball_centre, choose, plan_pass, solve_nearest_time, ticks_out_of_reach
+from engine.ball.pass_planning import (
+    PassPlan,
+    SolvedTimes,
+    ball_centre,
+    choose,
+    path_miss,
+    plan_pass,
+    solve_nearest_time,
+    ticks_out_of_reach,
+)
 from engine.ball.trajectory import MEMO_SLOTS, FirstBounceMemo, Rule, SolveFailure
 from engine.motion import motion_db
 from game.config import load_motions, load_sport
@@ -77,6 +86,33 @@ def test_the_closest_candidate_is_the_brute_force_one_over_the_net_and_on_the_gr
             window = db.hit_window(hit, facing, stand)
             miss, row, ticks = brute_force_choice(window, np.array(target), gain, phys, 480)
             assert choose(window, target, gain, phys, DT, 480) == (row, ticks, pytest.approx(miss, abs=1e-9)), (hit, target)
+
+
+def test_a_path_miss_is_what_the_ground_plane_gives_and_no_flown_ball_comes_nearer(setup):
+    """path_miss bounds how near a ball can come, so closest_candidate may skip a launch whose
+    bound is past its best: known answers (a ball kicked at the point, one kicked away, one
+    that the net sends back towards a point behind it), and over many flown balls (drag,
+    bounces, the net) no tick of a path is nearer than its bound."""
+    sport, _ = setup
+    phys = sport.physics
+    net = phys.net_x
+    assert path_miss(np.array([net - 5.0, 0.3, 0.0]), np.array([4.0, 3.0, 0.0]), np.array([net - 2.0, 0.0, 0.0]),
+                     phys) == pytest.approx(0.0)
+    assert path_miss(np.array([net - 5.0, 0.3, 1.0]), np.array([-4.0, 3.0, 0.0]), np.array([net - 2.0, 0.0, 4.0]),
+                     phys) == pytest.approx(np.hypot(3.0, 3.0))
+    into_net = np.array([net - 3.0, 0.3, 0.0]), np.array([8.0, 0.5, 2.0])   # low: it meets the net at z = 0.75
+    behind = np.array([net - 0.3, 0.11, 0.75 + 0.075 / phys.net_restitution])   # on its way back, 0.3 m from the net
+    assert path_miss(*into_net, behind, phys) == pytest.approx(0.0, abs=1e-12)
+    assert path_miss(*into_net, behind, phys._replace(net_height=0.0)) > 0.4   # no net: it flies on past
+    path, _ = sample_path(*into_net, phys, DT, 240)   # (and it does come back there off the net)
+    assert path[:, 0].max() <= net + 1e-9 and np.hypot(*(path[:, [0, 2]] - behind[[0, 2]]).T).min() < 0.01
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        p = np.array([net + rng.uniform(-6.0, 6.0), rng.uniform(0.11, 1.5), rng.uniform(-4.0, 4.0)])
+        v = rng.uniform(-12.0, 12.0, 3)
+        target = np.array([net + rng.uniform(-6.0, 6.0), rng.uniform(0.0, 2.0), rng.uniform(-4.0, 4.0)])
+        path, _ = sample_path(p, v, phys, DT, 480)
+        assert np.linalg.norm(path - target, axis=1).min() >= path_miss(p, v, target, phys) - 1e-9
 
 
 def test_a_request_asked_again_at_other_times_is_answered_as_afresh_and_solved_once_per_time(setup):
