@@ -319,8 +319,7 @@ class MotionDatabase:
 
     def nearest_variant(self, clip: int, direction: float) -> int:
         """The clip's directional variant whose direction is nearest `direction` (degrees)."""
-        gap = np.abs(wrap_degrees(self._variant_directions[clip] - direction))
-        return int(self._variant_rows[clip][np.argmin(gap)])
+        return int(nearest_direction(self._variant_rows[clip], self._variant_directions[clip], float(direction)))
 
     def hit_window(self, hit: int, facing_yaw: float, stand_xz):
         """The hit bone over a hit's S_B, placed in the world (see `placed`)."""
@@ -338,6 +337,19 @@ class MotionDatabase:
         sk = m.skeleton
         px, pz = (sk.channel_slices()[0].start + sk.channels[0].index(a) for a in ("Xposition", "Zposition"))
         return turn(m, float(self.variants.yaw[variant]), (float(m.values[0, px]), float(m.values[0, pz])))
+
+
+@kernel
+def nearest_direction(rows: np.ndarray, directions: np.ndarray, direction: float) -> int:
+    """The row whose direction (degrees) is nearest `direction` (ties: the first): a kick asks
+    it once for its variant, on the planner's path, where an array's worth of numpy calls costs
+    ten times the search."""
+    best, best_gap = -1, np.inf
+    for k in range(rows.shape[0]):
+        gap = abs(wrap_degrees(directions[k] - direction))
+        if gap < best_gap:
+            best, best_gap = rows[k], gap
+    return best
 
 
 # -- building -----------------------------------------------------------------------

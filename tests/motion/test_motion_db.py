@@ -41,6 +41,15 @@ def test_counts_and_variants(db, spec):
     assert np.all(db.clips.derived[db.hits.clip[db.hits.kick_class == 0]])  # every toss is a derived, slower kick
 
 
+def test_the_nearest_variant_is_the_nearest_direction_across_the_wrap(db):
+    rows = np.flatnonzero(db.variants.clip == 2)
+    row_at = {float(d): int(r) for r, d in zip(rows, db.variants.direction[rows])}   # every 45 degrees
+    assert db.nearest_variant(2, 30.0) == row_at[45.0]
+    assert db.nearest_variant(2, -170.0) == row_at[180.0]      # 10 degrees away, across the wrap
+    assert db.nearest_variant(2, 530.0) == row_at[180.0]       # 530 = 170: any turn, wrapped
+    assert db.nearest_variant(2, 22.5) == row_at[0.0]          # a tie: the first of them
+
+
 def test_classes_follow_the_speed_thresholds(db, spec):
     for v, k in zip(db.hits.v_max, db.hits.kick_class):
         top = spec.classes[k][1]
