@@ -33,8 +33,8 @@ from components.players import HIT, DrawnPose, HitPlan, KickLift, Player, PoseSt
 from components.rally import PLAY, SERVE, KickClass, PassPlanned, PlanBudget, PlayerNumber, Rally, RallyRules
 from components.user import KickChoice
 from engine.ball.ballistics import BallPhysics, sample_path
-from engine.ball.pass_planning import ContactModel, SolvedTimes, ball_centre, choose, plan_pass, solve_nearest_time
-from engine.ball.trajectory import FirstBounceMemo, FlightChoice, SolveFailure
+from engine.ball.pass_planning import ContactModel, FlightRequest, SolvedTimes, ball_centre, choose, nearest_time, plan_pass
+from engine.ball.trajectory import FirstBounceMemo, FlightChoice, SolveFailure, Status
 from engine.ecs import system
 from engine.ecs.jit import kernel
 from engine.motion.foot_ik import FootTables
@@ -42,7 +42,7 @@ from engine.motion.motion_db import placed_joint
 from engine.motion.motion_tables import MotionTables
 from engine.motion.motion_warp import lift_pops, reachable_lift
 from engine.motion.placement import HitWindow, root_at, turned_vectors, wrap_degrees, yaw_degrees
-from engine.motion.planned_bodies import PLAYING, QUEUED, PlannedBodies, least_clearance_of
+from engine.motion.planned_bodies import PLAYING, QUEUED, least_clearance
 
 
 class _Players:
@@ -531,13 +531,13 @@ def _serve(ctx, m: _Match, match: int, r) -> None:
     target = plan.trajectory.target
     if winner:   # an ace: aimed beside the receiver, who lets it pass
         target = _beside(m.ground(receiver), target, tables.playback.winner_miss)
-    solve_at = _flight_solver(ctx, plan.trajectory.p0, target, lead, s.kick_class,   # (step 4 as plan_pass solved it)
+    request = _flight_request(ctx, plan.trajectory.p0, target, lead, s.kick_class,   # (step 4 as plan_pass solved it)
                               s.window.velocities[plan.launch_frame])
-    found = solve_at(plan.travel_ticks) if winner else (plan.travel_ticks, plan.trajectory)
+    found = request.solve(plan.travel_ticks) if winner else (plan.travel_ticks, plan.trajectory)
     if isinstance(found, SolveFailure):   # no ace beside the receiver: the serve is played to her
         winner, found = False, (plan.travel_ticks, plan.trajectory)
     _, (travel, trajectory) = _clearest(ctx, m, (server.number, s.hit, -1 if winner else receiver, recv,
-                                                 plan.receiver_frame, lift), launch, found, solve_at)
+                                                 plan.receiver_frame, lift), launch, found, request)
     ball = ctx.row_view(Ball, r.ball)
     ball.in_flight = False  # held by the server's pending hit
     ball.dead = False
@@ -621,30 +621,26 @@ def _planned_reception(ctx, m: _Match, r, passer: Touch, recv: Kicker, lead: int
         p_h2 = _beside(m.ground(receiver), p_h2, ctx.resource(MotionTables).playback.winner_miss)
     here = HitWindow(np.array([r.launch_bone]), np.array([r.launch_foot_velocity]))
     _, ticks, _ = choose(here, p_h2, gain, phys, ctx.dt, longest)
-    solve_at = _flight_solver(ctx, np.array(r.launch_point), p_h2, lead, kick_class, np.array(r.launch_foot_velocity))
-    found = solve_at(ticks)
+    request = _flight_request(ctx, np.array(r.launch_point), p_h2, lead, kick_class, np.array(r.launch_foot_velocity))
+    found = request.solve(ticks)
     if isinstance(found, SolveFailure):
         return None
     gap, found = _clearest(ctx, m, (passer.number, r.next_hit, -1 if winner else receiver, recv, f_h2, lift),
-                           r.launch_tick, found, solve_at)
+                           r.launch_tick, found, request)
     return gap, recv, lift, f_h2, found
 
 
-def _flight_solver(ctx, p0: np.ndarray, target: np.ndarray, lead: int, kick_class: KickClass, direction: np.ndarray):
-    """Step 4 for one launch and target: preferred ticks -> the exact flight nearest them
+def _flight_request(ctx, p0: np.ndarray, target: np.ndarray, lead: int, kick_class: KickClass,
+                    direction: np.ndarray) -> FlightRequest:
+    """Step 4 for one launch and target: asked at preferred ticks, the exact flight nearest them
     (solve_nearest_time) within the kick class's window and no sooner than `lead` ticks,
     each flight time solved once (the body check's retries ask again with other times), the
     first-bounce times of each once in the world (FirstBounceMemo: every ground kick shares them)."""
     rules, flight, phys = ctx.resource(RallyRules), ctx.resource(FlightChoice), ctx.resource(BallPhysics)
     min_ticks, max_ticks, apex = _window(ctx, kick_class)
-    solved, memo = SolvedTimes.up_to(max_ticks), ctx.resource(FirstBounceMemo)
-
-    def solve_at(preferred: int):
-        return solve_nearest_time(p0, target, preferred, max(min_ticks, lead), max_ticks, ctx.dt, flight.bounces, phys,
-                                  rules.max_launch_speed[kick_class], flight.rule, flight.bounce_fraction, direction,
-                                  apex, solved, memo)
-
-    return solve_at
+    return FlightRequest.of(p0, target, max(min_ticks, lead), max_ticks, ctx.dt, flight.bounces, phys,
+                            rules.max_launch_speed[kick_class], flight.rule, flight.bounce_fraction, direction, apex,
+                            SolvedTimes.up_to(max_ticks), ctx.resource(FirstBounceMemo))
 
 
 def _beside(body: np.ndarray, point: np.ndarray, miss: float) -> np.ndarray:
@@ -655,59 +651,95 @@ def _beside(body: np.ndarray, point: np.ndarray, miss: float) -> np.ndarray:
     return point + (out / n if n > 1e-9 else np.array([1.0, 0.0, 0.0])) * miss
 
 
-def _clearest(ctx, m: _Match, sides, launch: int, found, solve_at):
+def _clearest(ctx, m: _Match, sides, launch: int, found, request: FlightRequest):
     """The flight `found` (ticks, Trajectory) leaving on tick `launch` if the ball clears
     every body on its way by body_margin, else the first of the flight times
-    body_retry_ticks away (solve_at(preferred ticks)) that does, or the clearest of them:
-    (least clearance, flight)."""
-    pb = ctx.resource(MotionTables).playback
-    numbers = sorted(m.entity)
-    bodies = _bodies_as_queued(ctx, m, numbers)   # the same for every flight tried
-    best, best_gap = found, _body_clearance(ctx, numbers, bodies, sides, found[0], found[1], launch)
-    tried = {found[0]}   # (a time asked for may come back to one already checked: the same flight)
-    for shift in pb.body_retry_ticks:
-        if best_gap >= pb.body_margin:
-            break
-        other = solve_at(found[0] + shift)
-        if isinstance(other, SolveFailure) or other[0] in tried:
-            continue
-        tried.add(other[0])
-        gap = _body_clearance(ctx, numbers, bodies, sides, other[0], other[1], launch)
-        if gap > best_gap:
-            best, best_gap = other, gap
-    return best_gap, best
-
-
-def _body_clearance(ctx, numbers: list[int], bodies: PlannedBodies, sides, travel: int, trajectory,
-                    launch: int) -> float:
-    """The least clearance (m, ball surface to bone) of a planned flight leaving on tick
-    `launch` from the players' bodies, capsules along the bones (engine.motion.planned_bodies),
-    each as it will be (`bodies`, _bodies_as_queued's, players in `numbers`' order): playing
-    on what it plays now, then the hit queued for it; the receiver playing its new hit into
-    the contact (its row replaced here, as this flight times it). Left out: the passer's
-    and receiver's kicking legs own_contact_frames from their contacts. A flight that clears
-    every body by body_margin reports body_margin (how much more does not matter). sides:
-    (passer, its hit, receiver (-1: nobody plays it), _receiver_side's hit side, the
-    receiver's contact row of its S_B, its Lift)."""
-    t, feet, phys = ctx.resource(MotionTables), ctx.resource(FootTables), ctx.resource(BallPhysics)
+    body_retry_ticks away (request.solve(preferred ticks)) that does, or the clearest of
+    them: (least clearance, flight). The bodies are the players (engine.motion.planned_bodies),
+    each as it will be (bodies_as_queued): playing on what it plays now, then the hit queued
+    for it; the receiver playing its new hit into the contact (its row replaced, as each
+    flight times it). Left out: the passer's and receiver's kicking legs own_contact_frames
+    from their contacts. A flight that clears every body by body_margin reports body_margin
+    (how much more does not matter). sides: (passer, its hit, receiver (-1: nobody plays
+    it), _receiver_side's hit side, the receiver's contact row of its S_B, its Lift). The
+    search is one kernel (clearest_flight)."""
+    t, feet = ctx.resource(MotionTables), ctx.resource(FootTables)
     db, pb = t.db, t.playback
-    ball, _ = sample_path(trajectory.p0, trajectory.v0, phys, ctx.dt, travel)
     passer, passer_hit, receiver, recv, receiver_row, lift = sides
-    hit, facing, stand = recv.hit, recv.facing, recv.stand
-    own = min(pb.own_contact_frames, travel)
-    for k, number in enumerate(numbers):
-        if number == receiver:  # its hit as _queue_hit will queue it, the contact on the arrival
-            _replace_row(bodies, k, _hit_planned(t, hit, facing, stand, launch + travel,
-                                                 int(db.hits.S_B_first[hit]) + receiver_row, lift))
-            bodies.own_from[k], bodies.own_to[k] = travel - own, travel + 1
-            bodies.own[k] = _kicking_leg(feet, int(db.hits.bone[hit]))
-        elif number == passer:
-            bodies.own_from[k], bodies.own_to[k] = 0, own + 1
-            bodies.own[k] = _kicking_leg(feet, int(db.hits.bone[passer_hit]))
-    enough = pb.body_margin + phys.radius   # ball centre to bone
-    least = least_clearance_of(ball, launch + np.arange(travel + 1, dtype=np.int64), t.positions, bodies, t.parents,
-                               t.body_bones, t.root, t.reach_from_root, enough, feet)
-    return pb.body_margin if least >= enough else least - phys.radius
+    numbers = sorted(m.entity)
+    rows = np.array([[m.plan_row[n], m.state_row[n], m.lift_row[n]] for n in numbers], np.int64)
+    bodies = bodies_as_queued(rows, ctx.columns(PoseState), ctx.columns(HitPlan), ctx.columns(KickLift))
+    travel, trajectory = found
+    queued = _hit_planned(t, recv.hit, recv.facing, recv.stand, launch + travel,   # (its contact on this flight's arrival)
+                          int(db.hits.S_B_first[recv.hit]) + receiver_row, lift)
+    receiver_plan = (queued.first, queued.last, queued.start_tick, queued.yaw, queued.pivot, queued.anchor,
+                     queued.lift, queued.lift_leg, np.array(queued.lift_ticks, np.int64))
+    legs = np.stack([_kicking_leg(feet, int(db.hits.bone[recv.hit])), _kicking_leg(feet, int(db.hits.bone[passer_hit]))])
+    body = (t.positions, t.parents, t.body_bones, t.root, t.reach_from_root, feet.legs, feet.moves_with_ankle,
+            feet.params.max_reach, feet.slack)
+    gap, which, ticks, v0, t1 = clearest_flight(
+        trajectory.p0, trajectory.v0, travel, np.array(pb.body_retry_ticks, np.int64), request.args, launch, ctx.tick,
+        bodies, numbers.index(receiver) if receiver in numbers else -1, receiver_plan, numbers.index(passer),
+        pb.own_contact_frames, legs, body, pb.body_margin)
+    return gap, (found if which < 0 else (ticks, request.trajectory(ticks, v0, t1)))
+
+
+@kernel
+def clearest_flight(p0, v0, travel, shifts, request, launch, now_tick, bodies, receiver, receiver_plan, passer,
+                    own_frames, legs, body, margin):
+    """_clearest's search: (least clearance, which flight (-1: the one found, else the one
+    returned), its ticks, v0 and first bounce time). `request`: FlightRequest.args (its
+    retries leave from its p0, the found flight's); `bodies`: bodies_as_queued's arrays;
+    `receiver_plan`: the receiver's hit as _hit_planned queues it for the found flight
+    (first, last, start_tick, yaw, pivot, anchor, lift, lift_leg, lift_ticks), a later or
+    earlier arrival moving its ticks with it; receiver and passer: their rows (-1: none);
+    legs: their kicking legs, (2, joints); body: the tables least_clearance reads."""
+    n = bodies[0].shape[0]
+    own_from, own_to, own = np.zeros(n, np.int64), np.zeros(n, np.int64), np.zeros((n, legs.shape[1]), np.bool_)
+    sides = (receiver, receiver_plan, travel, passer, own_frames, legs, own_from, own_to, own)
+    phys, dt = request[6], request[4]
+    best_gap = flight_clearance(p0, v0, travel, launch, now_tick, bodies, sides, body, phys, dt, margin)
+    which, best_ticks, best_v0, best_t1 = -1, travel, v0, -1.0
+    tried = np.full(shifts.shape[0] + 1, -1, np.int64)   # (a time asked for may come back to one already checked)
+    tried[0] = travel
+    for k in range(shifts.shape[0]):
+        if best_gap >= margin:
+            break
+        status, ticks, other_v0, t1 = nearest_time(request, travel + shifts[k])
+        if status != Status.OK or np.any(tried[:k + 1] == ticks):
+            continue
+        tried[k + 1] = ticks
+        gap = flight_clearance(request[0], other_v0, ticks, launch, now_tick, bodies, sides, body, phys, dt, margin)
+        if gap > best_gap:
+            which, best_gap, best_ticks, best_v0, best_t1 = k, gap, ticks, other_v0, t1
+    return best_gap, which, best_ticks, best_v0, best_t1
+
+
+@kernel
+def flight_clearance(p0, v0, travel, launch, now_tick, bodies, sides, body, phys, dt, margin):
+    """The least clearance (m, ball surface to bone) of the flight leaving p0 at v0 on tick
+    `launch` for `travel` ticks, or margin if it clears every body by that: the receiver's
+    row of `bodies` replaced by its hit met on this arrival, the kicking legs left out
+    near the contacts (clearest_flight's `sides`)."""
+    receiver, plan, planned_travel, passer, own_frames, legs, own_from, own_to, own = sides
+    first, last, start_tick, yaw, pivot, anchor, correction, corrected_by, lift, lift_leg, lift_ticks = bodies
+    positions, parents, bones, root, extent, feet_legs, moves_with_ankle, max_reach, slack = body
+    ball, _ = sample_path(p0, v0, phys, dt, travel)
+    near = min(own_frames, travel)
+    if receiver >= 0:   # its hit as _queue_hit will queue it, the contact on the arrival
+        late = travel - planned_travel
+        first[receiver, QUEUED], last[receiver, QUEUED], start_tick[receiver] = plan[0], plan[1], plan[2] + late
+        yaw[receiver, QUEUED], pivot[receiver, QUEUED], anchor[receiver, QUEUED] = plan[3], plan[4], plan[5]
+        lift[receiver, QUEUED], lift_leg[receiver, QUEUED] = plan[6], plan[7]
+        lift_ticks[receiver, QUEUED] = plan[8] + late
+        own_from[receiver], own_to[receiver], own[receiver] = travel - near, travel + 1, legs[0]
+    if passer != receiver:
+        own_from[passer], own_to[passer], own[passer] = 0, near + 1, legs[1]
+    enough = margin + phys.radius   # ball centre to bone
+    least = least_clearance(ball, launch + np.arange(travel + 1), positions, now_tick, first, last, start_tick, yaw,
+                            pivot, anchor, correction, corrected_by, lift, lift_leg, lift_ticks, own_from, own_to, own,
+                            parents, bones, root, extent, enough, feet_legs, moves_with_ankle, max_reach, slack)
+    return margin if least >= enough else least - phys.radius
 
 
 @dataclass(frozen=True)
@@ -725,27 +757,14 @@ class HitPlanned:
     lift_ticks: tuple[int, int, int] = (0, 0, 0)
 
 
-def _bodies_as_queued(ctx, m: _Match, numbers: list[int]) -> PlannedBodies:
-    """The players (in `numbers`' order) playing on what they play now (this tick's
-    player_motion draws the frame after PoseState's, on to its hit's end or its next jump,
-    its run-up's correction included) and then the hit their HitPlans have queued; nothing
-    left out."""
-    rows = np.array([[m.plan_row[n], m.state_row[n], m.lift_row[n]] for n in numbers], np.int64)
-    first, last, start_tick, yaw, pivot, anchor, correction, corrected_by, lift, lift_leg, lift_ticks = \
-        bodies_as_queued(rows, ctx.columns(PoseState), ctx.columns(HitPlan), ctx.columns(KickLift))
-    players, joints = len(numbers), len(ctx.resource(MotionTables).db.joint_names)
-    return PlannedBodies(now_tick=ctx.tick, first=first, last=last, start_tick=start_tick, yaw=yaw, pivot=pivot,
-                         anchor=anchor, correction=correction, corrected_by=corrected_by, lift=lift, lift_leg=lift_leg,
-                         lift_ticks=lift_ticks, own_from=np.zeros(players, np.int64),
-                         own_to=np.zeros(players, np.int64), own=np.zeros((players, joints), np.bool_))
-
-
 @kernel
 def bodies_as_queued(rows, pose_state, hit_plan, kick_lift):
-    """_bodies_as_queued's arrays (PlannedBodies' first, last, start_tick, yaw, pivot,
-    anchor, correction, corrected_by, lift, lift_leg, lift_ticks) for the players whose
-    (HitPlan, PoseState, KickLift) rows are `rows` (players, 3), the component arguments their
-    columns in declared order."""
+    """The players whose (HitPlan, PoseState, KickLift) rows are `rows` (players, 3) as the
+    body check sees them (PlannedBodies' first, last, start_tick, yaw, pivot, anchor,
+    correction, corrected_by, lift, lift_leg, lift_ticks): playing on what they play now
+    (this tick's player_motion draws the frame after PoseState's, on to its hit's end or its
+    next jump, its run-up's correction included) and then the hit their HitPlans have
+    queued. The component arguments are their columns in declared order."""
     frame, mode, _, segment_last, jump_from, _, _, yaw, pivot, anchor, correction, corrected_by, _ = pose_state
     (hp_start_tick, hp_first, hp_last, _, _, _, hp_yaw, hp_pivot, hp_anchor, hp_lift, hp_lift_leg, hp_lift_from_tick,
      hp_lift_peak_tick, hp_lift_to_tick) = hit_plan
@@ -770,14 +789,6 @@ def bodies_as_queued(rows, pose_state, hit_plan, kick_lift):
         ticks[i, QUEUED, 0], ticks[i, QUEUED, 1], ticks[i, QUEUED, 2] = \
             hp_lift_from_tick[hp], hp_lift_peak_tick[hp], hp_lift_to_tick[hp]
     return first, last, start, turned, about, put, left, by, raised, leg, ticks
-
-
-def _replace_row(bodies: PlannedBodies, k: int, plan: HitPlanned) -> None:
-    """Row k of `bodies` with `plan` queued instead of what is."""
-    bodies.first[k, QUEUED], bodies.last[k, QUEUED], bodies.start_tick[k] = plan.first, plan.last, plan.start_tick
-    bodies.yaw[k, QUEUED], bodies.pivot[k, QUEUED], bodies.anchor[k, QUEUED] = plan.yaw, plan.pivot, plan.anchor
-    bodies.lift[k, QUEUED], bodies.lift_leg[k, QUEUED], bodies.lift_ticks[k, QUEUED] = \
-        plan.lift, plan.lift_leg, plan.lift_ticks
 
 
 def _leg_of(feet: FootTables, bone: int) -> int:

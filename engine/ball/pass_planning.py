@@ -19,6 +19,7 @@ bone. Steps 3 and 2 run in that order, since step 2 needs P_H2.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -213,19 +214,52 @@ def solve_nearest_time(p0: npt.ArrayLike, target: npt.ArrayLike, preferred: int,
     preferred time; the answer is the same with or without. `memo`: first-bounce times kept
     across requests (FirstBounceMemo, one slot per flight time), the same answer again.
     """
-    p0 = np.asarray(p0, np.float64)
-    target = np.asarray(target, np.float64)
-    if min_ticks > max_ticks:
-        return SolveFailure(Status.BAD_TIME)
-    start = int(min(max(preferred, min_ticks), max_ticks))   # (np.clip on one number costs 20 us)
-    solved = SolvedTimes.up_to(max_ticks) if solved is None else solved
-    status, ticks, v0, t1 = _nearest(p0, target, start, int(min_ticks), int(max_ticks), float(dt), int(bounces), phys,
-                                     float(max_speed), int(rule), float(fraction),
-                                     np.asarray(direction, np.float64), float(apex[0]), float(apex[1]), COARSE,
-                                     solved.status, solved.v0, solved.t1, None if memo is None else memo.arrays)
-    if status != Status.OK:
-        return SolveFailure(Status(status))
-    return ticks, Trajectory(p0, v0, target, ticks * dt, int(bounces), t1)
+    return FlightRequest.of(p0, target, min_ticks, max_ticks, dt, bounces, phys, max_speed, rule, fraction, direction,
+                            apex, solved, memo).solve(preferred)
+
+
+@dataclass(frozen=True)
+class FlightRequest:
+    """Step 4 for one launch and target, its limits fixed (solve_nearest_time's arguments but
+    the preferred time), asked at one preferred time or several: in Python (`solve`) or,
+    as `args`, by a kernel (`nearest_time`)."""
+    args: tuple[Any, ...]   # nearest_time's `request`: (p0, target, min_ticks, max_ticks, dt, bounces, phys,
+    #   max_speed, rule, fraction, direction, min_apex, max_apex, SolvedTimes' arrays, FirstBounceMemo.arrays or None)
+
+    @classmethod
+    def of(cls, p0: npt.ArrayLike, target: npt.ArrayLike, min_ticks: int, max_ticks: int, dt: float, bounces: int,
+           phys: BallPhysics, max_speed: float, rule: Rule, fraction: float, direction: npt.ArrayLike,
+           apex: tuple[float, float] = (-np.inf, np.inf), solved: SolvedTimes | None = None,
+           memo: FirstBounceMemo | None = None) -> FlightRequest:
+        solved = SolvedTimes.up_to(max_ticks) if solved is None else solved
+        return cls((np.asarray(p0, np.float64), np.asarray(target, np.float64), int(min_ticks), int(max_ticks),
+                    float(dt), int(bounces), phys, float(max_speed), int(rule), float(fraction),
+                    np.asarray(direction, np.float64), float(apex[0]), float(apex[1]), solved.status, solved.v0,
+                    solved.t1, None if memo is None else memo.arrays))
+
+    def solve(self, preferred: int) -> tuple[int, Trajectory] | SolveFailure:
+        """(ticks, Trajectory) for the flight time nearest `preferred` that can be met, or the failure."""
+        status, ticks, v0, t1 = nearest_time(self.args, int(preferred))
+        if status != Status.OK:
+            return SolveFailure(Status(status))
+        return ticks, self.trajectory(ticks, v0, t1)
+
+    def trajectory(self, ticks: int, v0: np.ndarray, t1: float) -> Trajectory:
+        """The flight nearest_time found: `ticks` long, leaving at v0, first bouncing at t1."""
+        p0, target, dt, bounces = self.args[0], self.args[1], self.args[4], self.args[5]
+        return Trajectory(p0, v0, target, ticks * dt, bounces, t1)
+
+
+@kernel
+def nearest_time(request: tuple[Any, ...], preferred: int) -> tuple[int, int, np.ndarray, float]:
+    """solve_nearest_time's search for FlightRequest.args: (status, ticks, v0, first bounce time)."""
+    (p0, target, low, high, dt, bounces, phys, max_speed, rule, fraction, direction, min_apex, max_apex, known,
+     known_v0, known_t1, memo) = request
+    if low > high:
+        return Status.BAD_TIME, preferred, np.zeros(3), -1.0
+    start = min(max(preferred, low), high)
+    return _nearest(p0, target, start, low, high, dt, bounces, phys, max_speed, rule, fraction, direction, min_apex,
+                    max_apex, COARSE, known, known_v0, known_t1, memo)
 
 
 @kernel

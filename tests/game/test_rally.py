@@ -206,8 +206,8 @@ def test_an_attack_no_reception_meets_clear_of_the_receiver_is_a_winner(monkeypa
 
     real = rally._clearest
 
-    def through_somebody(ctx, m, sides, launch, found, solve_at):
-        gap, flight = real(ctx, m, sides, launch, found, solve_at)
+    def through_somebody(ctx, m, sides, launch, found, request):
+        gap, flight = real(ctx, m, sides, launch, found, request)
         return (gap if sides[2] == -1 else -0.05), flight   # (sides[2]: the receiver; -1 for a winner)
 
     monkeypatch.setattr(rally, "_clearest", through_somebody)
@@ -273,9 +273,9 @@ def test_a_serve_is_checked_against_the_bodies_and_an_ace_passes_beside_its_rece
     checked = []
     real = rally._clearest
 
-    def recorded(ctx, m, sides, launch, found, solve_at):
+    def recorded(ctx, m, sides, launch, found, request):
         checked.append((launch, sides[2]))   # (sides[2]: the receiver playing it, -1 for a winner)
-        return real(ctx, m, sides, launch, found, solve_at)
+        return real(ctx, m, sides, launch, found, request)
 
     monkeypatch.setattr(rally, "_clearest", recorded)
     match = Match(seed=7, sport_file=sport)
@@ -322,3 +322,51 @@ def test_a_world_plans_at_most_its_budget_of_kicks_a_tick_and_none_too_late(monk
     played = [p for p in m.passes if p.get("arrived_tick") is not None and p["contact_error"] is not None]
     assert len(played) >= 20 and all(p["hit_frame_error"] == 0 and p["contact_error"] <= 0.02 for p in played)
     assert min(int(m.world.get(match, Rally.passes)) for match, _, _ in m.matches) >= 5
+
+
+def test_the_body_check_trades_a_flight_through_somebody_for_the_first_retry_that_clears():
+    """clearest_flight on a hand-built standing body (tests/motion/test_planned_bodies'):
+    a flat half-second flight goes through it, a one-second lob clears it by far. The lob is
+    found among the retry times and kept; a flight that clears is kept as found; a time
+    that comes back to one already checked is not checked again; with none clearing, the
+    clearest is kept."""
+    from engine.ball.pass_planning import FlightRequest
+    from engine.ball.trajectory import Rule
+    from engine.motion.motion_tables import chain_reach
+    from game.config import load_sport
+    from systems.rally import clearest_flight, flight_clearance
+    from tests.motion.test_planned_bodies import BONES, LEG, PARENTS, bodies, frames
+
+    phys = load_sport().physics._replace(net_height=0.0)
+    request = FlightRequest.of([-5.0, 0.5, 0.0], [5.0, 0.5, 0.0], 1, 480, 1 / 120, 0, phys, 60.0,
+                               Rule.BOUNCE_FRACTION, 0.5, [1.0, 0.0, 0.0])
+    b = bodies(players=1)   # standing at the origin, 1 m tall, on frame 0 from tick 0
+    standing = (b.first, b.last, b.start_tick, b.yaw, b.pivot, b.anchor, b.correction, b.corrected_by, b.lift,
+                b.lift_leg, b.lift_ticks)
+    unused_plan = (0, 0, -1, 0.0, np.zeros(3), np.zeros(3), 0.0, -1, np.zeros(3, np.int64))   # (no receiver plays it)
+    legs = np.zeros((2, 3), np.bool_)
+    body = (frames(20), PARENTS, BONES, 0, chain_reach(PARENTS, np.array([0.0, 1.0, 1.0]), 0), LEG.legs,
+            LEG.moves_with_ankle, LEG.params.max_reach, LEG.slack)
+    margin = 0.1
+
+    def check(found_ticks, shifts):
+        travel, flight = request.solve(found_ticks)
+        fresh = tuple(a.copy() for a in standing)
+        return clearest_flight(flight.p0, flight.v0, travel, np.array(shifts, np.int64), request.args, 0, 0, fresh, -1,
+                               unused_plan, 0, 0, legs, body, margin)
+
+    def clearance(ticks):
+        travel, flight = request.solve(ticks)
+        sides = (-1, unused_plan, travel, 0, 0, legs, np.zeros(1, np.int64), np.zeros(1, np.int64), np.zeros((1, 3), np.bool_))
+        return flight_clearance(flight.p0, flight.v0, travel, 0, 0, tuple(a.copy() for a in standing), sides, body, phys,
+                                1 / 120, margin)
+
+    assert clearance(60) < 0.0 and clearance(120) == margin            # through the body; over it
+    gap, which, ticks, _, _ = check(60, [])
+    assert which == -1 and gap == clearance(60)                        # no retries: the found one, as it is
+    gap, which, ticks, v0, _ = check(60, [0, 60, 90])
+    assert (gap, which, ticks) == (margin, 1, 120)                     # 60 + 0 is the found one again: skipped
+    assert np.array_equal(v0, request.solve(120)[1].v0)
+    assert check(120, [60])[:2] == (margin, -1)                        # clear as found: kept
+    gap, which, ticks, _, _ = check(60, [1, 2])                         # neither clears: the clearer
+    assert which in (0, 1) and gap == max(clearance(61), clearance(62)) and ticks == 61 + which
