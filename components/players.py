@@ -7,7 +7,10 @@ import numpy as np
 
 from engine.ecs import Component, Field
 
-MAX_JOINTS = 48  # the CMU skeleton has 38 with its end sites; Kinect 25, Azure 32, MediaPipe 33
+# The runtime skeleton's joints (CMU's, with its end sites; every clip is retargeted onto it),
+# and no more: the motion systems stream five pose rows per player every tick, and rows 48
+# wide (room for other skeletons) cost player_motion 18% of its time at 1,000 matches.
+MAX_JOINTS = 38
 
 LINK, HIT = 0, 1  # PoseState.mode
 

@@ -41,6 +41,18 @@ def test_counts_and_variants(db, spec):
     assert np.all(db.clips.derived[db.hits.clip[db.hits.kick_class == 0]])  # every toss is a derived, slower kick
 
 
+def test_a_pose_row_holds_the_runtime_skeleton_and_a_bigger_one_is_refused(db, spec):
+    """Players' pose rows are exactly the runtime skeleton's width (MAX_JOINTS: no padding for
+    the motion systems to stream); a database with more joints is one clear error."""
+    from components.players import MAX_JOINTS
+    from engine.motion.errors import MotionError
+    from engine.motion.motion_tables import MotionTables
+
+    assert len(db.joint_names) == MAX_JOINTS
+    with pytest.raises(MotionError, match=f"the skeleton has {MAX_JOINTS} joints; players hold at most {MAX_JOINTS - 1}"):
+        MotionTables(db, spec.playback, spec.transition, MAX_JOINTS - 1)
+
+
 def test_the_nearest_variant_is_the_nearest_direction_across_the_wrap(db):
     rows = np.flatnonzero(db.variants.clip == 2)
     row_at = {float(d): int(r) for r, d in zip(rows, db.variants.direction[rows])}   # every 45 degrees
