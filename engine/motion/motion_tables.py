@@ -8,6 +8,7 @@ import numpy as np
 
 from engine.motion.errors import MotionError
 from engine.motion.motion_db import MotionDatabase, Playback, TransitionParams
+from engine.motion.planned_bodies import root_distances
 from engine.motion.quality import bones_of
 from engine.motion.transitions import nearest_link_frame
 
@@ -39,6 +40,7 @@ class MotionTables:
         self.bone_lengths[child] = np.linalg.norm(db.positions[0, child] - db.positions[0, self.parents[child]], axis=1)
         self.body_bones = bones_of(self.parents, db.positions)   # the capsules a planned flight must clear
         self.reach_from_root = chain_reach(self.parents, self.bone_lengths, self.root)
+        self.root_distance, self.frame_reach = root_distances(self.positions, self.root)   # (the same, per frame)
         # The motion-matching searches the kernel would otherwise run mid-game (each a scan of
         # every link frame by D_p), done once: from each link section's last frame, and from
         # the last frame of each hit that ends its clip.

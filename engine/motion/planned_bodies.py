@@ -47,13 +47,11 @@ class PlannedBodies:
 
 
 @kernel
-def planned_joint(positions, frame, c, s, pivot, anchor, joint, out):
-    """One joint of database `frame` into out (3,), turned (c, s: the cosine and sine of the
-    yaw) about `pivot` and put on `anchor`."""
+def planned_joint(positions, frame, c, s, pivot, ax, ay, az, joint):
+    """One joint of database `frame`, turned (c, s: the cosine and sine of the yaw) about
+    `pivot` and put on the anchor (ax, ay, az): its (x, y, z)."""
     x, z = turn_xz(positions[frame, joint, 0] - pivot[0], positions[frame, joint, 2] - pivot[2], c, s)
-    out[0] = x + anchor[0]
-    out[1] = positions[frame, joint, 1] - pivot[1] + anchor[1]
-    out[2] = z + anchor[2]
+    return x + ax, positions[frame, joint, 1] - pivot[1] + ay, z + az
 
 
 @kernel
@@ -70,17 +68,20 @@ def corrected_share(slack, played, frame, last):
 @kernel
 def least_clearance(ball, ticks, positions, now_tick, first, last, start_tick, yaw, pivot, anchor, correction,
                     corrected_by, lift, lifted_leg, lift_ticks, own_from, own_to, own, parents, bones, root, extent,
-                    enough, legs, moves_with_ankle, max_reach, slack):
+                    root_distance, frame_reach, enough, legs, moves_with_ankle, max_reach, slack):
     """The least distance (m) from the ball's centre (samples, 3; sample i on ticks[i]) to
     any bone of any player (PlannedBodies' columns), or `enough` if it is at least that
-    (beyond it the exact figure is not needed). A player's pose is placed only on the
-    samples its root is within `extent` (every joint's farthest from the root: the lift
-    keeps the bone lengths) of beating the least found so far. legs, moves_with_ankle,
-    max_reach, slack: FootTables', for the lift and the correction."""
+    (beyond it the exact figure is not needed). A player's pose is looked at only on the
+    samples its root is near enough to beat the least found so far: within `extent` (every
+    joint's farthest from the root: the lift keeps the bone lengths) when its leg is lifted,
+    else within the frame's own reach (frame_reach; root_distances), and then only the bones
+    whose ends are near enough (root_distance), each joint placed once. legs,
+    moves_with_ankle, max_reach, slack: FootTables', for the lift and the correction."""
     least = enough
     pose = np.zeros((positions.shape[1], 3))
     c, s = np.empty(2), np.empty(2)
-    placed = np.empty(3)
+    stamp = np.full(positions.shape[1], -1, np.int64)   # the pose a joint of `pose` was last placed for
+    looked = 0
     for p in range(first.shape[0]):
         for k in range(2):
             c[k], s[k] = np.cos(np.deg2rad(yaw[p, k])), np.sin(np.deg2rad(yaw[p, k]))
@@ -88,35 +89,62 @@ def least_clearance(ball, ticks, positions, now_tick, first, last, start_tick, y
             tick = ticks[i]
             k = QUEUED if 0 <= start_tick[p] <= tick else PLAYING
             frame = min(first[p, k] + (tick - (start_tick[p] if k == QUEUED else now_tick)), last[p, k])
-            placed[:] = anchor[p, k]
+            ax, ay, az = anchor[p, k, 0], anchor[p, k, 1], anchor[p, k, 2]
             if k == PLAYING and corrected_by[p] >= 0:
                 share = corrected_share(slack, first[p, PLAYING] - 1, frame, corrected_by[p])
-                placed[0] += share * correction[p, 0]
-                placed[2] += share * correction[p, 2]
-            planned_joint(positions, frame, c[k], s[k], pivot[p, k], placed, root, pose[root])
+                ax += share * correction[p, 0]
+                az += share * correction[p, 2]
+            at = pivot[p, k]
+            pose[root, 0], pose[root, 1], pose[root, 2] = planned_joint(positions, frame, c[k], s[k], at, ax, ay, az, root)
             d0, d1, d2 = ball[i, 0] - pose[root, 0], ball[i, 1] - pose[root, 1], ball[i, 2] - pose[root, 2]
-            if np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - extent >= least:
-                continue   # no bone of this body can come nearer
-            for j in range(positions.shape[1]):
-                planned_joint(positions, frame, c[k], s[k], pivot[p, k], placed, j, pose[j])
+            near = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
             leg = lifted_leg[p, k]
             w = lift_weight(tick, lift[p, k], leg, lift_ticks[p, k, 0], lift_ticks[p, k, 1], lift_ticks[p, k, 2])
-            if w > 0.0:   # kick_warp's displacement map
-                lift_leg(pose, legs[leg], moves_with_ankle[leg], w * lift[p, k], max_reach)
+            if near - (extent if w > 0.0 else frame_reach[frame] + REACH_SLACK) >= least:
+                continue   # no bone of this body can come nearer
             skip = own_from[p] <= i < own_to[p]
+            if w > 0.0:   # kick_warp's displacement map: the whole pose placed, its leg lifted
+                for j in range(positions.shape[1]):
+                    pose[j, 0], pose[j, 1], pose[j, 2] = planned_joint(positions, frame, c[k], s[k], at, ax, ay, az, j)
+                lift_leg(pose, legs[leg], moves_with_ankle[leg], w * lift[p, k], max_reach)
+                for j in bones:
+                    if not (skip and own[p, j]):
+                        least = min(least, segment_distance(ball[i], pose[parents[j]], pose[j]))
+                continue
+            looked += 1
+            stamp[root] = looked
             for j in bones:
-                if not (skip and own[p, j]):
-                    least = min(least, segment_distance(ball[i], pose[parents[j]], pose[j]))
+                a = parents[j]
+                if (skip and own[p, j]) or near - max(root_distance[frame, a], root_distance[frame, j]) - REACH_SLACK >= least:
+                    continue   # (a bone lies within the farther of its ends' distances from the root)
+                for e in (a, j):
+                    if stamp[e] != looked:
+                        pose[e, 0], pose[e, 1], pose[e, 2] = planned_joint(positions, frame, c[k], s[k], at, ax, ay, az, e)
+                        stamp[e] = looked
+                least = min(least, segment_distance(ball[i], pose[a], pose[j]))
     return least
 
 
 def least_clearance_of(ball: np.ndarray, ticks: np.ndarray, positions: np.ndarray, bodies: PlannedBodies,
                        parents: np.ndarray, bones: np.ndarray, root: int, extent: float, enough: float,
                        feet: FootTables) -> float:
-    """least_clearance over PlannedBodies (its columns in their declared order)."""
+    """least_clearance over PlannedBodies (its columns in their declared order), the database's
+    root distances found here."""
+    root_distance, frame_reach = root_distances(positions, root)
     return float(least_clearance(ball, ticks, positions, bodies.now_tick, bodies.first, bodies.last, bodies.start_tick,
                                  bodies.yaw, bodies.pivot, bodies.anchor, bodies.correction, bodies.corrected_by,
                                  bodies.lift, bodies.lift_leg,
                                  bodies.lift_ticks, bodies.own_from, bodies.own_to, bodies.own, parents, bones,
-                                 root, extent, enough, feet.legs, feet.moves_with_ankle, feet.params.max_reach,
-                                 feet.slack))
+                                 root, extent, root_distance, frame_reach, enough, feet.legs, feet.moves_with_ankle,
+                                 feet.params.max_reach, feet.slack))
+
+
+def root_distances(positions: np.ndarray, root: int) -> tuple[np.ndarray, np.ndarray]:
+    """How far each joint is from the root in each database frame (frames, joints), and the
+    farthest (frames,). A placed pose keeps them (its placement turns about the vertical and
+    shifts), so they bound where an unlifted body's bones can be."""
+    d = np.ascontiguousarray(np.linalg.norm(positions - positions[:, root:root + 1], axis=2))
+    return d, d.max(axis=1)
+
+
+REACH_SLACK = 1e-9  # m: the bounds' rounding against the distances measured, so a bone left out could never be nearer

@@ -5,7 +5,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from engine.motion.motion_tables import chain_reach
-from engine.motion.planned_bodies import PlannedBodies, corrected_share, least_clearance_of
+from engine.motion.planned_bodies import PlannedBodies, corrected_share, least_clearance_of, root_distances
 
 PARENTS = np.array([-1, 0, 1])          # a root, a knee 1 m below it, a foot 1 m in front of the knee
 BONES = np.array([1, 2])
@@ -51,6 +51,14 @@ def test_a_far_ball_is_never_nearer_than_the_body_allows():
     # 3 m above the root: the foot is at most 2 m (chain_reach) from the root
     assert chain_reach(PARENTS, np.array([0.0, 1.0, 1.0]), 0) == 2.0
     assert np.isclose(least([[0.0, 4.0, 0.0]], bodies()), 3.0)
+
+
+def test_a_frame_bounds_its_bones_by_its_joints_distances_from_the_root():
+    distance, reach = root_distances(frames(2), 0)
+    assert np.allclose(distance, [[0.0, 1.0, np.sqrt(2.0)]] * 2) and np.allclose(reach, np.sqrt(2.0))
+    # the shin first (0.3 m), then 5 cm beyond the toe: the foot, the frame's farthest joint
+    # from the root, is still looked at once a nearer bone than the bound of the rest is known
+    assert np.isclose(least([[0.3, 0.5, 0.0], [0.0, 0.05, 1.0]], bodies()), 0.05)
 
 
 def test_a_queued_hit_is_placed_turned_and_held_on_its_last_frame():
