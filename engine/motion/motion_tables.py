@@ -8,7 +8,6 @@ import numpy as np
 
 from engine.motion.errors import MotionError
 from engine.motion.motion_db import MotionDatabase, Playback, TransitionParams
-from engine.motion.planned_bodies import root_distances
 from engine.motion.quality import bones_of
 from engine.motion.transitions import nearest_link_frame
 
@@ -80,3 +79,11 @@ def chain_reach(parents: np.ndarray, bone_lengths: np.ndarray, root: int) -> flo
         ready = (along < 0.0) & (along[parents] >= 0.0) & (parents >= 0)
         along[ready] = along[parents[ready]] + bone_lengths[ready]
     return float(along.max())
+
+
+def root_distances(positions: np.ndarray, root: int) -> tuple[np.ndarray, np.ndarray]:
+    """How far each joint is from the root in each database frame (frames, joints), and the
+    farthest (frames,). A placed pose keeps them (its placement turns about the vertical and
+    shifts), so they bound where an unlifted body's bones can be."""
+    d = np.ascontiguousarray(np.linalg.norm(positions - positions[:, root:root + 1], axis=2))
+    return d, d.max(axis=1)

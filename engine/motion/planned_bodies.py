@@ -19,6 +19,7 @@ import numpy as np
 
 from engine.ecs.jit import kernel
 from engine.motion.foot_ik import FootTables
+from engine.motion.motion_tables import root_distances
 from engine.motion.motion_warp import lift_leg, lift_weight
 from engine.motion.placement import turn_xz
 from engine.motion.quality import segment_distance
@@ -74,8 +75,8 @@ def least_clearance(ball, ticks, positions, now_tick, first, last, start_tick, y
     (beyond it the exact figure is not needed). A player's pose is looked at only on the
     samples its root is near enough to beat the least found so far: within `extent` (every
     joint's farthest from the root: the lift keeps the bone lengths) when its leg is lifted,
-    else within the frame's own reach (frame_reach; root_distances), and then only the bones
-    whose ends are near enough (root_distance), each joint placed once. legs,
+    else within the frame's own reach (frame_reach; motion_tables.root_distances), and then
+    only the bones whose ends are near enough (root_distance), each joint placed once. legs,
     moves_with_ankle, max_reach, slack: FootTables', for the lift and the correction."""
     least = enough
     pose = np.zeros((positions.shape[1], 3))
@@ -137,14 +138,6 @@ def least_clearance_of(ball: np.ndarray, ticks: np.ndarray, positions: np.ndarra
                                  bodies.lift_ticks, bodies.own_from, bodies.own_to, bodies.own, parents, bones,
                                  root, extent, root_distance, frame_reach, enough, feet.legs, feet.moves_with_ankle,
                                  feet.params.max_reach, feet.slack))
-
-
-def root_distances(positions: np.ndarray, root: int) -> tuple[np.ndarray, np.ndarray]:
-    """How far each joint is from the root in each database frame (frames, joints), and the
-    farthest (frames,). A placed pose keeps them (its placement turns about the vertical and
-    shifts), so they bound where an unlifted body's bones can be."""
-    d = np.ascontiguousarray(np.linalg.norm(positions - positions[:, root:root + 1], axis=2))
-    return d, d.max(axis=1)
 
 
 REACH_SLACK = 1e-9  # m: the bounds' rounding against the distances measured, so a bone left out could never be nearer

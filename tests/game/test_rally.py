@@ -332,8 +332,7 @@ def test_the_body_check_trades_a_flight_through_somebody_for_the_first_retry_tha
     clearest is kept."""
     from engine.ball.pass_planning import FlightRequest
     from engine.ball.trajectory import Rule
-    from engine.motion.motion_tables import chain_reach
-    from engine.motion.planned_bodies import root_distances
+    from engine.motion.motion_tables import chain_reach, root_distances
     from game.config import load_sport
     from systems.rally import clearest_flight, flight_clearance
     from tests.motion.test_planned_bodies import BONES, LEG, PARENTS, bodies, frames

@@ -4,8 +4,8 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from engine.motion.motion_tables import chain_reach
-from engine.motion.planned_bodies import PlannedBodies, corrected_share, least_clearance_of, root_distances
+from engine.motion.motion_tables import chain_reach, root_distances
+from engine.motion.planned_bodies import PlannedBodies, corrected_share, least_clearance_of
 
 PARENTS = np.array([-1, 0, 1])          # a root, a knee 1 m below it, a foot 1 m in front of the knee
 BONES = np.array([1, 2])
