@@ -675,8 +675,8 @@ def _clearest(ctx, m: _Match, sides, launch: int, found, request: FlightRequest)
     receiver_plan = (queued.first, queued.last, queued.start_tick, queued.yaw, queued.pivot, queued.anchor,
                      queued.lift, queued.lift_leg, np.array(queued.lift_ticks, np.int64))
     legs = np.stack([_kicking_leg(feet, int(db.hits.bone[recv.hit])), _kicking_leg(feet, int(db.hits.bone[passer_hit]))])
-    body = (t.positions, t.parents, t.body_bones, t.root, t.reach_from_root, t.root_distance, t.frame_reach, feet.legs,
-            feet.moves_with_ankle, feet.params.max_reach, feet.slack)
+    body = (t.positions, t.parents, t.body_bones, t.root, t.reach_from_root, t.root_height, t.root_across, t.frame_extent,
+            feet.legs, feet.moves_with_ankle, feet.params.max_reach, feet.slack)
     gap, which, ticks, v0, t1 = clearest_flight(
         trajectory.p0, trajectory.v0, travel, np.array(pb.body_retry_ticks, np.int64), request.args, launch, ctx.tick,
         bodies, numbers.index(receiver) if receiver in numbers else -1, receiver_plan, numbers.index(passer),
@@ -723,7 +723,8 @@ def flight_clearance(p0, v0, travel, launch, now_tick, bodies, sides, body, phys
     near the contacts (clearest_flight's `sides`)."""
     receiver, plan, planned_travel, passer, own_frames, legs, own_from, own_to, own = sides
     first, last, start_tick, yaw, pivot, anchor, correction, corrected_by, lift, lift_leg, lift_ticks = bodies
-    positions, parents, bones, root, extent, root_distance, frame_reach, feet_legs, moves_with_ankle, max_reach, slack = body
+    (positions, parents, bones, root, extent, root_height, root_across, frame_extent, feet_legs, moves_with_ankle,
+     max_reach, slack) = body
     ball, _ = sample_path(p0, v0, phys, dt, travel)
     near = min(own_frames, travel)
     if receiver >= 0:   # its hit as _queue_hit will queue it, the contact on the arrival
@@ -738,8 +739,8 @@ def flight_clearance(p0, v0, travel, launch, now_tick, bodies, sides, body, phys
     enough = margin + phys.radius   # ball centre to bone
     least = least_clearance(ball, launch + np.arange(travel + 1), positions, now_tick, first, last, start_tick, yaw,
                             pivot, anchor, correction, corrected_by, lift, lift_leg, lift_ticks, own_from, own_to, own,
-                            parents, bones, root, extent, root_distance, frame_reach, enough, feet_legs, moves_with_ankle,
-                            max_reach, slack)
+                            parents, bones, root, extent, root_height, root_across, frame_extent, enough, feet_legs,
+                            moves_with_ankle, max_reach, slack)
     return margin if least >= enough else least - phys.radius
 
 

@@ -39,7 +39,7 @@ class MotionTables:
         self.bone_lengths[child] = np.linalg.norm(db.positions[0, child] - db.positions[0, self.parents[child]], axis=1)
         self.body_bones = bones_of(self.parents, db.positions)   # the capsules a planned flight must clear
         self.reach_from_root = chain_reach(self.parents, self.bone_lengths, self.root)
-        self.root_distance, self.frame_reach = root_distances(self.positions, self.root)   # (the same, per frame)
+        self.root_height, self.root_across, self.frame_extent = root_offsets(self.positions, self.root)   # (per frame)
         # The motion-matching searches the kernel would otherwise run mid-game (each a scan of
         # every link frame by D_p), done once: from each link section's last frame, and from
         # the last frame of each hit that ends its clip.
@@ -81,9 +81,19 @@ def chain_reach(parents: np.ndarray, bone_lengths: np.ndarray, root: int) -> flo
     return float(along.max())
 
 
-def root_distances(positions: np.ndarray, root: int) -> tuple[np.ndarray, np.ndarray]:
-    """How far each joint is from the root in each database frame (frames, joints), and the
-    farthest (frames,). A placed pose keeps them (its placement turns about the vertical and
-    shifts), so they bound where an unlifted body's bones can be."""
-    d = np.ascontiguousarray(np.linalg.norm(positions - positions[:, root:root + 1], axis=2))
-    return d, d.max(axis=1)
+LOWEST, HIGHEST, WIDEST, FARTHEST = 0, 1, 2, 3   # root_offsets' frame extent columns
+
+
+def root_offsets(positions: np.ndarray, root: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where each joint is from the root in each database frame: its height above it
+    (frames, joints; below: negative) and its distance across from the root's vertical
+    (frames, joints); and each frame's extent (frames, 4): its LOWEST and HIGHEST joint's
+    height, its WIDEST joint's distance across and its FARTHEST joint's distance. A placed
+    pose keeps them (its placement turns about the vertical and shifts), so they bound where
+    an unlifted body's bones can be."""
+    offset = positions - positions[:, root:root + 1]
+    height = np.ascontiguousarray(offset[:, :, 1])
+    across = np.ascontiguousarray(np.hypot(offset[:, :, 0], offset[:, :, 2]))
+    extent = np.stack([height.min(axis=1), height.max(axis=1), across.max(axis=1),
+                       np.linalg.norm(offset, axis=2).max(axis=1)], axis=1)
+    return height, across, np.ascontiguousarray(extent)

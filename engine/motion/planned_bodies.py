@@ -19,7 +19,7 @@ import numpy as np
 
 from engine.ecs.jit import kernel
 from engine.motion.foot_ik import FootTables
-from engine.motion.motion_tables import root_distances
+from engine.motion.motion_tables import FARTHEST, HIGHEST, LOWEST, WIDEST, root_offsets
 from engine.motion.motion_warp import lift_leg, lift_weight
 from engine.motion.placement import turn_xz
 from engine.motion.quality import segment_distance
@@ -69,14 +69,15 @@ def corrected_share(slack, played, frame, last):
 @kernel
 def least_clearance(ball, ticks, positions, now_tick, first, last, start_tick, yaw, pivot, anchor, correction,
                     corrected_by, lift, lifted_leg, lift_ticks, own_from, own_to, own, parents, bones, root, extent,
-                    root_distance, frame_reach, enough, legs, moves_with_ankle, max_reach, slack):
+                    root_height, root_across, frame_extent, enough, legs, moves_with_ankle, max_reach, slack):
     """The least distance (m) from the ball's centre (samples, 3; sample i on ticks[i]) to
     any bone of any player (PlannedBodies' columns), or `enough` if it is at least that
     (beyond it the exact figure is not needed). A player's pose is looked at only on the
     samples its root is near enough to beat the least found so far: within `extent` (every
     joint's farthest from the root: the lift keeps the bone lengths) when its leg is lifted,
-    else within the frame's own reach (frame_reach; motion_tables.root_distances), and then
-    only the bones whose ends are near enough (root_distance), each joint placed once. legs,
+    else within the frame's own extent (motion_tables.root_offsets: its farthest joint, and
+    the upright cylinder about the root its joints fill), and then only the bones whose
+    ends' cylinder (root_height, root_across) is near enough, each joint placed once. legs,
     moves_with_ankle, max_reach, slack: FootTables', for the lift and the correction."""
     least = enough
     pose = np.zeros((positions.shape[1], 3))
@@ -101,8 +102,12 @@ def least_clearance(ball, ticks, positions, now_tick, first, last, start_tick, y
             near = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
             leg = lifted_leg[p, k]
             w = lift_weight(tick, lift[p, k], leg, lift_ticks[p, k, 0], lift_ticks[p, k, 1], lift_ticks[p, k, 2])
-            if near - (extent if w > 0.0 else frame_reach[frame] + REACH_SLACK) >= least:
-                continue   # no bone of this body can come nearer
+            if near - (extent if w > 0.0 else frame_extent[frame, FARTHEST] + REACH_SLACK) >= least:
+                continue   # no bone of this body can come nearer ...
+            across = np.sqrt(d0 * d0 + d2 * d2)
+            if w <= 0.0 and cylinder_gap(d1, across, frame_extent[frame, LOWEST], frame_extent[frame, HIGHEST],
+                                         frame_extent[frame, WIDEST]) - REACH_SLACK >= least:
+                continue   # ... nor can the upright cylinder about the root that its joints fill
             skip = own_from[p] <= i < own_to[p]
             if w > 0.0:   # kick_warp's displacement map: the whole pose placed, its leg lifted
                 for j in range(positions.shape[1]):
@@ -116,8 +121,11 @@ def least_clearance(ball, ticks, positions, now_tick, first, last, start_tick, y
             stamp[root] = looked
             for j in bones:
                 a = parents[j]
-                if (skip and own[p, j]) or near - max(root_distance[frame, a], root_distance[frame, j]) - REACH_SLACK >= least:
-                    continue   # (a bone lies within the farther of its ends' distances from the root)
+                if skip and own[p, j]:
+                    continue
+                low, high = min(root_height[frame, a], root_height[frame, j]), max(root_height[frame, a], root_height[frame, j])
+                if cylinder_gap(d1, across, low, high, max(root_across[frame, a], root_across[frame, j])) - REACH_SLACK >= least:
+                    continue   # (a bone lies within its ends' heights and no farther across than the wider end)
                 for e in (a, j):
                     if stamp[e] != looked:
                         pose[e, 0], pose[e, 1], pose[e, 2] = planned_joint(positions, frame, c[k], s[k], at, ax, ay, az, e)
@@ -126,17 +134,26 @@ def least_clearance(ball, ticks, positions, now_tick, first, last, start_tick, y
     return least
 
 
+@kernel
+def cylinder_gap(up, across, low, high, wide):
+    """How far a point is from the solid upright cylinder about the root from height `low`
+    to `high` and `wide` across: `up` its height above the root, `across` its distance
+    from the root's vertical (0 inside)."""
+    gap_up = max(0.0, low - up, up - high)
+    gap_across = max(0.0, across - wide)
+    return np.sqrt(gap_up * gap_up + gap_across * gap_across)
+
+
 def least_clearance_of(ball: np.ndarray, ticks: np.ndarray, positions: np.ndarray, bodies: PlannedBodies,
                        parents: np.ndarray, bones: np.ndarray, root: int, extent: float, enough: float,
                        feet: FootTables) -> float:
     """least_clearance over PlannedBodies (its columns in their declared order), the database's
-    root distances found here."""
-    root_distance, frame_reach = root_distances(positions, root)
+    root offsets found here."""
     return float(least_clearance(ball, ticks, positions, bodies.now_tick, bodies.first, bodies.last, bodies.start_tick,
                                  bodies.yaw, bodies.pivot, bodies.anchor, bodies.correction, bodies.corrected_by,
                                  bodies.lift, bodies.lift_leg,
                                  bodies.lift_ticks, bodies.own_from, bodies.own_to, bodies.own, parents, bones,
-                                 root, extent, root_distance, frame_reach, enough, feet.legs, feet.moves_with_ankle,
+                                 root, extent, *root_offsets(positions, root), enough, feet.legs, feet.moves_with_ankle,
                                  feet.params.max_reach, feet.slack))
 
 

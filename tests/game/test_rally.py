@@ -332,7 +332,7 @@ def test_the_body_check_trades_a_flight_through_somebody_for_the_first_retry_tha
     clearest is kept."""
     from engine.ball.pass_planning import FlightRequest
     from engine.ball.trajectory import Rule
-    from engine.motion.motion_tables import chain_reach, root_distances
+    from engine.motion.motion_tables import chain_reach, root_offsets
     from game.config import load_sport
     from systems.rally import clearest_flight, flight_clearance
     from tests.motion.test_planned_bodies import BONES, LEG, PARENTS, bodies, frames
@@ -346,7 +346,7 @@ def test_the_body_check_trades_a_flight_through_somebody_for_the_first_retry_tha
     unused_plan = (0, 0, -1, 0.0, np.zeros(3), np.zeros(3), 0.0, -1, np.zeros(3, np.int64))   # (no receiver plays it)
     legs = np.zeros((2, 3), np.bool_)
     body = (frames(20), PARENTS, BONES, 0, chain_reach(PARENTS, np.array([0.0, 1.0, 1.0]), 0),
-            *root_distances(frames(20), 0), LEG.legs, LEG.moves_with_ankle, LEG.params.max_reach, LEG.slack)
+            *root_offsets(frames(20), 0), LEG.legs, LEG.moves_with_ankle, LEG.params.max_reach, LEG.slack)
     margin = 0.1
 
     def check(found_ticks, shifts):

@@ -4,8 +4,8 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from engine.motion.motion_tables import chain_reach, root_distances
-from engine.motion.planned_bodies import PlannedBodies, corrected_share, least_clearance_of
+from engine.motion.motion_tables import FARTHEST, HIGHEST, LOWEST, WIDEST, chain_reach, root_offsets
+from engine.motion.planned_bodies import PlannedBodies, corrected_share, cylinder_gap, least_clearance_of
 
 PARENTS = np.array([-1, 0, 1])          # a root, a knee 1 m below it, a foot 1 m in front of the knee
 BONES = np.array([1, 2])
@@ -53,12 +53,27 @@ def test_a_far_ball_is_never_nearer_than_the_body_allows():
     assert np.isclose(least([[0.0, 4.0, 0.0]], bodies()), 3.0)
 
 
-def test_a_frame_bounds_its_bones_by_its_joints_distances_from_the_root():
-    distance, reach = root_distances(frames(2), 0)
-    assert np.allclose(distance, [[0.0, 1.0, np.sqrt(2.0)]] * 2) and np.allclose(reach, np.sqrt(2.0))
-    # the shin first (0.3 m), then 5 cm beyond the toe: the foot, the frame's farthest joint
-    # from the root, is still looked at once a nearer bone than the bound of the rest is known
+def test_a_frame_bounds_its_bones_by_where_its_joints_are_from_the_root():
+    height, across, extent = root_offsets(frames(2), 0)
+    assert np.allclose(height, [[0.0, -1.0, -1.0]] * 2) and np.allclose(across, [[0.0, 0.0, 1.0]] * 2)
+    assert np.allclose(extent[:, [LOWEST, HIGHEST, WIDEST, FARTHEST]], [[-1.0, 0.0, 1.0, np.sqrt(2.0)]] * 2)
+    # the shin first (0.3 m), then 5 cm beyond the toe: the foot, the frame's farthest and
+    # widest joint, is still looked at once a nearer bone than the bound of the rest is known
     assert np.isclose(least([[0.3, 0.5, 0.0], [0.0, 0.05, 1.0]], bodies()), 0.05)
+    # 5 cm over the middle of the foot bone, after the shin (0.5 m) is known: the foot bone is
+    # looked at, its bound taken from its wider end (the toe, 1 m across), not the knee's 0
+    assert np.isclose(least([[0.0, 0.05, 0.5]], bodies()), 0.05)
+    # 0.1 m beside the middle of the shin, after the foot (0.2 m): its bound spans both its
+    # ends' heights (the root's and the knee's, 1 m lower), not the knee's alone
+    assert np.isclose(least([[0.0, 0.2, 1.0], [0.1, 0.5, 0.0]], bodies()), 0.1)
+
+
+def test_a_point_is_measured_to_an_upright_cylinder_about_the_root():
+    assert cylinder_gap(0.5, 0.2, 0.0, 1.0, 0.3) == 0.0           # inside
+    assert np.isclose(cylinder_gap(1.5, 0.2, 0.0, 1.0, 0.3), 0.5)  # above it
+    assert np.isclose(cylinder_gap(-0.4, 0.2, 0.0, 1.0, 0.3), 0.4)  # below it
+    assert np.isclose(cylinder_gap(0.5, 0.7, 0.0, 1.0, 0.3), 0.4)  # beside it
+    assert np.isclose(cylinder_gap(1.3, 0.7, 0.0, 1.0, 0.3), 0.5)  # past its rim: 0.3 up, 0.4 across
 
 
 def test_a_queued_hit_is_placed_turned_and_held_on_its_last_frame():
