@@ -54,6 +54,7 @@ class HitPlan(Component):
     lift_from_tick = Field(np.int64)
     lift_peak_tick = Field(np.int64)    # ... to the tick that plays the contact frame, falling until ...
     lift_to_tick = Field(np.int64)      # ... this one (whatever is played by then); KickLift once it starts
+    lead_in = Field(np.int64, default=-1)   # the earliest frame it may be entered from (lead_in_reach; -1: not found yet)
 
 
 class KickLift(Component):

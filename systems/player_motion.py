@@ -11,20 +11,21 @@ that a critically damped spring decays (engine.inertialization), so no joint jum
 
 Steering moves the body only where the feet allow (FootTables.grounded: the clip's toes
 on the ground, or a toe the blend holds down): freely in the flight phase of a step, with
-a foot down by at most adjust_ratio of the clip's own root move, and over a held foot only
-while its lock stays within max_gap (feet_allow); a turn pivots about the planted foot (both
-feet down: slowly, about their midpoint). A player with no hit to go to is moved back
-towards its spot (at return_speed), and farther than home_distance turns to walk back.
-While a hit is queued, a player in a link section moves (at `approach_speed`) towards
-where the hit is entered: the hit may be entered early, through its clip's lead-in (up to
-early_entry_frames before it, each frame drawn on the tick that keeps the contact on its
-tick: entry_frame), as soon as the player is within entry_turn of how the lead-in faces
-then and so near where it has the root that the way there, spread over the run-up left,
-is at most entry_rate a frame. Until twice face_hit_seconds before the hit's start, a
-player farther than home_distance from there turns to walk there (at walk_turn_rate, and
-steered only as much as a planted foot allows: a run's fastest frames would pop), and one
-near it faces as the lead-in does once it can be entered soon; otherwise it faces where
-the ball comes from, and face_hit_seconds before the start as the hit starts (turns at
+a foot down by at most adjust_ratio of the clip's own root move, and over a held foot
+only while its lock stays within max_gap (feet_allow); a turn pivots about the planted
+foot (both feet down: slowly, about their midpoint). A player with no hit to go to is
+moved back towards its spot (at return_speed), and farther than home_distance turns to
+walk back. While a hit is queued, a player in a link section moves (at `approach_speed`)
+towards where the hit is entered: the hit may be entered early, through its clip's
+lead-in (up to early_entry_frames before it, each frame drawn on the tick that keeps the
+contact on its tick: entry_frame; how far back it goes is found once a plan,
+lead_in_reach), as soon as the player is within entry_turn of how the lead-in faces then
+and so near where it has the root that the way there, spread over the run-up left, is at
+most entry_rate a frame. Until twice face_hit_seconds before the hit's start, a player
+farther than home_distance from there turns to walk there (at walk_turn_rate, and steered
+only as much as a planted foot allows: a run's fastest frames would pop), and one near it
+faces as the lead-in does once it can be entered soon; otherwise it faces where the ball
+comes from, and face_hit_seconds before the start as the hit starts (turns at
 `turn_rate`). The hit then starts where the player is, and the way left to where the plan
 put it is spread over the run-up by the feet's slack (FootTables.slack), complete on the
 contact frame, so the contact stays exact without the body sliding over planted feet.
@@ -69,7 +70,7 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, kick_lift, inertial
     frame, mode, link, segment_last, jump_from, jump_to, jump_link, yaw, pivot, anchor, correction, corrected_by, \
         contact = pose_state
     (hp_start_tick, hp_first, hp_last, hp_contact, hp_facing, hp_watch, hp_yaw, hp_pivot, hp_anchor,
-     hp_lift, hp_lift_leg, hp_lift_from_tick, hp_lift_peak_tick, hp_lift_to_tick) = hit_plan
+     hp_lift, hp_lift_leg, hp_lift_from_tick, hp_lift_peak_tick, hp_lift_to_tick, hp_lead_in) = hit_plan
     kl_height, kl_leg, kl_from_tick, kl_peak_tick, kl_to_tick = kick_lift
     offset, offset_velocity = inertialization
     shown_joints, played, played_velocity = drawn_pose
@@ -92,9 +93,10 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, kick_lift, inertial
         entry, entry_open = hp_first[hp], False   # a queued hit's frame to enter now (entry_open) or to wait at
         if mode[ps] == LINK and hp_start_tick[hp] > tick and (kl_height[kl] == 0.0 or tick > kl_to_tick[kl]):
             # (never while the last hit's leg still comes down: its lift would be cut off)
-            entry, entry_open = entry_frame(positions, clip_first, hp_first[hp], hp_start_tick[hp] - tick,
-                                            early_entry_frames, hp_yaw[hp], hp_pivot[hp], hp_anchor[hp],
-                                            spot[pl, 0], spot[pl, 1], spot_radius, root)
+            if hp_lead_in[hp] < 0:   # found once a plan: what it depends on holds until the hit starts
+                hp_lead_in[hp] = lead_in_reach(positions, clip_first, hp_first[hp], early_entry_frames, hp_yaw[hp],
+                                               hp_pivot[hp], hp_anchor[hp], spot[pl, 0], spot[pl, 1], spot_radius, root)
+            entry, entry_open = entry_frame(hp_lead_in[hp], hp_first[hp], hp_start_tick[hp] - tick)
         ex, ez = 0.0, 0.0   # where the queued hit's entry has the root (the way to go)
         if hp_start_tick[hp] >= 0:
             ex, ez = root_at(positions, entry, hp_yaw[hp], hp_pivot[hp], hp_anchor[hp], root)
@@ -120,7 +122,7 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, kick_lift, inertial
                 corrected_by[ps] = hp_contact[hp] - correction_lead
             kl_height[kl], kl_leg[kl] = hp_lift[hp], hp_lift_leg[hp]   # its lift is now the one played
             kl_from_tick[kl], kl_peak_tick[kl], kl_to_tick[kl] = hp_lift_from_tick[hp], hp_lift_peak_tick[hp], hp_lift_to_tick[hp]
-            hp_start_tick[hp] = -1
+            hp_start_tick[hp], hp_lead_in[hp] = -1, -1
             switched = True
         elif mode[ps] == LINK and frame[ps] == jump_from[ps]:  # take the transition S_T
             jump(ps, jump_to[ps], jump_link[ps], frame, link, segment_last, yaw, pivot, anchor, positions,
@@ -333,20 +335,28 @@ def approach(anchor, ps, positions, frame, yaw, pivot, tx, tz, max_step, root, h
 
 
 @kernel
-def entry_frame(positions, clip_first, first, lead, max_early, yaw, pivot, anchor, sx, sz, radius, root):
-    """Where a hit queued to start on frame `first` in `lead` ticks may be entered: (frame,
-    open). Its lead-in (the frames of its clip before `first`, at most max_early, each with
-    its root inside `radius` of the spot as the plan places it) may be played from the frame
-    that keeps the contact on its tick, first - lead (open); when that is earlier than the
-    lead-in goes, the lead-in's first frame, to wait at (not open)."""
+def lead_in_reach(positions, clip_first, first, max_early, yaw, pivot, anchor, sx, sz, radius, root):
+    """How far back a hit queued to start on frame `first` may be entered: the first frame of
+    its lead-in (the frames of its clip before `first`, at most max_early), back to where its
+    root, as the plan places it, leaves `radius` of the spot (sx, sz)."""
     c, s = np.cos(np.deg2rad(yaw)), np.sin(np.deg2rad(yaw))   # root_at's placement, its angle taken once
     earliest = first
-    while earliest - 1 >= max(clip_first[first], first - max_early, first - lead):
+    while earliest - 1 >= max(clip_first[first], first - max_early):
         x, z = turn_xz(positions[earliest - 1, root, 0] - pivot[0], positions[earliest - 1, root, 2] - pivot[2], c, s)
         if (x + anchor[0] - sx) ** 2 + (z + anchor[2] - sz) ** 2 > radius * radius:
-            return earliest, False   # the lead-in leaves the spot here
+            break   # the lead-in leaves the spot here
         earliest -= 1
-    return earliest, earliest == first - lead
+    return earliest
+
+
+@kernel
+def entry_frame(reach, first, lead):
+    """Where a hit queued to start on frame `first` in `lead` ticks may be entered: (frame,
+    open). Its lead-in (back to frame `reach`: lead_in_reach) may be played from the frame
+    that keeps the contact on its tick, first - lead (open); when that is earlier than the
+    lead-in goes, the lead-in's first frame, to wait at (not open)."""
+    on_time = first - lead
+    return (on_time, True) if on_time >= reach else (reach, False)
 
 
 @kernel

@@ -253,6 +253,7 @@ def _queue_hit(ctx, match: _Match, number: int, hit: int, facing: float, stand: 
         plan.watch = match.facing_from(number, ball_from)
     plan.pivot = queued.pivot
     plan.anchor = queued.anchor
+    plan.lead_in = -1   # (a new plan: player_motion finds its lead-in again)
 
 
 def _hit_planned(t, hit: int, facing: float, stand: np.ndarray, contact_tick: int, contact_frame: int,
@@ -769,7 +770,7 @@ def bodies_as_queued(rows, pose_state, hit_plan, kick_lift):
     queued. The component arguments are their columns in declared order."""
     frame, mode, _, segment_last, jump_from, _, _, yaw, pivot, anchor, correction, corrected_by, _ = pose_state
     (hp_start_tick, hp_first, hp_last, _, _, _, hp_yaw, hp_pivot, hp_anchor, hp_lift, hp_lift_leg, hp_lift_from_tick,
-     hp_lift_peak_tick, hp_lift_to_tick) = hit_plan
+     hp_lift_peak_tick, hp_lift_to_tick, _) = hit_plan
     kl_height, kl_leg, kl_from_tick, kl_peak_tick, kl_to_tick = kick_lift
     n = rows.shape[0]
     first, last, start = np.empty((n, 2), np.int64), np.empty((n, 2), np.int64), np.empty(n, np.int64)

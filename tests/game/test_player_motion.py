@@ -10,7 +10,7 @@ from engine.motion.foot_ik import FootTables
 from engine.motion.motion_tables import MotionTables
 from game.config import load_engine, load_motions
 from game.players import player_components
-from systems.player_motion import entry_frame, player_motion
+from systems.player_motion import entry_frame, lead_in_reach, player_motion
 
 SPOTS = [(-4.0, -2.0), (-4.0, 2.0), (4.0, -2.0), (4.0, 2.0), (-8.0, 0.0), (8.0, 0.0)]
 
@@ -225,13 +225,16 @@ def test_entry_frame_is_the_lead_in_frame_that_keeps_the_contact_on_its_tick():
     clip_first = np.repeat([0, 40], [40, 60])       # two clips: frames 0-39 and 40-99
     no_turn = (0.0, np.zeros(3), np.zeros(3))
     def entry(lead, max_early=35, radius=10.0):
-        return entry_frame(positions, clip_first, 70, lead, max_early, *no_turn, 0.7, 0.0, radius, 0)
+        return entry_frame(lead_in_reach(positions, clip_first, 70, max_early, *no_turn, 0.7, 0.0, radius, 0), 70, lead)
     assert entry(10) == (60, True)                  # 10 ticks early: frame 60 keeps frame 70 on its tick
     assert entry(45) == (40, False)                 # max_early 35 would allow 35 ... but the clip starts at 40
     assert entry(45, max_early=20) == (50, False)   # at most 20 frames early: wait at frame 50
     # a spot 8.5 cm around x = 0.7: frame 62 (8 cm from it) is the earliest root inside
     assert entry(5, radius=0.085) == (65, True)
     assert entry(10, radius=0.085) == (62, False)
+    # how far back the lead-in goes does not hang on the lead: found once, it gives each tick's entry
+    assert lead_in_reach(positions, clip_first, 70, 35, *no_turn, 0.7, 0.0, 0.085, 0) == 62
+    assert [entry(lead, radius=0.085) for lead in (1, 8, 9)] == [(69, True), (62, True), (62, False)]
 
 
 def test_a_player_far_from_where_its_hit_is_entered_turns_to_walk_there(tables):
@@ -248,9 +251,10 @@ def test_a_player_far_from_where_its_hit_is_entered_turns_to_walk_there(tables):
             world.insert(ids[0], HitPlan, **plan)
         for _ in range(150):
             bound.run_tick()
-        waits_at, _ = entry_frame(tables.positions, tables.clip_first, plan["first"], plan["start_tick"] - world.tick,
-                                  tables.playback.early_entry_frames, plan["yaw"], plan["pivot"], plan["anchor"],
-                                  SPOTS[0][0], SPOTS[0][1], tables.playback.spot_radius, tables.root)
+        reach = lead_in_reach(tables.positions, tables.clip_first, plan["first"], tables.playback.early_entry_frames,
+                              plan["yaw"], plan["pivot"], plan["anchor"], SPOTS[0][0], SPOTS[0][1],
+                              tables.playback.spot_radius, tables.root)
+        waits_at, _ = entry_frame(reach, plan["first"], plan["start_tick"] - world.tick)
         c, s = np.cos(np.deg2rad(plan["yaw"])), np.sin(np.deg2rad(plan["yaw"]))
         d = tables.positions[waits_at, tables.root] - plan["pivot"]
         target = np.array([c * d[0] + s * d[2], -s * d[0] + c * d[2]]) + plan["anchor"][[0, 2]]
