@@ -162,6 +162,70 @@ def test_a_receiver_watches_the_ball_come_then_turns_to_its_kick():
     assert np.median(turned) < 20.0           # ... then the way its own kick starts
 
 
+def test_a_queued_hits_kept_lead_in_is_always_the_one_of_the_plan_queued_now():
+    """player_motion finds a queued hit's lead-in once (HitPlan.lead_in) and keeps it; the
+    rally queues new plans over old ones, and a hit that starts lets its plan go: on every
+    tick of a match, a kept lead-in is what lead_in_reach finds for the plan as it stands."""
+    from components.players import HitPlan
+    from engine.motion.motion_tables import MotionTables
+    from systems.player_motion import lead_in_reach
+
+    match = Match(seed=3)
+    load_user_motion(match.inputs, DEFAULT_USER_MOTION, match.spec, 1.0 / match.world.dt)
+    w = match.world
+    t = w.resource(MotionTables)
+    kept = found = 0
+    for _ in range(3000):
+        match.step()
+        for e in match.players:
+            lead_in = int(w.get(e, HitPlan.lead_in))
+            if int(w.get(e, HitPlan.start_tick)) < 0:
+                assert lead_in == -1      # no plan queued: nothing kept
+                continue
+            if lead_in < 0:
+                continue                  # not looked for yet (a plan queued this tick, or a lift still coming down)
+            kept += 1
+            spot = w.get(e, Player.spot)
+            found += lead_in == lead_in_reach(t.positions, t.clip_first, int(w.get(e, HitPlan.first)),
+                                              t.playback.early_entry_frames, float(w.get(e, HitPlan.yaw)),
+                                              w.get(e, HitPlan.pivot), w.get(e, HitPlan.anchor), float(spot[0]),
+                                              float(spot[1]), t.playback.spot_radius, t.root)
+    assert kept > 1000 and found == kept
+
+
+def test_a_plan_queued_over_another_lets_the_old_ones_lead_in_go():
+    from components.players import HitPlan
+    from components.rally import PlayerNumber
+    from engine.ecs.schedule import SystemContext
+    from engine.motion.motion_tables import MotionTables
+    from systems.player_motion import lead_in_reach
+    from systems.rally import _Match, _Players, _queue_hit, rally
+
+    match = Match(seed=3)
+    load_user_motion(match.inputs, DEFAULT_USER_MOTION, match.spec, 1.0 / match.world.dt)
+    w = match.world
+    t = w.resource(MotionTables)
+
+    def waiting():   # players on a hit queued some way off whose lead-in is kept
+        return [e for e in match.players if w.get(e, HitPlan.start_tick) > w.tick + 60 and w.get(e, HitPlan.lead_in) >= 0]
+
+    while not waiting():
+        match.step()
+    e = waiting()[0]
+    ctx = SystemContext(w, rally)   # the rally's own view of the world, as it queues a receiver's hit
+    m = _Match(ctx, _Players(ctx), int(w.get(e, PlayerNumber.match)))
+    hit = 0
+    _queue_hit(ctx, m, int(w.get(e, PlayerNumber.number)), hit, 30.0, m.ground(int(w.get(e, PlayerNumber.number))) +
+               np.array([0.3, 0.0, 0.0]), w.tick + 200, int(match.db.hits.S_B_first[hit]))
+    assert w.get(e, HitPlan.lead_in) == -1    # the old plan's is let go ...
+    match.step()
+    spot = w.get(e, Player.spot)              # ... and the new plan's found
+    assert w.get(e, HitPlan.lead_in) == lead_in_reach(
+        t.positions, t.clip_first, int(w.get(e, HitPlan.first)), t.playback.early_entry_frames,
+        float(w.get(e, HitPlan.yaw)), w.get(e, HitPlan.pivot), w.get(e, HitPlan.anchor), float(spot[0]), float(spot[1]),
+        t.playback.spot_radius, t.root)
+
+
 def test_a_winner_is_aimed_beside_the_receiver_not_through_it():
     from systems.rally import _beside
 
