@@ -93,7 +93,7 @@ def player_motion_kernel(rows, player, pose_state, hit_plan, kick_lift, inertial
         entry, entry_open = hp_first[hp], False   # a queued hit's frame to enter now (entry_open) or to wait at
         if mode[ps] == LINK and hp_start_tick[hp] > tick and (kl_height[kl] == 0.0 or tick > kl_to_tick[kl]):
             # (never while the last hit's leg still comes down: its lift would be cut off)
-            if hp_lead_in[hp] < 0:   # found once a plan: what it depends on holds until the hit starts
+            if hp_lead_in[hp] < 0:   # once a plan: what it hangs on holds until the hit starts or the rally re-plans
                 hp_lead_in[hp] = lead_in_reach(positions, clip_first, hp_first[hp], early_entry_frames, hp_yaw[hp],
                                                hp_pivot[hp], hp_anchor[hp], spot[pl, 0], spot[pl, 1], spot_radius, root)
             entry, entry_open = entry_frame(hp_lead_in[hp], hp_first[hp], hp_start_tick[hp] - tick)
