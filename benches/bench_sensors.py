@@ -214,7 +214,9 @@ def ticks_beside_a_tracker(pairs: int = 60, ticks: int = 500, fps: float = 30.0)
     tracker = camera._running.process.pid
     beside, without = [], []
     try:
-        while not camera.read(0.0):   # its graph starts on the first frame (a second or so): not timed
+        # its graph starts on the first frame (a second or so): not timed; on the clock the blocks read by, so a
+        # tracker that dies first is an error check_seconds later, not a wait for ever
+        while not camera.read(time.perf_counter()):
             time.sleep(0.01)
         for _ in range(4):            # a second or more of frames tracked beside the game
             block(camera)
