@@ -104,10 +104,6 @@ def least_clearance(ball, ticks, positions, now_tick, first, last, start_tick, y
             w = lift_weight(tick, lift[p, k], leg, lift_ticks[p, k, 0], lift_ticks[p, k, 1], lift_ticks[p, k, 2])
             if near - (extent if w > 0.0 else frame_extent[frame, FARTHEST] + REACH_SLACK) >= least:
                 continue   # no bone of this body can come nearer ...
-            across = np.sqrt(d0 * d0 + d2 * d2)
-            if w <= 0.0 and cylinder_gap(d1, across, frame_extent[frame, LOWEST], frame_extent[frame, HIGHEST],
-                                         frame_extent[frame, WIDEST]) - REACH_SLACK >= least:
-                continue   # ... nor can the upright cylinder about the root that its joints fill
             skip = own_from[p] <= i < own_to[p]
             if w > 0.0:   # kick_warp's displacement map: the whole pose placed, its leg lifted
                 for j in range(positions.shape[1]):
@@ -117,6 +113,10 @@ def least_clearance(ball, ticks, positions, now_tick, first, last, start_tick, y
                     if not (skip and own[p, j]):
                         least = min(least, segment_distance(ball[i], pose[parents[j]], pose[j]))
                 continue
+            across = np.sqrt(d0 * d0 + d2 * d2)
+            if cylinder_gap(d1, across, frame_extent[frame, LOWEST], frame_extent[frame, HIGHEST],
+                            frame_extent[frame, WIDEST]) - REACH_SLACK >= least:
+                continue   # ... nor can the upright cylinder about the root that its joints fill
             looked += 1
             stamp[root] = looked
             for j in bones:
