@@ -4,6 +4,9 @@ One 6-player match tick, all systems, no rendering (aim <= 100 us), with the spl
 system; and 1,000 concurrent 6-player matches in one world (aims: mean <= 8.3 ms per tick, issue 16's
 6 ms, and p99 <= 8.3 ms), twice: from tick 120, while the first serves are still being planned,
 and from tick 600, every match in play (receptions that retry for the body check cost the most).
+The split is per system, the motion systems' time added up over the threads that ran their
+chunks, and the motion phase's wall time: beside the rally ("motion phase, after rally" is
+the main thread's share once the rally returns) and in its own place ("motion phase").
 """
 
 import statistics

@@ -11,7 +11,7 @@ from components.rally import PlanBudget
 from components.user import Control, KeyKick, UserJoints
 from engine.ball.trajectory import MEMO_SLOTS, FirstBounceMemo
 from engine.ecs import Plugin
-from engine.ecs.jit import Cores
+from engine.ecs.row_phase import Cores
 from engine.motion.foot_ik import FootTables
 from engine.motion.kick_matching import KickMatcher
 from engine.motion.motion_db import MotionDatabase, MotionSpec

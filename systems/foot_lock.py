@@ -6,20 +6,21 @@ lock would pull it back down against the lift, and the knee would snap when it l
 
 from functools import partial
 
-import numba
 import numpy as np
 
 from components.players import DrawnPose, FootLock, KickLift, PoseState
 from engine.ecs import system
-from engine.ecs.jit import Cores, chunk, kernel, on_cores, parallel_kernel
+from engine.ecs.jit import kernel
 from engine.motion.foot_ik import FootTables, lock_feet
 from engine.motion.motion_warp import lift_weight
 
 
 @kernel
-def foot_lock_kernel(rows_ps, rows_dp, rows_fl, rows_kl, frame, shown_joints, target, weight, locked, lift_height,
-                     lift_leg, lift_from_tick, lift_peak_tick, lift_to_tick, planted, legs, moves_with_ankle, step, max_reach, max_slip,
-                     floor, max_pivot, release_lift, tick):
+def foot_lock_kernel(frame, shown_joints, target, weight, locked, lift_height, lift_leg, lift_from_tick, lift_peak_tick,
+                     lift_to_tick, planted, legs, moves_with_ankle, step, max_reach, max_slip, floor, max_pivot,
+                     release_lift, tick, rows):
+    """Every player of `rows` (its rows of LOCKED): its planted feet held."""
+    rows_ps, rows_dp, rows_fl, rows_kl = rows
     down = np.empty(2, np.bool_)
     for i in range(rows_ps.shape[0]):
         ps, dp, fl, kl = rows_ps[i], rows_dp[i], rows_fl[i], rows_kl[i]
@@ -30,28 +31,14 @@ def foot_lock_kernel(rows_ps, rows_dp, rows_fl, rows_kl, frame, shown_joints, ta
                   max_reach, max_slip, floor, max_pivot, release_lift)
 
 
-@parallel_kernel
-def foot_lock_in_chunks(chunks, rows_ps, rows_dp, rows_fl, rows_kl, frame, shown_joints, target, weight, locked,
-                        lift_height, lift_leg, lift_from_tick, lift_peak_tick, lift_to_tick, planted, legs,
-                        moves_with_ankle, step, max_reach, max_slip, floor, max_pivot, release_lift, tick):
-    """foot_lock_kernel on every core, over `chunks` chunks of the rows (Cores)."""
-    for c in numba.prange(chunks):
-        lo, hi = chunk(c, chunks, rows_ps.shape[0])
-        foot_lock_kernel(rows_ps[lo:hi], rows_dp[lo:hi], rows_fl[lo:hi], rows_kl[lo:hi], frame, shown_joints, target,
-                         weight, locked, lift_height, lift_leg, lift_from_tick, lift_peak_tick, lift_to_tick,
-                         planted, legs, moves_with_ankle, step, max_reach, max_slip, floor, max_pivot, release_lift, tick)
+LOCKED = (PoseState, DrawnPose, FootLock, KickLift)   # the kernel's rows, in order
 
 
-@system(reads=(PoseState, KickLift), writes=(DrawnPose, FootLock), resources=(FootTables, Cores))
-def foot_lock(ctx):
-    q = ctx.query(PoseState, DrawnPose, FootLock, KickLift)
-    if not len(q):
-        return
+@system(reads=(PoseState, KickLift), writes=(DrawnPose, FootLock), resources=(FootTables,), per_row=LOCKED)
+def foot_lock(ctx, rows):
     t = ctx.resource(FootTables)
-    run = ctx.cached("kernel", lambda: on_cores(ctx.resource(Cores), len(q), partial(
-        # every argument but the tick, bound until a structural change (on every core in a big world)
-        foot_lock_kernel, q.rows[PoseState], q.rows[DrawnPose], q.rows[FootLock], q.rows[KickLift],
-        ctx.column(PoseState.frame), ctx.column(DrawnPose.joints), *ctx.columns(FootLock), *ctx.columns(KickLift),
-        t.planted, t.legs, t.moves_with_ankle, ctx.dt / t.params.blend_seconds, t.params.max_reach,
-        t.params.max_slip, t.params.floor, t.params.max_pivot, t.params.release_lift), foot_lock_in_chunks))
-    run(ctx.tick)
+    run = ctx.cached("kernel", lambda: partial(   # every argument but the tick and the rows, bound until a structural change
+        foot_lock_kernel, ctx.column(PoseState.frame), ctx.column(DrawnPose.joints), *ctx.columns(FootLock),
+        *ctx.columns(KickLift), t.planted, t.legs, t.moves_with_ankle, ctx.dt / t.params.blend_seconds,
+        t.params.max_reach, t.params.max_slip, t.params.floor, t.params.max_pivot, t.params.release_lift))
+    run(ctx.tick, rows)

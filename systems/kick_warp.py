@@ -13,8 +13,10 @@ from engine.motion.motion_warp import lift_leg, lift_weight
 
 
 @kernel
-def kick_warp_kernel(rows_kl, rows_dp, height, lifted_leg, from_tick, peak_tick, to_tick, shown_joints, legs,
-                     moves_with_ankle, max_reach, tick):
+def kick_warp_kernel(height, lifted_leg, from_tick, peak_tick, to_tick, shown_joints, legs, moves_with_ankle,
+                     max_reach, tick, rows):
+    """Every player of `rows` (its rows of KickLift, DrawnPose): its kicking leg lifted."""
+    rows_kl, rows_dp = rows
     for i in range(rows_kl.shape[0]):
         kl, dp = rows_kl[i], rows_dp[i]
         leg = lifted_leg[kl]
@@ -23,13 +25,10 @@ def kick_warp_kernel(rows_kl, rows_dp, height, lifted_leg, from_tick, peak_tick,
             lift_leg(shown_joints[dp], legs[leg], moves_with_ankle[leg], w * height[kl], max_reach)
 
 
-@system(reads=(KickLift,), writes=(DrawnPose,), resources=(FootTables,))
-def kick_warp(ctx):
-    q = ctx.query(KickLift, DrawnPose)
-    if not len(q):
-        return
+@system(reads=(KickLift,), writes=(DrawnPose,), resources=(FootTables,), per_row=(KickLift, DrawnPose))
+def kick_warp(ctx, rows):
     t = ctx.resource(FootTables)
-    run = ctx.cached("kernel", lambda: partial(   # every argument but the tick, bound until a structural change
-        kick_warp_kernel, q.rows[KickLift], q.rows[DrawnPose], *ctx.columns(KickLift), ctx.column(DrawnPose.joints),
-        t.legs, t.moves_with_ankle, t.params.max_reach))
-    run(ctx.tick)
+    run = ctx.cached("kernel", lambda: partial(   # every argument but the tick and the rows, bound until a structural change
+        kick_warp_kernel, *ctx.columns(KickLift), ctx.column(DrawnPose.joints), t.legs, t.moves_with_ankle,
+        t.params.max_reach))
+    run(ctx.tick, rows)

@@ -44,12 +44,11 @@ the pose played (DrawnPose.played), which the blends start from, is kept as blen
 
 from functools import partial
 
-import numba
 import numpy as np
 
 from components.players import HIT, LINK, DrawnPose, FootLock, HitPlan, Inertialization, KickLift, Player, PoseState
 from engine.ecs import system
-from engine.ecs.jit import Cores, chunk, kernel, on_cores, parallel_kernel
+from engine.ecs.jit import kernel
 from engine.motion.foot_ik import FootTables, move_ankle
 from engine.motion.inertialization import inertialize_transition, inertialize_update
 from engine.motion.kinematics import keep_bone_lengths
@@ -59,12 +58,12 @@ from engine.motion.transitions import choose_jump, nearest_link_frame
 
 
 @kernel
-def player_motion_kernel(rows, player, pose_state, hit_plan, kick_lift, inertialization, drawn_pose, foot_lock, tables,
-                         feet, params, tick, dt):
-    """One frame more for every player. The component arguments are each component's columns
-    in declared order (SystemContext.columns), `tables` is MotionTables.kernel_tables, `feet`
-    FootTables.feet_tables and `params` the playback numbers (_params); each is unpacked by
-    name first."""
+def player_motion_kernel(player, pose_state, hit_plan, kick_lift, inertialization, drawn_pose, foot_lock, tables,
+                         feet, params, tick, dt, rows):
+    """One frame more for every player of `rows` (its rows of PLAYED). The component
+    arguments are each component's columns in declared order (SystemContext.columns),
+    `tables` is MotionTables.kernel_tables, `feet` FootTables.feet_tables and `params` the
+    playback numbers (_params); each is unpacked by name first."""
     rows_pl, rows_ps, rows_hp, rows_kl, rows_in, rows_dp, rows_fl = rows
     _, spot, _ = player
     frame, mode, link, segment_last, jump_from, jump_to, jump_link, yaw, pivot, anchor, correction, corrected_by, \
@@ -437,38 +436,22 @@ def feet_allow(mx, mz, held_feet):
     return k
 
 
-@parallel_kernel
-def player_motion_in_chunks(chunks, rows, player, pose_state, hit_plan, kick_lift, inertialization, drawn_pose,
-                            foot_lock, tables, feet, params, tick, dt):
-    """player_motion_kernel on every core, over `chunks` chunks of the rows (Cores)."""
-    for c in numba.prange(chunks):
-        lo, hi = chunk(c, chunks, rows[0].shape[0])
-        player_motion_kernel((rows[0][lo:hi], rows[1][lo:hi], rows[2][lo:hi], rows[3][lo:hi], rows[4][lo:hi],
-                              rows[5][lo:hi], rows[6][lo:hi]), player, pose_state, hit_plan, kick_lift,
-                             inertialization, drawn_pose, foot_lock, tables, feet, params, tick, dt)
-
-
-@system(reads=(Player, FootLock), writes=(PoseState, HitPlan, KickLift, Inertialization, DrawnPose),
-        resources=(MotionTables, FootTables, Cores))
-def player_motion(ctx):
-    q = ctx.query(*PLAYED)
-    if not len(q):
-        return
-    ctx.cached("kernel", lambda: _bound_kernel(ctx, q))(ctx.tick, ctx.dt)
-
-
 PLAYED = (Player, PoseState, HitPlan, KickLift, Inertialization, DrawnPose, FootLock)   # the kernel's rows, in order
 
 
-def _bound_kernel(ctx, q):
-    """The kernel with every argument but the tick's bound (on every core in a big world): the
-    same until a structural change."""
+@system(reads=(Player, FootLock), writes=(PoseState, HitPlan, KickLift, Inertialization, DrawnPose),
+        resources=(MotionTables, FootTables), per_row=PLAYED)
+def player_motion(ctx, rows):
+    ctx.cached("kernel", lambda: _bound_kernel(ctx))(ctx.tick, ctx.dt, rows)
+
+
+def _bound_kernel(ctx):
+    """The kernel with every argument but the tick's and the rows bound: the same until a
+    structural change."""
     t, feet = ctx.resource(MotionTables), ctx.resource(FootTables)
-    serial = partial(player_motion_kernel, tuple(q.rows[c] for c in PLAYED), ctx.columns(Player),
-                     ctx.columns(PoseState), ctx.columns(HitPlan), ctx.columns(KickLift), ctx.columns(Inertialization),
-                     ctx.columns(DrawnPose), ctx.columns(FootLock), t.kernel_tables, feet.feet_tables,
-                     _params(t.playback, feet, ctx.dt))
-    return on_cores(ctx.resource(Cores), len(q), serial, player_motion_in_chunks)
+    return partial(player_motion_kernel, ctx.columns(Player), ctx.columns(PoseState), ctx.columns(HitPlan),
+                   ctx.columns(KickLift), ctx.columns(Inertialization), ctx.columns(DrawnPose), ctx.columns(FootLock),
+                   t.kernel_tables, feet.feet_tables, _params(t.playback, feet, ctx.dt))
 
 
 def _params(pb, feet: FootTables, dt: float) -> tuple:

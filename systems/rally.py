@@ -17,7 +17,9 @@ an attack over the net; among the database's sections of that class the world's
 generator picks one. Each pass flies inside its kick class's window (FlightChoice).
 
 This logic runs in Python, once per serve or pass (a few times a second per match), and
-never per player per tick.
+never per player per tick. Meanwhile the motion phase runs on other cores for the players
+of every match not planned this tick (SystemContext.start_beside): the rally reads and
+writes only the players of the matches it plans.
 """
 
 from __future__ import annotations
@@ -59,6 +61,10 @@ class _Players:
         """The query positions (ascending) of one match's players."""
         lo, hi = np.searchsorted(self._match_of, [match, match + 1])
         return self._by_match[lo:hi]
+
+    def of_matches(self, matches: np.ndarray) -> np.ndarray:
+        """The entity ids of these matches' players."""
+        return self.query.entities[self._by_match[np.isin(self._match_of, matches)]]
 
 
 class _Match:
@@ -340,7 +346,7 @@ def _lifted(recv: Kicker, lift: Lift) -> Kicker:
         listens=(PassLaunched,), emits=(PassPlanned,),
         resources=(MotionTables, FootTables, BallPhysics, ContactModel, FlightChoice, RallyRules, PlanBudget,
                    FirstBounceMemo),
-        commands=True, rng=True)
+        commands=True, rng=True, beside="motion")
 def rally(ctx):
     q = ctx.query(Rally)
     if not len(q):
@@ -349,7 +355,10 @@ def rally(ctx):
     plans = kicks_to_plan(q.rows[Rally], ctx.column(Rally.state), ctx.column(Rally.serve_tick), ctx.column(Rally.pending),
                           ctx.column(Rally.due), ctx.column(Rally.launch_tick), launched, ctx.tick,
                           ctx.resource(PlanBudget).kicks_per_tick)
-    players = _Players(ctx) if plans[0].shape[0] else None
+    if not plans[0].shape[0]:
+        return
+    players = _Players(ctx)
+    ctx.start_beside(players.of_matches(q.entities[plans[0]]))   # every other match's players move meanwhile
     for i, serving in zip(plans[0].tolist(), plans[1].tolist()):  # only the matches with a kick to plan now
         match = int(q.entities[i])
         r = ctx.row_view(Rally, match)

@@ -15,6 +15,11 @@ A plugin groups a feature: the resources it provides and the systems it brings.
 
 A tick runs the phases in the schedule's fixed order, each phase's systems in the order
 they were added; after every phase the command buffer is applied (the sync point).
+
+A per-row system (`per_row=`: the components whose rows it is given) does on each entity
+work that reads shared data and writes only that entity's rows; a phase of such systems
+runs chunk by chunk on every core, and may start beside a system of an earlier phase on the
+entities that system leaves alone (engine.ecs.row_phase).
 Event buffers swap at the start of each tick (see engine.ecs.events); `ctx.read(E)` gives
 a listener the events it has not seen yet, wherever it sits relative to the emitters:
 the schedule resolves, once at bind time, which buffer that is.
@@ -31,6 +36,7 @@ import numpy as np
 
 from engine.ecs.entity import INDEX_MASK, describe, ids_alive
 from engine.ecs.errors import SchemaError, StaleEntityError
+from engine.ecs.row_phase import Cores, RowPhase
 from engine.ecs.schema import Component, Event, Field, Input
 from engine.ecs.select import positions_equal
 from engine.ecs.storage import STRUCTURE, RowCopy
@@ -42,7 +48,7 @@ T = TypeVar("T")
 @dataclass(frozen=True)
 class System:
     name: str
-    run: Callable[[SystemContext], None]
+    run: Callable[..., None]   # run(ctx), or run(ctx, rows) for a per-row system
     reads: frozenset[type[Component]] = frozenset()
     writes: frozenset[type[Component]] = frozenset()
     emits: frozenset[type[Event]] = frozenset()
@@ -51,6 +57,8 @@ class System:
     resources: frozenset[type] = frozenset()
     commands: bool = False
     rng: bool = False
+    per_row: tuple[type[Component], ...] = ()   # run as run(ctx, rows): these components' rows, a chunk of them
+    beside: str | None = None   # the phase that may start beside this system (SystemContext.start_beside)
 
     def describe(self) -> str:
         def names(items: Iterable[type]) -> str:
@@ -61,20 +69,34 @@ class System:
                 f"emits {names(self.emits)}; listens {names(self.listens)}"
                 + (f"; inputs {names(self.inputs)}" if self.inputs else "")
                 + (f"; resources {names(self.resources)}" if self.resources else "")
-                + (f"; uses {', '.join(extra)}" if extra else ""))
+                + (f"; uses {', '.join(extra)}" if extra else "")
+                + (f"; per row of {', '.join(c.__name__ for c in self.per_row)}" if self.per_row else "")
+                + (f"; {self.beside} starts beside it" if self.beside else ""))
 
 
 def system(*, reads: Iterable[type[Component]] = (), writes: Iterable[type[Component]] = (),
            emits: Iterable[type[Event]] = (), listens: Iterable[type[Event]] = (),
            inputs: Iterable[type[Input]] = (), resources: Iterable[type] = (), commands: bool = False,
-           rng: bool = False, name: str | None = None) -> Callable[[Callable[[SystemContext], None]], System]:
+           rng: bool = False, name: str | None = None, per_row: Iterable[type[Component]] = (),
+           beside: str | None = None) -> Callable[[Callable[..., None]], System]:
     """Declare a system: the components it reads or writes, the events it emits or listens
     to, the input channels it drains, the resources (by type) it uses, and whether it
-    records commands or draws random numbers."""
+    records commands or draws random numbers. A per-row system names the components whose
+    rows it is given (`run(ctx, rows)`); a system `beside` a later per-row phase lets that
+    phase start on the entities it names (SystemContext.start_beside)."""
+    rows = tuple(per_row)
 
-    def wrap(fn: Callable[[SystemContext], None]) -> System:
-        return System(name or fn.__name__, fn, frozenset(reads), frozenset(writes), frozenset(emits),
-                      frozenset(listens), frozenset(inputs), frozenset(resources), commands, rng)
+    def wrap(fn: Callable[..., None]) -> System:
+        made = System(name=name or fn.__name__, run=fn, reads=frozenset(reads), writes=frozenset(writes),
+                      emits=frozenset(emits), listens=frozenset(listens), inputs=frozenset(inputs),
+                      resources=frozenset(resources), commands=commands, rng=rng, per_row=rows, beside=beside)
+        if rows and (commands or rng or made.emits):
+            # emitted events, commands and draws would come in whatever order the chunks ran
+            raise SchemaError(f"per-row system {made.name} may not record commands, draw random numbers or emit events")
+        undeclared = [c.__name__ for c in rows if c not in made.reads | made.writes]
+        if undeclared:
+            raise SchemaError(f"per-row system {made.name} is given rows of {', '.join(undeclared)} without declaring them")
+        return made
 
     return wrap
 
@@ -94,7 +116,8 @@ class Plugin:
 class SystemContext:
     """What one system may see of the world during a tick."""
 
-    __slots__ = ("world", "system", "_inputs", "_components", "_columns", "_read_current", "_handed", "_stamp")
+    __slots__ = ("world", "system", "_inputs", "_components", "_columns", "_read_current", "_handed", "_stamp",
+                 "_start_beside")
 
     def __init__(self, world: Any, system: System):
         self.world = world
@@ -109,6 +132,7 @@ class SystemContext:
         self._stamp = -1
         # per listened event: are its unread events in the current buffer (else the previous)?
         self._read_current: dict[type[Event], bool] = {}
+        self._start_beside: Callable[[np.ndarray], None] | None = None   # set by the bound schedule
 
     @property
     def dt(self) -> float:
@@ -289,6 +313,15 @@ class SystemContext:
                               f"but no input queue declares it")
         return batch
 
+    def start_beside(self, touching: np.ndarray) -> None:
+        """Let the phase this system is declared `beside` start now, on other cores, on every
+        entity but `touching` (ids): the system promises, from here on, to read and write
+        nothing of the others' rows in that phase's components, and to change no structure
+        but by commands (applied at the sync, after the helpers have stopped)."""
+        if self._start_beside is None:
+            raise SchemaError(f"system {self.system.name} starts a phase beside it without declaring beside=")
+        self._start_beside(touching)
+
     def _check(self, component: type[Component]) -> None:
         if component not in self._components:
             raise SchemaError(
@@ -312,6 +345,9 @@ class Schedule:
             if any(other.name == s.name for listed in self._systems.values() for other in listed):
                 raise SchemaError(f"system {s.name} is scheduled twice")
             self._systems[phase].append(s)
+        kinds = {bool(s.per_row) for s in self._systems[phase]}
+        if len(kinds) > 1:
+            raise SchemaError(f"phase {phase} mixes per-row systems with others: a per-row phase runs in chunks")
         return self
 
     def systems(self) -> list[tuple[str, System]]:
@@ -356,6 +392,14 @@ class BoundSchedule:
             (phase, [SystemContext(world, s) for s in schedule._systems[phase]])
             for phase in schedule.phases
         ]
+        cores = world.resources.get(Cores)
+        self._row_phases = {phase: RowPhase(phase, contexts, cores)
+                            for phase, contexts in self._phases if contexts and contexts[0].system.per_row}
+        self._timings: dict[str, float] | None = None
+        for at, (_, contexts) in enumerate(self._phases):
+            for ctx in contexts:
+                if ctx.system.beside is not None:
+                    ctx._start_beside = self._beside_starter(ctx.system, at)
         position = {s.name: i for i, (_, s) in enumerate(order)}
         for _, contexts in self._phases:
             for ctx in contexts:
@@ -366,29 +410,60 @@ class BoundSchedule:
                  timings: dict[str, float] | None = None) -> None:
         """One fixed step: swap event buffers, run every phase, sync after each, advance.
 
-        `timings`, for profiling only, accumulates seconds per system name (and "sync");
-        what it measures never reaches the simulation.
+        `timings`, for profiling only, accumulates seconds per system name (a per-row
+        system's added up over the threads), a per-row phase's wall time ("P phase", and
+        "P phase, after S" once S, which it started beside, returns) and "sync"; what it
+        measures never reaches the simulation.
         """
         world = self.world
         for channel in world._channels.values():
             channel.swap()
         batch = inputs or {}
         commands = world.commands
-        for _, contexts in self._phases:
+        self._timings = timings
+        for phase, contexts in self._phases:
             for ctx in contexts:
                 ctx._inputs = batch
-                if timings is None:
-                    ctx.system.run(ctx)
-                else:
-                    t0 = time.perf_counter()
-                    ctx.system.run(ctx)
-                    timings[ctx.system.name] = timings.get(ctx.system.name, 0.0) + time.perf_counter() - t0
+            row_phase = self._row_phases.get(phase)
+            if row_phase is None:
+                for ctx in contexts:
+                    self._run_system(ctx, timings)
+            else:
+                t0 = time.perf_counter()
+                row_phase.run_rest(int(world.tick), timings)
+                _add_time(timings, f"{phase} phase", t0)
             if len(commands):
                 t0 = time.perf_counter()
                 commands.apply()
-                if timings is not None:
-                    timings["sync"] = timings.get("sync", 0.0) + time.perf_counter() - t0
+                _add_time(timings, "sync", t0)
         world.tick += 1
+
+
+    def _run_system(self, ctx: SystemContext, timings: dict[str, float] | None) -> None:
+        """One system of a plain phase; after one that a phase starts beside, the main thread
+        joins that phase's chunks (also when the system fails: no helper outlives it)."""
+        t0 = time.perf_counter()
+        try:
+            ctx.system.run(ctx)
+        finally:
+            _add_time(timings, ctx.system.name, t0)
+            if ctx.system.beside is not None:
+                t0 = time.perf_counter()
+                self._row_phases[ctx.system.beside].finish()
+                _add_time(timings, f"{ctx.system.beside} phase, after {ctx.system.name}", t0)
+
+    def _beside_starter(self, system: System, at: int) -> Callable[[np.ndarray], None]:
+        """What system's start_beside calls: its `beside` phase, checked to be a later per-row one."""
+        later = [phase for phase, _ in self._phases[at + 1:]]
+        if system.beside not in later or system.beside not in self._row_phases:
+            raise SchemaError(f"system {system.name} is beside {system.beside!r}, which is not a later per-row phase")
+        row_phase = self._row_phases[system.beside]
+        return lambda touching: row_phase.start(int(self.world.tick), touching, self._timings)
+
+
+def _add_time(timings: dict[str, float] | None, name: str, since: float) -> None:
+    if timings is not None:
+        timings[name] = timings.get(name, 0.0) + time.perf_counter() - since
 
 
 def _reads_current(listener: System, event: type[Event], order: list[tuple[str, System]],

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from components.rally import PlanBudget
-from engine.ecs.jit import Cores
+from engine.ecs.row_phase import Cores
 from game.config.table import DATA_DIR, read_toml
 
 ENGINE_FILE = DATA_DIR / "engine.toml"
@@ -60,7 +60,9 @@ def load_engine(path: str | Path = ENGINE_FILE) -> EngineConfig:
     t.done()
     t = root.table("cores")
     cores = Cores(parallel_rows=t.integer("parallel_rows", 1, 10_000_000),
-                  chunks_per_thread=t.integer("chunks_per_thread", 1, 1000))
+                  chunk_of_left=t.integer("chunk_of_left", 1, 1000),
+                  least_chunk_rows=t.integer("least_chunk_rows", 1, 10_000_000),
+                  handoff_seconds=t.number("handoff_seconds", 0, 0.1, low_open=True))
     t.done()
     t = root.table("plan")
     plan = PlanBudget(kicks_per_tick=t.integer("kicks_per_tick", 1, 1_000_000))

@@ -11,7 +11,9 @@ max_steps_per_frame = 8
 
 [cores]
 parallel_rows = 48
-chunks_per_thread = 4
+chunk_of_left = 4
+least_chunk_rows = 64
+handoff_seconds = 0.0002
 
 [plan]
 kicks_per_tick = 6

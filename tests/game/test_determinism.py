@@ -201,16 +201,29 @@ def test_the_match_passes_the_sync_test_over_a_rally_and_ends_where_it_would_hav
 
 
 def test_a_big_world_on_every_core_has_the_serial_state(monkeypatch):
-    """The motion systems split over the cores (Cores) give, tick by tick, the state the
-    serial kernels give: each player's work writes only that player's rows."""
+    """The motion phase cut into chunks over the cores, and started beside the rally on the
+    matches it does not plan, gives tick by tick the state one core gives: each player's
+    work writes only that player's rows, and the rally touches only the matches it plans."""
     import dataclasses
 
+    import engine.ecs.row_phase
     import game.match
-    from engine.ecs.jit import Cores
+    from engine.ecs.row_phase import Cores
     from game.config import load_engine
 
+    started_beside = []
+    start = engine.ecs.row_phase.RowPhase.start
+
+    def counted(phase, tick, touching, timings):
+        start(phase, tick, touching, timings)
+        started_beside.append(phase._run is not None)
+
+    monkeypatch.setattr(engine.ecs.row_phase.RowPhase, "start", counted)
+    monkeypatch.setattr(engine.ecs.row_phase.Cores, "threads", property(lambda cores: 2))   # a helper on any machine
+
     def run(parallel_rows):
-        engine = dataclasses.replace(load_engine(), cores=Cores(parallel_rows=parallel_rows, chunks_per_thread=3))
+        cores = Cores(parallel_rows=parallel_rows, chunk_of_left=3, least_chunk_rows=2, handoff_seconds=0.0001)
+        engine = dataclasses.replace(load_engine(), cores=cores)
         monkeypatch.setattr(game.match, "load_engine", lambda: engine)
         m = Match(seed=4, matches=3)
         hashes = []
@@ -220,23 +233,20 @@ def test_a_big_world_on_every_core_has_the_serial_state(monkeypatch):
     (on_cores, m), (serially, _) = run(1), run(10**6)
     assert on_cores == serially
     assert len(m.passes) > 3 and len(set(on_cores)) == 500   # passes were played, and the state moved every tick
+    assert sum(started_beside) > 3 and not all(started_beside)   # beside the rally on the cores; serially, never
 
 
-def test_the_chunks_cover_every_row_once_and_only_a_big_world_is_split():
-    from functools import partial
+def test_the_chunks_cover_every_row_once_biggest_first_and_only_a_big_world_is_cut():
+    from engine.ecs.row_phase import Cores
 
-    from engine.ecs.jit import Cores, chunk, on_cores
-
-    for rows in (0, 1, 5, 48, 97):
-        for chunks in (1, 2, 3, 8, 100):
-            covered = [r for c in range(chunks) for r in range(*chunk(c, chunks, rows))]
-            assert covered == list(range(rows))
-    cores = Cores(parallel_rows=48, chunks_per_thread=4)
-    assert cores.chunks(47) == 0 and cores.chunks(48) >= 4
-    serial = partial(max, 1, 2)
-    assert on_cores(cores, 47, serial, min) is serial
-    split = on_cores(cores, 48, serial, min)
-    assert split.func is min and split.args == (cores.chunks(48), 1, 2)
+    cores = Cores(parallel_rows=48, chunk_of_left=4, least_chunk_rows=5, handoff_seconds=0.0001)
+    assert cores.chunks(47) == []
+    for rows in (48, 49, 97, 1000, 6000):
+        bounds = cores.chunks(rows)
+        assert [r for lo, hi in bounds for r in range(lo, hi)] == list(range(rows))
+        sizes = [hi - lo for lo, hi in bounds]
+        assert sizes[0] == rows // 4 and sizes == sorted(sizes, reverse=True)
+        assert min(sizes[:-1]) >= 5 and len(bounds) > 4
 
 
 def test_the_fingerprint_covers_what_the_motion_file_plays_not_only_its_database(tmp_path):
