@@ -10,12 +10,12 @@ import numpy as np
 
 from components.players import DrawnPose, FootLock, KickLift, PoseState
 from engine.ecs import system
-from engine.ecs.jit import kernel
+from engine.ecs.jit import row_kernel
 from engine.motion.foot_ik import FootTables, lock_feet
 from engine.motion.motion_warp import lift_weight
 
 
-@kernel
+@row_kernel
 def foot_lock_kernel(frame, shown_joints, target, weight, locked, lift_height, lift_leg, lift_from_tick, lift_peak_tick,
                      lift_to_tick, planted, legs, moves_with_ankle, step, max_reach, max_slip, floor, max_pivot,
                      release_lift, tick, rows):

@@ -7,12 +7,12 @@ from functools import partial
 
 from components.players import DrawnPose, KickLift
 from engine.ecs import system
-from engine.ecs.jit import kernel
+from engine.ecs.jit import row_kernel
 from engine.motion.foot_ik import FootTables
 from engine.motion.motion_warp import lift_leg, lift_weight
 
 
-@kernel
+@row_kernel
 def kick_warp_kernel(height, lifted_leg, from_tick, peak_tick, to_tick, shown_joints, legs, moves_with_ankle,
                      max_reach, tick, rows):
     """Every player of `rows` (its rows of KickLift, DrawnPose): its kicking leg lifted."""

@@ -48,7 +48,7 @@ import numpy as np
 
 from components.players import HIT, LINK, DrawnPose, FootLock, HitPlan, Inertialization, KickLift, Player, PoseState
 from engine.ecs import system
-from engine.ecs.jit import kernel
+from engine.ecs.jit import kernel, row_kernel
 from engine.motion.foot_ik import FootTables, move_ankle
 from engine.motion.inertialization import inertialize_transition, inertialize_update
 from engine.motion.kinematics import keep_bone_lengths
@@ -57,7 +57,7 @@ from engine.motion.placement import heading_of, place, root_at, turn_xz, wrap_de
 from engine.motion.transitions import choose_jump, nearest_link_frame
 
 
-@kernel
+@row_kernel
 def player_motion_kernel(player, pose_state, hit_plan, kick_lift, inertialization, drawn_pose, foot_lock, tables,
                          feet, params, tick, dt, rows):
     """One frame more for every player of `rows` (its rows of PLAYED). The component

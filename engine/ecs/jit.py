@@ -1,7 +1,6 @@
 """The one way simulation code is compiled: numba's njit, cached on disk, never fastmath (a
 kernel must round the same way on every machine and every run), typed so mypy sees the
-function it wraps. Kernels release the interpreter lock, so a per-row phase's helper
-threads run them on other cores while the main thread runs Python (engine.ecs.row_phase)."""
+function it wraps."""
 
 from __future__ import annotations
 
@@ -15,6 +14,14 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 def kernel(fn: F) -> F:
     """A numba kernel: `@kernel` over a module-level function."""
+    return cast(F, numba.njit(cache=True)(fn))
+
+
+def row_kernel(fn: F) -> F:
+    """A per-row system's kernel (the one its system calls): it releases Python's lock, so a
+    per-row phase's helper threads run it on other cores while the main thread runs Python
+    (engine.ecs.row_phase). Only these: a kernel the main thread calls while helpers run
+    would wait for the lock back on every return."""
     return cast(F, numba.njit(cache=True, nogil=True)(fn))
 
 

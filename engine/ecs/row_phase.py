@@ -29,6 +29,7 @@ import numpy as np
 
 from engine.ecs.entity import INDEX_MASK
 from engine.ecs.errors import SchemaError
+from engine.ecs.storage import STRUCTURE
 
 
 @dataclass(frozen=True)
@@ -74,17 +75,19 @@ class RowPhase:
         self._done = np.full(0, -1, np.int64)   # per entity slot: the id that went through this tick
         self._done_tick = -1
         self._run: _ChunkRun | None = None
-        self._layout: tuple[tuple[Any, ...], list[np.ndarray | None]] | None = None
+        self._layout: tuple[tuple[Any, ...], list[tuple[Any, tuple[np.ndarray, ...], np.ndarray | None]]] | None = None
+        self._stamp = -1   # STRUCTURE.changes when the layout was last checked
 
     def start(self, tick: int, touching: np.ndarray, timings: dict[str, float] | None) -> None:
-        """Begin the phase on helper threads over every entity but `touching` (ids); serially
-        small worlds wait for their place (nothing to gain beside)."""
+        """Begin the phase on helper threads over every entity but `touching` (ids of live
+        entities); a world too small to split is left whole for the phase's own place."""
         if self._run is not None or self._done_tick == tick:
             raise SchemaError(f"phase {self.name} was started twice in tick {tick}")
-        entities = self._reference().entities
+        entities = self._entities()
         slots = entities & INDEX_MASK
         named = np.zeros(int(slots.max()) + 1 if slots.shape[0] else 0, np.bool_)
-        named[np.asarray(touching, np.int64) & INDEX_MASK] = True   # (live ids: one per slot)
+        touched = np.asarray(touching, np.int64) & INDEX_MASK   # a live id is its slot's only one
+        named[touched[touched < named.shape[0]]] = True
         free = np.flatnonzero(~named[slots])
         if self.cores is None or not self.cores.chunks(free.shape[0]):
             return   # a small world: all of it in the phase's place
@@ -101,7 +104,7 @@ class RowPhase:
 
     def run_rest(self, tick: int, timings: dict[str, float] | None) -> None:
         """The phase over every entity not through it yet this tick, on every core in a big world."""
-        entities = self._reference().entities
+        entities = self._entities()
         if self._done_tick == tick:
             slots = entities & INDEX_MASK
             known = slots < self._done.shape[0]
@@ -110,15 +113,14 @@ class RowPhase:
                 return
         else:
             rest = None   # all of them, in order: chunks are slices
+            if self.cores is None or not self.cores.chunks(entities.shape[0]):
+                for ctx, rows, where in self.layout():   # a small world: at once, on this thread
+                    _run_system(ctx, rows if where is None else tuple(r[where] for r in rows), timings)
+                return
         run = _ChunkRun(self, rest, timings)
-        if not run.size:
-            return
         if run.chunks:
             run.start_helpers()
         run.work_and_join()
-
-    def _reference(self) -> Any:
-        return self.contexts[0].query(*self.contexts[0].system.per_row)
 
     def _mark_done(self, tick: int, entities: np.ndarray, positions: np.ndarray) -> None:
         slots = entities & INDEX_MASK
@@ -133,12 +135,23 @@ class RowPhase:
     def layout(self) -> list[tuple[Any, tuple[np.ndarray, ...], np.ndarray | None]]:
         """Per system: its context, its rows (one array per per_row component, in its query's
         order) and where each reference entity sits in them (None: in the same order), so a
-        chunk of reference positions is the same entities for every system."""
+        chunk of reference positions is the same entities for every system. Made again only
+        after a structural change, and only if a query has changed."""
+        if self._stamp == STRUCTURE.changes and self._layout is not None:
+            return self._layout[1]
         queries = tuple(ctx.query(*ctx.system.per_row) for ctx in self.contexts)
         if self._layout is None or any(a is not b for a, b in zip(self._layout[0], queries)):
-            self._layout = (queries, [_positions_in(q, queries[0].entities) for q in queries])
-        return [(ctx, tuple(q.rows[c] for c in ctx.system.per_row), where)
-                for ctx, q, where in zip(self.contexts, queries, self._layout[1])]
+            self._layout = (queries, [(ctx, tuple(q.rows[c] for c in ctx.system.per_row), _positions_in(q, queries[0].entities))
+                                      for ctx, q in zip(self.contexts, queries)])
+        self._stamp = STRUCTURE.changes
+        return self._layout[1]
+
+    def _entities(self) -> np.ndarray:
+        """The reference entities: the first system's query's, in its order."""
+        self.layout()
+        assert self._layout is not None
+        entities: np.ndarray = self._layout[0][0].entities
+        return entities
 
 
 def _positions_in(q: Any, entities: np.ndarray) -> np.ndarray | None:
@@ -228,12 +241,16 @@ class _ChunkRun:
                 at = self.positions[lo:hi] if self.positions is not None else np.arange(lo, hi)
                 at = at if where is None else where[at]
                 mine = tuple(r[at] for r in rows)
-            if timings is None:
-                ctx.system.run(ctx, mine)
-            else:
-                t0 = time.perf_counter()
-                ctx.system.run(ctx, mine)
-                timings[ctx.system.name] = timings.get(ctx.system.name, 0.0) + time.perf_counter() - t0
+            _run_system(ctx, mine, timings)
+
+
+def _run_system(ctx: Any, rows: tuple[np.ndarray, ...], timings: dict[str, float] | None) -> None:
+    if timings is None:
+        ctx.system.run(ctx, rows)
+    else:
+        t0 = time.perf_counter()
+        ctx.system.run(ctx, rows)
+        timings[ctx.system.name] = timings.get(ctx.system.name, 0.0) + time.perf_counter() - t0
 
 
 class _Helper:

@@ -428,6 +428,8 @@ class BoundSchedule:
             if row_phase is None:
                 for ctx in contexts:
                     self._run_system(ctx, timings)
+            elif timings is None:
+                row_phase.run_rest(int(world.tick), None)
             else:
                 t0 = time.perf_counter()
                 row_phase.run_rest(int(world.tick), timings)
@@ -442,6 +444,9 @@ class BoundSchedule:
     def _run_system(self, ctx: SystemContext, timings: dict[str, float] | None) -> None:
         """One system of a plain phase; after one that a phase starts beside, the main thread
         joins that phase's chunks (also when the system fails: no helper outlives it)."""
+        if timings is None and ctx.system.beside is None:
+            ctx.system.run(ctx)
+            return
         t0 = time.perf_counter()
         try:
             ctx.system.run(ctx)
