@@ -5,8 +5,8 @@ A per-row system's work on one entity reads shared data and writes only that ent
 (its `per_row` components), so the entities can be cut into chunks and each chunk put
 through all the phase's systems, in their order, on whichever thread takes it: every
 entity still sees the systems in the schedule's order, and which thread took which chunk,
-or when, changes nothing in the state. The kernels release the interpreter lock (engine.ecs
-.jit), so the main thread and its helpers run on separate cores.
+or when, changes nothing in the state. Their kernels release the interpreter lock
+(engine.ecs.jit.row_kernel), so the main thread and its helpers run on separate cores.
 
 The phase may start early, beside a system of an earlier phase that declares it
 (`system(beside=...)`) and names the entities it will touch this tick
@@ -50,8 +50,8 @@ class Cores:
     def chunks(self, rows: int) -> list[tuple[int, int]]:
         """Rows [lo, hi) of each chunk `rows` rows are cut into, every row in exactly one: the
         first big, so a helper beside Python asks for the lock seldom; the last small, so the
-        cores finish together. None (all at once, on the main thread) below parallel_rows or
-        with one thread."""
+        cores finish together. No chunks (all at once, on the main thread) below
+        parallel_rows or with one thread."""
         bounds: list[tuple[int, int]] = []
         if rows < self.parallel_rows or self.threads < 2:
             return bounds
@@ -72,17 +72,21 @@ class RowPhase:
         self.name = name
         self.contexts = contexts
         self.cores = cores
-        self._done = np.full(0, -1, np.int64)   # per entity slot: the id that went through this tick
-        self._done_tick = -1
+        self._done = np.full(0, -1, np.int64)   # per entity slot: the id that went through beside
+        self._marked = False   # _done holds this tick's (a rollback runs a tick's number again)
         self._run: _ChunkRun | None = None
         self._layout: tuple[tuple[Any, ...], list[tuple[Any, tuple[np.ndarray, ...], np.ndarray | None]]] | None = None
         self._stamp = -1   # STRUCTURE.changes when the layout was last checked
 
-    def start(self, tick: int, touching: np.ndarray, timings: dict[str, float] | None) -> None:
+    def new_tick(self) -> None:
+        """Forget which entities went through beside (a bound schedule calls it first in every tick)."""
+        self._marked = False
+
+    def start(self, touching: np.ndarray, timings: dict[str, float] | None) -> None:
         """Begin the phase on helper threads over every entity but `touching` (ids of live
         entities); a world too small to split is left whole for the phase's own place."""
-        if self._run is not None or self._done_tick == tick:
-            raise SchemaError(f"phase {self.name} was started twice in tick {tick}")
+        if self._run is not None or self._marked:
+            raise SchemaError(f"phase {self.name} was started twice in one tick")
         entities = self._entities()
         slots = entities & INDEX_MASK
         named = np.zeros(int(slots.max()) + 1 if slots.shape[0] else 0, np.bool_)
@@ -91,7 +95,7 @@ class RowPhase:
         free = np.flatnonzero(~named[slots])
         if self.cores is None or not self.cores.chunks(free.shape[0]):
             return   # a small world: all of it in the phase's place
-        self._mark_done(tick, entities, free)
+        self._mark_done(entities, free)
         self._run = _ChunkRun(self, free, timings)
         self._run.start_helpers()
 
@@ -102,10 +106,10 @@ class RowPhase:
         if run is not None:
             run.work_and_join()
 
-    def run_rest(self, tick: int, timings: dict[str, float] | None) -> None:
+    def run_rest(self, timings: dict[str, float] | None) -> None:
         """The phase over every entity not through it yet this tick, on every core in a big world."""
         entities = self._entities()
-        if self._done_tick == tick:
+        if self._marked:
             slots = entities & INDEX_MASK
             known = slots < self._done.shape[0]
             rest = np.flatnonzero(~known | (self._done[np.minimum(slots, self._done.shape[0] - 1)] != entities))
@@ -122,7 +126,7 @@ class RowPhase:
             run.start_helpers()
         run.work_and_join()
 
-    def _mark_done(self, tick: int, entities: np.ndarray, positions: np.ndarray) -> None:
+    def _mark_done(self, entities: np.ndarray, positions: np.ndarray) -> None:
         slots = entities & INDEX_MASK
         size = int(slots.max()) + 1 if slots.shape[0] else 0
         if self._done.shape[0] < size:
@@ -130,7 +134,7 @@ class RowPhase:
         else:
             self._done.fill(-1)
         self._done[slots[positions]] = entities[positions]
-        self._done_tick = tick
+        self._marked = True
 
     def layout(self) -> list[tuple[Any, tuple[np.ndarray, ...], np.ndarray | None]]:
         """Per system: its context, its rows (one array per per_row component, in its query's

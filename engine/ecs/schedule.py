@@ -15,14 +15,14 @@ A plugin groups a feature: the resources it provides and the systems it brings.
 
 A tick runs the phases in the schedule's fixed order, each phase's systems in the order
 they were added; after every phase the command buffer is applied (the sync point).
+Event buffers swap at the start of each tick (see engine.ecs.events); `ctx.read(E)` gives
+a listener the events it has not seen yet, wherever it sits relative to the emitters:
+the schedule resolves, once at bind time, which buffer that is.
 
 A per-row system (`per_row=`: the components whose rows it is given) does on each entity
 work that reads shared data and writes only that entity's rows; a phase of such systems
 runs chunk by chunk on every core, and may start beside a system of an earlier phase on the
 entities that system leaves alone (engine.ecs.row_phase).
-Event buffers swap at the start of each tick (see engine.ecs.events); `ctx.read(E)` gives
-a listener the events it has not seen yet, wherever it sits relative to the emitters:
-the schedule resolves, once at bind time, which buffer that is.
 """
 
 from __future__ import annotations
@@ -421,6 +421,8 @@ class BoundSchedule:
         batch = inputs or {}
         commands = world.commands
         self._timings = timings
+        for rows_run in self._row_phases.values():
+            rows_run.new_tick()
         for phase, contexts in self._phases:
             for ctx in contexts:
                 ctx._inputs = batch
@@ -429,10 +431,10 @@ class BoundSchedule:
                 for ctx in contexts:
                     self._run_system(ctx, timings)
             elif timings is None:
-                row_phase.run_rest(int(world.tick), None)
+                row_phase.run_rest(None)
             else:
                 t0 = time.perf_counter()
-                row_phase.run_rest(int(world.tick), timings)
+                row_phase.run_rest(timings)
                 _add_time(timings, f"{phase} phase", t0)
             if len(commands):
                 t0 = time.perf_counter()
@@ -463,7 +465,7 @@ class BoundSchedule:
         if system.beside not in later or system.beside not in self._row_phases:
             raise SchemaError(f"system {system.name} is beside {system.beside!r}, which is not a later per-row phase")
         row_phase = self._row_phases[system.beside]
-        return lambda touching: row_phase.start(int(self.world.tick), touching, self._timings)
+        return lambda touching: row_phase.start(touching, self._timings)
 
 
 def _add_time(timings: dict[str, float] | None, name: str, since: float) -> None:

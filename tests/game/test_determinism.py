@@ -214,8 +214,8 @@ def test_a_big_world_on_every_core_has_the_serial_state(monkeypatch):
     started_beside = []
     start = engine.ecs.row_phase.RowPhase.start
 
-    def counted(phase, tick, touching, timings):
-        start(phase, tick, touching, timings)
+    def counted(phase, touching, timings):
+        start(phase, touching, timings)
         started_beside.append(phase._run is not None)
 
     monkeypatch.setattr(engine.ecs.row_phase.RowPhase, "start", counted)
@@ -234,6 +234,28 @@ def test_a_big_world_on_every_core_has_the_serial_state(monkeypatch):
     assert on_cores == serially
     assert len(m.passes) > 3 and len(set(on_cores)) == 500   # passes were played, and the state moved every tick
     assert sum(started_beside) > 3 and not all(started_beside)   # beside the rally on the cores; serially, never
+
+
+def test_a_big_world_on_every_core_passes_the_sync_test(monkeypatch):
+    """Rolled back and simulated again, a tick split over the cores and started beside the
+    rally gives the state it gave the first time (the phase forgets, each tick, which players
+    went through beside: a rollback runs a tick's number again)."""
+    import dataclasses
+
+    import engine.ecs.row_phase
+    import game.match
+    from engine.ecs.row_phase import Cores
+    from game.config import load_engine
+
+    monkeypatch.setattr(engine.ecs.row_phase.Cores, "threads", property(lambda cores: 2))
+    cores = Cores(parallel_rows=1, chunk_of_left=3, least_chunk_rows=2, handoff_seconds=0.0001)
+    monkeypatch.setattr(game.match, "load_engine", lambda: dataclasses.replace(load_engine(), cores=cores))
+    checked, plain = Match(seed=4, matches=3), Match(seed=4, matches=3)
+    test = checked.sync_test(4)
+    checked.run(400)
+    plain.run(400)
+    assert test.rollbacks == 400 - 3 and len(checked.passes) > 3
+    assert checked.world.state_hash() == plain.world.state_hash()
 
 
 def test_the_chunks_cover_every_row_once_biggest_first_and_only_a_big_world_is_cut():
