@@ -48,12 +48,12 @@ class Cores:
         return int(numba.get_num_threads())
 
     def chunks(self, rows: int) -> list[tuple[int, int]]:
-        """Rows [lo, hi) of each chunk `rows` rows are cut into, every row in exactly one: the
+        """Rows [lo, hi) of each chunk of a run beside a system, every row in exactly one: the
         first big, so a helper beside Python asks for the lock seldom; the last small, so the
-        cores finish together. No chunks (all at once, on the main thread) below
-        parallel_rows or with one thread."""
+        cores finish together when the system returns. No chunks (all at once, on the main
+        thread) below parallel_rows or with one thread."""
         bounds: list[tuple[int, int]] = []
-        if rows < self.parallel_rows or self.threads < 2:
+        if not self._split(rows):
             return bounds
         lo = 0
         while lo < rows:
@@ -61,6 +61,15 @@ class Cores:
             bounds.append((lo, hi))
             lo = hi
         return bounds
+
+    def shares(self, rows: int) -> list[tuple[int, int]]:
+        """Rows [lo, hi) of each thread's equal share of a run they all start together (each
+        call hands a helper the lock back: the fewer, the better); none as for chunks."""
+        threads = self.threads
+        return [(k * rows // threads, (k + 1) * rows // threads) for k in range(threads)] if self._split(rows) else []
+
+    def _split(self, rows: int) -> bool:
+        return rows >= self.parallel_rows and self.threads > 1
 
 
 class RowPhase:
@@ -93,10 +102,11 @@ class RowPhase:
         touched = np.asarray(touching, np.int64) & INDEX_MASK   # a live id is its slot's only one
         named[touched[touched < named.shape[0]]] = True
         free = np.flatnonzero(~named[slots])
-        if self.cores is None or not self.cores.chunks(free.shape[0]):
+        bounds = self.cores.chunks(free.shape[0]) if self.cores is not None else []
+        if not bounds:
             return   # a small world: all of it in the phase's place
         self._mark_done(entities, free)
-        self._run = _ChunkRun(self, free, timings)
+        self._run = _ChunkRun(self, free, bounds, timings)
         self._run.start_helpers()
 
     def finish(self) -> None:
@@ -117,11 +127,12 @@ class RowPhase:
                 return
         else:
             rest = None   # all of them, in order: chunks are slices
-            if self.cores is None or not self.cores.chunks(entities.shape[0]):
+            if self.cores is None or not self.cores.shares(entities.shape[0]):
                 for ctx, rows, where in self.layout():   # a small world: at once, on this thread
                     _run_system(ctx, rows if where is None else tuple(r[where] for r in rows), timings)
                 return
-        run = _ChunkRun(self, rest, timings)
+        size = entities.shape[0] if rest is None else rest.shape[0]
+        run = _ChunkRun(self, rest, self.cores.shares(size) if self.cores is not None else [], timings)
         if run.chunks:
             run.start_helpers()
         run.work_and_join()
@@ -175,12 +186,13 @@ class _ChunkRun:
     """One pass of a phase over some entities: chunks taken in turn by the main thread and
     its helpers (an itertools counter: taking the next is atomic under the interpreter lock)."""
 
-    def __init__(self, phase: RowPhase, positions: np.ndarray | None, timings: dict[str, float] | None):
+    def __init__(self, phase: RowPhase, positions: np.ndarray | None, chunks: list[tuple[int, int]],
+                 timings: dict[str, float] | None):
         self.phase = phase
         self.layout = phase.layout()
         self.positions = positions   # of the reference entities to run; None: all, in order
         self.size = positions.shape[0] if positions is not None else self.layout[0][1][0].shape[0]
-        self.chunks = phase.cores.chunks(self.size) if phase.cores is not None else []
+        self.chunks = chunks   # bounds in positions; none: all at once, on the main thread
         self._next = itertools.count()
         self._timings = timings
         self._helpers: list[_Helper] = []

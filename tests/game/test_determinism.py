@@ -258,8 +258,11 @@ def test_a_big_world_on_every_core_passes_the_sync_test(monkeypatch):
     assert checked.world.state_hash() == plain.world.state_hash()
 
 
-def test_the_chunks_cover_every_row_once_biggest_first_and_only_a_big_world_is_cut():
+def test_the_chunks_cover_every_row_once_biggest_first_and_only_a_big_world_is_cut(monkeypatch):
+    import engine.ecs.row_phase
     from engine.ecs.row_phase import Cores
+
+    monkeypatch.setattr(engine.ecs.row_phase.Cores, "threads", property(lambda cores: 2))   # any machine
 
     cores = Cores(parallel_rows=48, chunk_of_left=4, least_chunk_rows=5, handoff_seconds=0.0001)
     assert cores.chunks(47) == []
@@ -269,6 +272,10 @@ def test_the_chunks_cover_every_row_once_biggest_first_and_only_a_big_world_is_c
         sizes = [hi - lo for lo, hi in bounds]
         assert sizes[0] == rows // 4 and sizes == sorted(sizes, reverse=True)
         assert min(sizes[:-1]) >= 5 and len(bounds) > 4
+        shares = cores.shares(rows)   # one per thread, for a run they all start together
+        assert [r for lo, hi in shares for r in range(lo, hi)] == list(range(rows))
+        assert len(shares) == cores.threads and max(hi - lo for lo, hi in shares) - min(hi - lo for lo, hi in shares) <= 1
+    assert cores.shares(47) == []
 
 
 def test_the_fingerprint_covers_what_the_motion_file_plays_not_only_its_database(tmp_path):
