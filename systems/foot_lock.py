@@ -6,11 +6,12 @@ lock would pull it back down against the lift, and the knee would snap when it l
 
 from functools import partial
 
+import numba
 import numpy as np
 
 from components.players import DrawnPose, FootLock, KickLift, PoseState
 from engine.ecs import system
-from engine.ecs.jit import row_kernel
+from engine.ecs.jit import parallel_kernel, row_kernel
 from engine.motion.foot_ik import FootTables, lock_feet
 from engine.motion.motion_warp import lift_weight
 
@@ -31,6 +32,19 @@ def foot_lock_kernel(frame, shown_joints, target, weight, locked, lift_height, l
                   max_reach, max_slip, floor, max_pivot, release_lift)
 
 
+@parallel_kernel
+def foot_lock_in_chunks(chunks, frame, shown_joints, target, weight, locked, lift_height, lift_leg, lift_from_tick,
+                        lift_peak_tick, lift_to_tick, planted, legs, moves_with_ankle, step, max_reach, max_slip, floor,
+                        max_pivot, release_lift, tick, rows):
+    """foot_lock_kernel on every core, over `chunks` shares of the rows (ctx.row_chunks)."""
+    n = rows[0].shape[0]
+    for c in numba.prange(chunks):
+        lo, hi = c * n // chunks, (c + 1) * n // chunks
+        foot_lock_kernel(frame, shown_joints, target, weight, locked, lift_height, lift_leg, lift_from_tick,
+                         lift_peak_tick, lift_to_tick, planted, legs, moves_with_ankle, step, max_reach, max_slip, floor,
+                         max_pivot, release_lift, tick, (rows[0][lo:hi], rows[1][lo:hi], rows[2][lo:hi], rows[3][lo:hi]))
+
+
 LOCKED = (PoseState, DrawnPose, FootLock, KickLift)   # the kernel's rows, in order
 
 
@@ -41,4 +55,7 @@ def foot_lock(ctx, rows):
         foot_lock_kernel, ctx.column(PoseState.frame), ctx.column(DrawnPose.joints), *ctx.columns(FootLock),
         *ctx.columns(KickLift), t.planted, t.legs, t.moves_with_ankle, ctx.dt / t.params.blend_seconds,
         t.params.max_reach, t.params.max_slip, t.params.floor, t.params.max_pivot, t.params.release_lift))
-    run(ctx.tick, rows)
+    if ctx.row_chunks:
+        foot_lock_in_chunks(ctx.row_chunks, *run.args, ctx.tick, rows)
+    else:
+        run(ctx.tick, rows)

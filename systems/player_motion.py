@@ -44,11 +44,12 @@ the pose played (DrawnPose.played), which the blends start from, is kept as blen
 
 from functools import partial
 
+import numba
 import numpy as np
 
 from components.players import HIT, LINK, DrawnPose, FootLock, HitPlan, Inertialization, KickLift, Player, PoseState
 from engine.ecs import system
-from engine.ecs.jit import kernel, row_kernel
+from engine.ecs.jit import kernel, parallel_kernel, row_kernel
 from engine.motion.foot_ik import FootTables, move_ankle
 from engine.motion.inertialization import inertialize_transition, inertialize_update
 from engine.motion.kinematics import keep_bone_lengths
@@ -439,10 +440,26 @@ def feet_allow(mx, mz, held_feet):
 PLAYED = (Player, PoseState, HitPlan, KickLift, Inertialization, DrawnPose, FootLock)   # the kernel's rows, in order
 
 
+@parallel_kernel
+def player_motion_in_chunks(chunks, player, pose_state, hit_plan, kick_lift, inertialization, drawn_pose, foot_lock,
+                            tables, feet, params, tick, dt, rows):
+    """player_motion_kernel on every core, over `chunks` shares of the rows (ctx.row_chunks)."""
+    n = rows[0].shape[0]
+    for c in numba.prange(chunks):
+        lo, hi = c * n // chunks, (c + 1) * n // chunks
+        player_motion_kernel(player, pose_state, hit_plan, kick_lift, inertialization, drawn_pose, foot_lock, tables,
+                             feet, params, tick, dt, (rows[0][lo:hi], rows[1][lo:hi], rows[2][lo:hi], rows[3][lo:hi],
+                                                      rows[4][lo:hi], rows[5][lo:hi], rows[6][lo:hi]))
+
+
 @system(reads=(Player, FootLock), writes=(PoseState, HitPlan, KickLift, Inertialization, DrawnPose),
         resources=(MotionTables, FootTables), per_row=PLAYED)
 def player_motion(ctx, rows):
-    ctx.cached("kernel", lambda: _bound_kernel(ctx))(ctx.tick, ctx.dt, rows)
+    run = ctx.cached("kernel", lambda: _bound_kernel(ctx))
+    if ctx.row_chunks:
+        player_motion_in_chunks(ctx.row_chunks, *run.args, ctx.tick, ctx.dt, rows)
+    else:
+        run(ctx.tick, ctx.dt, rows)
 
 
 def _bound_kernel(ctx):

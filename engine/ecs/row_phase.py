@@ -1,18 +1,20 @@
-"""A phase of per-row systems, run chunk by chunk on every core (Bevy's par_iter, a flecs
-multi-threaded phase).
+"""A phase of per-row systems (Bevy's par_iter, a flecs multi-threaded phase).
 
 A per-row system's work on one entity reads shared data and writes only that entity's rows
-(its `per_row` components), so the entities can be cut into chunks and each chunk put
+(its `per_row` components), so the entities may be cut into chunks and each chunk put
 through all the phase's systems, in their order, on whichever thread takes it: every
 entity still sees the systems in the schedule's order, and which thread took which chunk,
-or when, changes nothing in the state. Their kernels release the interpreter lock
-(engine.ecs.jit.row_kernel), so the main thread and its helpers run on separate cores.
+or when, changes nothing in the state.
 
-The phase may start early, beside a system of an earlier phase that declares it
-(`system(beside=...)`) and names the entities it will touch this tick
-(SystemContext.start_beside): the other entities go through the phase on helper threads
-while that system runs, and the main thread joins them when it returns. The named entities,
-and any an intervening sync adds, go through the phase in its own place.
+In its own place the phase runs on the main thread, each system given all the rows at once,
+which in a big world it splits over numba's threads (SystemContext.row_chunks: its prange
+twin). The phase may also start early, beside a system of an earlier phase that declares
+it (`system(beside=...)`) and names the entities it will touch this tick
+(SystemContext.start_beside): the other entities go through the phase, chunk by chunk, on
+helper threads while that system's Python runs (the systems' kernels release the
+interpreter lock: engine.ecs.jit.row_kernel), and the main thread takes the chunks left
+when it returns. The named entities, and any an intervening sync adds, go through the phase
+in its own place.
 """
 
 from __future__ import annotations
@@ -37,7 +39,8 @@ class Cores:
     """A resource (data/engine.toml [cores]): from how many rows a per-row phase runs on every
     core, how it cuts them into chunks, and how soon a helper thread gets the interpreter
     lock back between calls while the main thread runs Python beside it."""
-    parallel_rows: int       # below this, waking the helpers costs more than they save
+    parallel_rows: int       # below this, waking numba's threads costs more than they save
+    beside_rows: int         # below this, helpers beside Python cost more than they save
     chunk_of_left: int       # each chunk is the rows left over this many ...
     least_chunk_rows: int    # ... but at least this many
     handoff_seconds: float   # sys.setswitchinterval while the helpers run (Python's default, 5 ms, idles them)
@@ -62,11 +65,10 @@ class Cores:
             lo = hi
         return bounds
 
-    def shares(self, rows: int) -> list[tuple[int, int]]:
-        """Rows [lo, hi) of each thread's equal share of a run they all start together (each
-        call hands a helper the lock back: the fewer, the better); none as for chunks."""
-        threads = self.threads
-        return [(k * rows // threads, (k + 1) * rows // threads) for k in range(threads)] if self._split(rows) else []
+    def shares(self, rows: int) -> int:
+        """Into how many shares a run on the main thread alone splits `rows` rows over numba's
+        threads (SystemContext.row_chunks): one a thread, or 0 (serially) as for chunks."""
+        return self.threads if self._split(rows) else 0
 
     def _split(self, rows: int) -> bool:
         return rows >= self.parallel_rows and self.threads > 1
@@ -102,7 +104,7 @@ class RowPhase:
         touched = np.asarray(touching, np.int64) & INDEX_MASK   # a live id is its slot's only one
         named[touched[touched < named.shape[0]]] = True
         free = np.flatnonzero(~named[slots])
-        bounds = self.cores.chunks(free.shape[0]) if self.cores is not None else []
+        bounds = self.cores.chunks(free.shape[0]) if self.cores is not None and free.shape[0] >= self.cores.beside_rows else []
         if not bounds:
             return   # a small world: all of it in the phase's place
         self._mark_done(entities, free)
@@ -117,25 +119,25 @@ class RowPhase:
             run.work_and_join()
 
     def run_rest(self, timings: dict[str, float] | None) -> None:
-        """The phase over every entity not through it yet this tick, on every core in a big world."""
+        """The phase over every entity not through it yet this tick, on the main thread alone:
+        each system given all those rows at once, split over numba's threads in a big world
+        (SystemContext.row_chunks: its prange twin wakes them for less than a helper costs)."""
         entities = self._entities()
+        rest = None   # all of them, in order
         if self._marked:
             slots = entities & INDEX_MASK
             known = slots < self._done.shape[0]
             rest = np.flatnonzero(~known | (self._done[np.minimum(slots, self._done.shape[0] - 1)] != entities))
             if rest.shape[0] == 0:
                 return
-        else:
-            rest = None   # all of them, in order: chunks are slices
-            if self.cores is None or not self.cores.shares(entities.shape[0]):
-                for ctx, rows, where in self.layout():   # a small world: at once, on this thread
-                    _run_system(ctx, rows if where is None else tuple(r[where] for r in rows), timings)
-                return
-        size = entities.shape[0] if rest is None else rest.shape[0]
-        run = _ChunkRun(self, rest, self.cores.shares(size) if self.cores is not None else [], timings)
-        if run.chunks:
-            run.start_helpers()
-        run.work_and_join()
+        shares = self.cores.shares(entities.shape[0] if rest is None else rest.shape[0]) if self.cores is not None else 0
+        for ctx, rows, where in self.layout():
+            at = rest if where is None else (where if rest is None else where[rest])
+            ctx.row_chunks = shares
+            try:
+                _run_system(ctx, rows if at is None else tuple(r[at] for r in rows), timings)
+            finally:
+                ctx.row_chunks = 0
 
     def _mark_done(self, entities: np.ndarray, positions: np.ndarray) -> None:
         slots = entities & INDEX_MASK
@@ -183,16 +185,15 @@ def _positions_in(q: Any, entities: np.ndarray) -> np.ndarray | None:
 
 
 class _ChunkRun:
-    """One pass of a phase over some entities: chunks taken in turn by the main thread and
-    its helpers (an itertools counter: taking the next is atomic under the interpreter lock)."""
+    """One pass of a phase beside a system over some entities: chunks taken in turn by its
+    helpers and, once the system returns, the main thread (an itertools counter: taking the next is atomic under the interpreter lock)."""
 
-    def __init__(self, phase: RowPhase, positions: np.ndarray | None, chunks: list[tuple[int, int]],
+    def __init__(self, phase: RowPhase, positions: np.ndarray, chunks: list[tuple[int, int]],
                  timings: dict[str, float] | None):
         self.phase = phase
         self.layout = phase.layout()
-        self.positions = positions   # of the reference entities to run; None: all, in order
-        self.size = positions.shape[0] if positions is not None else self.layout[0][1][0].shape[0]
-        self.chunks = chunks   # bounds in positions; none: all at once, on the main thread
+        self.positions = positions   # of the reference entities to run
+        self.chunks = chunks         # bounds in positions
         self._next = itertools.count()
         self._timings = timings
         self._helpers: list[_Helper] = []
@@ -238,9 +239,6 @@ class _ChunkRun:
             self._errors.append(e)
 
     def _work(self, timings: dict[str, float] | None) -> None:
-        if not self.chunks:   # all at once, on this thread
-            self._through(0, self.size, timings)
-            return
         while not self._errors:
             c = next(self._next)
             if c >= len(self.chunks):
@@ -251,13 +249,8 @@ class _ChunkRun:
         """Positions [lo, hi) of the run through every system, in order (each system's rows
         gathered here, on the thread that takes the chunk)."""
         for ctx, rows, where in self.layout:
-            if self.positions is None and where is None:
-                mine = tuple(r[lo:hi] for r in rows)
-            else:
-                at = self.positions[lo:hi] if self.positions is not None else np.arange(lo, hi)
-                at = at if where is None else where[at]
-                mine = tuple(r[at] for r in rows)
-            _run_system(ctx, mine, timings)
+            at = self.positions[lo:hi] if where is None else where[self.positions[lo:hi]]
+            _run_system(ctx, tuple(r[at] for r in rows), timings)
 
 
 def _run_system(ctx: Any, rows: tuple[np.ndarray, ...], timings: dict[str, float] | None) -> None:

@@ -117,7 +117,7 @@ class SystemContext:
     """What one system may see of the world during a tick."""
 
     __slots__ = ("world", "system", "_inputs", "_components", "_columns", "_read_current", "_handed", "_stamp",
-                 "_start_beside")
+                 "_start_beside", "row_chunks")
 
     def __init__(self, world: Any, system: System):
         self.world = world
@@ -133,6 +133,9 @@ class SystemContext:
         # per listened event: are its unread events in the current buffer (else the previous)?
         self._read_current: dict[type[Event], bool] = {}
         self._start_beside: Callable[[np.ndarray], None] | None = None   # set by the bound schedule
+        # a per-row system given all its rows on the main thread alone may split them over
+        # numba's threads into this many shares (its prange twin); 0: serially, as in a chunk
+        self.row_chunks = 0
 
     @property
     def dt(self) -> float:

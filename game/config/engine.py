@@ -60,6 +60,7 @@ def load_engine(path: str | Path = ENGINE_FILE) -> EngineConfig:
     t.done()
     t = root.table("cores")
     cores = Cores(parallel_rows=t.integer("parallel_rows", 1, 10_000_000),
+                  beside_rows=t.integer("beside_rows", 1, 10_000_000),
                   chunk_of_left=t.integer("chunk_of_left", 1, 1000),
                   least_chunk_rows=t.integer("least_chunk_rows", 1, 10_000_000),
                   handoff_seconds=t.number("handoff_seconds", 0, 0.1, low_open=True))

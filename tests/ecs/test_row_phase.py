@@ -11,7 +11,7 @@ from engine.ecs import Schedule, SchemaError, World, system
 from engine.ecs.row_phase import Cores
 from tests.support.declarations import Marker, Slot
 
-ON_CORES = Cores(parallel_rows=1, chunk_of_left=3, least_chunk_rows=1, handoff_seconds=0.0001)
+ON_CORES = Cores(parallel_rows=1, beside_rows=1, chunk_of_left=3, least_chunk_rows=1, handoff_seconds=0.0001)
 
 
 @pytest.fixture
@@ -76,17 +76,20 @@ def test_an_error_on_a_helper_is_raised_on_the_main_thread(two_threads):
     world.insert_resource(ON_CORES)
     for v in range(40):
         world.spawn({Slot: {"value": v}})
-
     helper_took_one = threading.Event()
+
+    @system(reads=(Slot,), beside="work")
+    def planner(ctx):
+        ctx.start_beside(np.zeros(0, np.int64))
+        assert helper_took_one.wait(timeout=30)
 
     @system(reads=(Slot,), per_row=(Slot,))
     def fails_on_a_helper(ctx, rows):
         if threading.current_thread() is not threading.main_thread():
             helper_took_one.set()
             raise ValueError("a chunk failed")
-        assert helper_took_one.wait(timeout=30)   # the main thread's first chunk waits for the helper's
 
-    bound = Schedule(("work",)).add("work", fails_on_a_helper).bind(world)
+    bound = Schedule(("plan", "work")).add("plan", planner).add("work", fails_on_a_helper).bind(world)
     with pytest.raises(ValueError, match="a chunk failed"):
         bound.run_tick()
 

@@ -11,6 +11,7 @@ max_steps_per_frame = 8
 
 [cores]
 parallel_rows = 48
+beside_rows = 300
 chunk_of_left = 4
 least_chunk_rows = 64
 handoff_seconds = 0.0002

@@ -222,7 +222,7 @@ def test_a_big_world_on_every_core_has_the_serial_state(monkeypatch):
     monkeypatch.setattr(engine.ecs.row_phase.Cores, "threads", property(lambda cores: 2))   # a helper on any machine
 
     def run(parallel_rows):
-        cores = Cores(parallel_rows=parallel_rows, chunk_of_left=3, least_chunk_rows=2, handoff_seconds=0.0001)
+        cores = Cores(parallel_rows=parallel_rows, beside_rows=1, chunk_of_left=3, least_chunk_rows=2, handoff_seconds=0.0001)
         engine = dataclasses.replace(load_engine(), cores=cores)
         monkeypatch.setattr(game.match, "load_engine", lambda: engine)
         m = Match(seed=4, matches=3)
@@ -248,7 +248,7 @@ def test_a_big_world_on_every_core_passes_the_sync_test(monkeypatch):
     from game.config import load_engine
 
     monkeypatch.setattr(engine.ecs.row_phase.Cores, "threads", property(lambda cores: 2))
-    cores = Cores(parallel_rows=1, chunk_of_left=3, least_chunk_rows=2, handoff_seconds=0.0001)
+    cores = Cores(parallel_rows=1, beside_rows=1, chunk_of_left=3, least_chunk_rows=2, handoff_seconds=0.0001)
     monkeypatch.setattr(game.match, "load_engine", lambda: dataclasses.replace(load_engine(), cores=cores))
     checked, plain = Match(seed=4, matches=3), Match(seed=4, matches=3)
     test = checked.sync_test(4)
@@ -264,7 +264,7 @@ def test_the_chunks_cover_every_row_once_biggest_first_and_only_a_big_world_is_c
 
     monkeypatch.setattr(engine.ecs.row_phase.Cores, "threads", property(lambda cores: 2))   # any machine
 
-    cores = Cores(parallel_rows=48, chunk_of_left=4, least_chunk_rows=5, handoff_seconds=0.0001)
+    cores = Cores(parallel_rows=48, beside_rows=1, chunk_of_left=4, least_chunk_rows=5, handoff_seconds=0.0001)
     assert cores.chunks(47) == []
     for rows in (48, 49, 97, 1000, 6000):
         bounds = cores.chunks(rows)
@@ -272,10 +272,8 @@ def test_the_chunks_cover_every_row_once_biggest_first_and_only_a_big_world_is_c
         sizes = [hi - lo for lo, hi in bounds]
         assert sizes[0] == rows // 4 and sizes == sorted(sizes, reverse=True)
         assert min(sizes[:-1]) >= 5 and len(bounds) > 4
-        shares = cores.shares(rows)   # one per thread, for a run they all start together
-        assert [r for lo, hi in shares for r in range(lo, hi)] == list(range(rows))
-        assert len(shares) == cores.threads and max(hi - lo for lo, hi in shares) - min(hi - lo for lo, hi in shares) <= 1
-    assert cores.shares(47) == []
+        assert cores.shares(rows) == 2   # the phase in its own place: one share a thread
+    assert cores.shares(47) == 0
 
 
 def test_the_fingerprint_covers_what_the_motion_file_plays_not_only_its_database(tmp_path):
