@@ -11,7 +11,7 @@ import numpy as np
 
 from components.players import DrawnPose, FootLock, KickLift, PoseState
 from engine.ecs import system
-from engine.ecs.jit import parallel_kernel, row_kernel
+from engine.ecs.jit import chunk, parallel_kernel, row_kernel
 from engine.motion.foot_ik import FootTables, lock_feet
 from engine.motion.motion_warp import lift_weight
 
@@ -37,9 +37,8 @@ def foot_lock_in_chunks(chunks, frame, shown_joints, target, weight, locked, lif
                         lift_peak_tick, lift_to_tick, planted, legs, moves_with_ankle, step, max_reach, max_slip, floor,
                         max_pivot, release_lift, tick, rows):
     """foot_lock_kernel on every core, over `chunks` shares of the rows (ctx.row_chunks)."""
-    n = rows[0].shape[0]
     for c in numba.prange(chunks):
-        lo, hi = c * n // chunks, (c + 1) * n // chunks
+        lo, hi = chunk(c, chunks, rows[0].shape[0])
         foot_lock_kernel(frame, shown_joints, target, weight, locked, lift_height, lift_leg, lift_from_tick,
                          lift_peak_tick, lift_to_tick, planted, legs, moves_with_ankle, step, max_reach, max_slip, floor,
                          max_pivot, release_lift, tick, (rows[0][lo:hi], rows[1][lo:hi], rows[2][lo:hi], rows[3][lo:hi]))

@@ -49,7 +49,7 @@ import numpy as np
 
 from components.players import HIT, LINK, DrawnPose, FootLock, HitPlan, Inertialization, KickLift, Player, PoseState
 from engine.ecs import system
-from engine.ecs.jit import kernel, parallel_kernel, row_kernel
+from engine.ecs.jit import chunk, kernel, parallel_kernel, row_kernel
 from engine.motion.foot_ik import FootTables, move_ankle
 from engine.motion.inertialization import inertialize_transition, inertialize_update
 from engine.motion.kinematics import keep_bone_lengths
@@ -444,9 +444,8 @@ PLAYED = (Player, PoseState, HitPlan, KickLift, Inertialization, DrawnPose, Foot
 def player_motion_in_chunks(chunks, player, pose_state, hit_plan, kick_lift, inertialization, drawn_pose, foot_lock,
                             tables, feet, params, tick, dt, rows):
     """player_motion_kernel on every core, over `chunks` shares of the rows (ctx.row_chunks)."""
-    n = rows[0].shape[0]
     for c in numba.prange(chunks):
-        lo, hi = c * n // chunks, (c + 1) * n // chunks
+        lo, hi = chunk(c, chunks, rows[0].shape[0])
         player_motion_kernel(player, pose_state, hit_plan, kick_lift, inertialization, drawn_pose, foot_lock, tables,
                              feet, params, tick, dt, (rows[0][lo:hi], rows[1][lo:hi], rows[2][lo:hi], rows[3][lo:hi],
                                                       rows[4][lo:hi], rows[5][lo:hi], rows[6][lo:hi]))

@@ -29,3 +29,9 @@ def parallel_kernel(fn: F) -> F:
     """A kernel whose prange loops run on every core: for building tables, never inside a
     tick (a per-row phase spreads a tick's work over the cores: engine.ecs.row_phase)."""
     return cast(F, numba.njit(cache=True, parallel=True)(fn))
+
+
+@kernel
+def chunk(c: int, chunks: int, rows: int) -> tuple[int, int]:
+    """Rows [lo, hi) of share c of `chunks` equal shares of `rows` rows, for a prange twin."""
+    return c * rows // chunks, (c + 1) * rows // chunks

@@ -107,7 +107,7 @@ class RowPhase:
         bounds = self.cores.chunks(free.shape[0]) if self.cores is not None and free.shape[0] >= self.cores.beside_rows else []
         if not bounds:
             return   # a small world: all of it in the phase's place
-        self._mark_done(entities, free)
+        self._mark_done(entities, slots, free)
         self._run = _ChunkRun(self, free, bounds, timings)
         self._run.start_helpers()
 
@@ -139,8 +139,7 @@ class RowPhase:
             finally:
                 ctx.row_chunks = 0
 
-    def _mark_done(self, entities: np.ndarray, positions: np.ndarray) -> None:
-        slots = entities & INDEX_MASK
+    def _mark_done(self, entities: np.ndarray, slots: np.ndarray, positions: np.ndarray) -> None:
         size = int(slots.max()) + 1 if slots.shape[0] else 0
         if self._done.shape[0] < size:
             self._done = np.full(size, -1, np.int64)
@@ -186,7 +185,8 @@ def _positions_in(q: Any, entities: np.ndarray) -> np.ndarray | None:
 
 class _ChunkRun:
     """One pass of a phase beside a system over some entities: chunks taken in turn by its
-    helpers and, once the system returns, the main thread (an itertools counter: taking the next is atomic under the interpreter lock)."""
+    helpers and, once the system returns, the main thread (an itertools counter: taking the
+    next is atomic under the interpreter lock)."""
 
     def __init__(self, phase: RowPhase, positions: np.ndarray, chunks: list[tuple[int, int]],
                  timings: dict[str, float] | None):

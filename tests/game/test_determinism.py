@@ -274,6 +274,10 @@ def test_the_chunks_cover_every_row_once_biggest_first_and_only_a_big_world_is_c
         assert min(sizes[:-1]) >= 5 and len(bounds) > 4
         assert cores.shares(rows) == 2   # the phase in its own place: one share a thread
     assert cores.shares(47) == 0
+    from engine.ecs.jit import chunk  # the prange twins' shares
+    for rows in (0, 1, 5, 48, 97):
+        for shares in (1, 2, 3, 8, 100):
+            assert [r for c in range(shares) for r in range(*chunk(c, shares, rows))] == list(range(rows))
 
 
 def test_the_fingerprint_covers_what_the_motion_file_plays_not_only_its_database(tmp_path):
